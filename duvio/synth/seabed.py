@@ -78,7 +78,7 @@ def _rocks(rng: np.random.Generator, albedo: np.ndarray, height: np.ndarray, tex
 def _clutter(rng: np.random.Generator, albedo: np.ndarray, height: np.ndarray, texel_m: float, count: int) -> None:
     """Pipes, tyres, concrete blocks and ropes, drawn away from the tile border."""
     size = albedo.shape[0]
-    margin = int(0.6 / texel_m)
+    margin = min(int(0.6 / texel_m), size // 4)
     for _ in range(count):
         kind = rng.integers(0, 4)
         tone = float(rng.choice([rng.uniform(0.05, 0.15), rng.uniform(0.65, 0.9)]))

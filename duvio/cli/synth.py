@@ -1,0 +1,45 @@
+"""``duvio-synth``: write a synthetic harbor dataset in exactly the AQUALOC layout."""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import hydra
+
+from duvio.config import CONF_DIR, SynthConfig, absolute
+from duvio.data.aqualoc import HARBOR, DataFormatError
+from duvio.data.summary import format_table, summarize
+from duvio.synth.generator import generate_dataset
+
+
+def folder_size_mb(path) -> float:
+    return sum(p.stat().st_size for p in path.rglob("*") if p.is_file()) / 2**20
+
+
+@hydra.main(version_base="1.3", config_path=CONF_DIR, config_name="synth")
+def main(cfg: SynthConfig) -> None:
+    out_dir = absolute(cfg.out_dir)
+    started = time.perf_counter()
+    try:
+        generate_dataset(
+            out_dir,
+            list(cfg.sequences),
+            seed=cfg.seed,
+            num_frames=cfg.num_frames,
+            trajectory_file=absolute(cfg.trajectory) if cfg.trajectory else None,
+            imu_noise=cfg.imu_noise,
+            gt_gaps=cfg.gt_gaps,
+            seabed_texels=cfg.seabed_texels,
+            workers=cfg.workers,
+            progress=cfg.progress,
+        )
+    except (DataFormatError, KeyError, ValueError) as err:
+        sys.exit(f"duvio-synth: error: {err}")
+    root = out_dir / HARBOR.folder
+    print(format_table(summarize(root)))
+    print(f"wrote {root} ({folder_size_mb(root):.0f} MiB) in {time.perf_counter() - started:.1f} s")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,207 @@
+"""The AQUALOC reader on generated data: layout, format quirks, and every bad-input case."""
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from duvio.data import aqualoc
+from duvio.data.aqualoc import HARBOR, DataFormatError
+from duvio.data.sync import load_sequence
+
+
+def _raw(root: Path, number: int) -> Path:
+    return root / HARBOR.raw_archive_folder(number) / "raw_data"
+
+
+def _edit_line(path: Path, line_no: int, new: str) -> None:
+    lines = path.read_text().splitlines()
+    lines[line_no - 1] = new
+    path.write_text("\n".join(lines) + "\n")
+
+
+def test_locates_every_file_of_the_layout(tiny_dataset):
+    root, _ = tiny_dataset
+    files = aqualoc.locate_sequence(root.parent, 7)  # the parent of Harbor_sites_sequences works too
+    assert files.image_csv.name == "harbor_img_sequence_07.csv"
+    assert files.image_dir.name == "harbor_images_sequence_07"
+    assert files.imu_csv.name == "harbor_imu_sequence_07.csv"
+    assert files.groundtruth.name == "new_harbor_colmap_traj_sequence_07.txt"
+    assert files.camera_yaml.parent.name == "harbor_calibration_files"
+    assert files.mag_csv is not None and files.depth_csv is not None
+    assert aqualoc.available_sequences(root) == [1, 7]
+
+
+def test_headers_are_exactly_aqualocs(tiny_dataset):
+    root, _ = tiny_dataset
+    assert (_raw(root, 1) / "harbor_img_sequence_01.csv").read_text().splitlines()[0] == "#timestamp [ns], frame_id"
+    imu_lines = (_raw(root, 1) / "harbor_imu_sequence_01.csv").read_text().splitlines()
+    assert imu_lines[0].startswith("#timestamp [ns],w_RS_S_x [rad s^-1]")
+    assert "e+" in imu_lines[1] or "e-" in imu_lines[1]  # exponent notation
+
+
+def test_reads_calibration_and_noise(tiny_dataset):
+    root, _ = tiny_dataset
+    files = aqualoc.locate_sequence(root, 1)
+    calib = aqualoc.read_calibration(files.camera_yaml, files.imu_camera_yaml)
+    assert calib.resolution == (640, 512)
+    np.testing.assert_allclose(calib.intrinsics, [413.326, 413.702, 305.951, 259.444])
+    assert calib.timeshift_cam_imu == pytest.approx(-0.0404)
+    np.testing.assert_allclose(calib.T_cam_imu[:3, :3], [[-1, 0, 0], [0, 0, 1], [0, 1, 0]])
+    assert aqualoc.read_imu_noise(files.imu_noise_yaml).update_rate == 200.0
+
+
+def test_archives_extracted_into_one_folder_are_found(dataset_copy):
+    merged = dataset_copy / "raw_data"
+    for number in (1, 7):
+        shutil.copytree(_raw(dataset_copy, number), merged, dirs_exist_ok=True)
+        shutil.rmtree(dataset_copy / HARBOR.raw_archive_folder(number))
+    assert load_sequence(dataset_copy, 7).num_frames > 2
+    assert aqualoc.locate_sequence(dataset_copy, 1).image_csv.parent == merged
+
+
+def test_prefers_new_groundtruth_and_falls_back_to_old(dataset_copy):
+    gt_dir = dataset_copy / HARBOR.groundtruth_folder
+    new = load_sequence(dataset_copy, 1)
+    (gt_dir / HARBOR.groundtruth_file(1)).unlink()
+    old = load_sequence(dataset_copy, 1)
+    np.testing.assert_allclose(old.poses[:, :3, 3], 0.7 * new.poses[:, :3, 3], atol=1e-6)
+
+
+def test_groundtruth_without_comment_lines_and_with_exponents(dataset_copy):
+    path = dataset_copy / HARBOR.groundtruth_folder / HARBOR.groundtruth_file(1)
+    before = aqualoc.read_groundtruth(path)
+    rows = [line.split() for line in path.read_text().splitlines() if not line.startswith("#")]
+    path.write_text("\n".join(" ".join(f"{float(v):.12e}" for v in row) for row in rows) + "\n")
+    after = aqualoc.read_groundtruth(path)
+    np.testing.assert_array_equal(after.frame_numbers, before.frame_numbers)
+    np.testing.assert_allclose(after.positions, before.positions)
+
+
+# ----------------------------------------------------------------------------------------------
+# Bad input: each case stops with an error naming the file and the place.
+
+
+def test_missing_imu_file(dataset_copy):
+    path = _raw(dataset_copy, 1) / HARBOR.imu_csv(1)
+    path.unlink()
+    with pytest.raises(DataFormatError, match=r"harbor_imu_sequence_01\.csv.*not found"):
+        load_sequence(dataset_copy, 1)
+
+
+def test_missing_sequence_names_the_expected_file(dataset_copy):
+    with pytest.raises(DataFormatError, match=r"harbor_img_sequence_03\.csv not found"):
+        load_sequence(dataset_copy, 3)
+
+
+def test_image_csv_header_without_the_space(dataset_copy):
+    path = _raw(dataset_copy, 1) / HARBOR.image_csv(1)
+    _edit_line(path, 1, "#timestamp [ns],frame_id")
+    with pytest.raises(DataFormatError, match=r"harbor_img_sequence_01\.csv:1: header"):
+        load_sequence(dataset_copy, 1)
+
+
+def test_imu_wrong_header(dataset_copy):
+    path = _raw(dataset_copy, 1) / HARBOR.imu_csv(1)
+    _edit_line(path, 1, "timestamp,gx,gy,gz,ax,ay,az")
+    with pytest.raises(DataFormatError, match=r"harbor_imu_sequence_01\.csv:1: header"):
+        load_sequence(dataset_copy, 1)
+
+
+def test_non_increasing_imu_timestamps(dataset_copy):
+    path = _raw(dataset_copy, 1) / HARBOR.imu_csv(1)
+    lines = path.read_text().splitlines()
+    _edit_line(path, 11, lines[9])  # line 11 repeats line 10
+    with pytest.raises(DataFormatError, match=r"harbor_imu_sequence_01\.csv:11: timestamp .* does not increase"):
+        load_sequence(dataset_copy, 1)
+
+
+def test_non_increasing_frame_timestamps(dataset_copy):
+    path = _raw(dataset_copy, 1) / HARBOR.image_csv(1)
+    lines = path.read_text().splitlines()
+    stamp = lines[4].split(",")[0]
+    _edit_line(path, 6, f"{stamp},frame000004.png")
+    with pytest.raises(DataFormatError, match=r"harbor_img_sequence_01\.csv:6: timestamp"):
+        load_sequence(dataset_copy, 1)
+
+
+@pytest.mark.parametrize("bad", ["nan", "inf", "-inf", "abc"])
+def test_non_finite_imu_value(dataset_copy, bad):
+    path = _raw(dataset_copy, 1) / HARBOR.imu_csv(1)
+    fields = path.read_text().splitlines()[19].split(",")
+    fields[4] = bad
+    _edit_line(path, 20, ",".join(fields))
+    with pytest.raises(DataFormatError, match=r"harbor_imu_sequence_01\.csv:20: IMU value"):
+        load_sequence(dataset_copy, 1)
+
+
+def test_imu_gap(dataset_copy):
+    path = _raw(dataset_copy, 1) / HARBOR.imu_csv(1)
+    lines = path.read_text().splitlines()
+    path.write_text("\n".join(lines[:100] + lines[110:]) + "\n")  # 10 samples (50 ms) missing
+    with pytest.raises(DataFormatError, match=r"harbor_imu_sequence_01\.csv:101: IMU gap of 0\.05"):
+        load_sequence(dataset_copy, 1)
+
+
+def test_frame_missing_on_disk(dataset_copy):
+    (_raw(dataset_copy, 1) / HARBOR.images_folder(1) / "frame000007.png").unlink()
+    with pytest.raises(DataFormatError, match=r"frame000007\.png: frame listed at .*harbor_img_sequence_01\.csv:9 is missing"):
+        load_sequence(dataset_copy, 1)
+
+
+def test_frame_unreadable_on_disk(dataset_copy):
+    (_raw(dataset_copy, 1) / HARBOR.images_folder(1) / "frame000012.png").write_bytes(b"not a png")
+    with pytest.raises(DataFormatError, match=r"frame000012\.png: .* not a readable PNG"):
+        load_sequence(dataset_copy, 1)
+
+
+def test_groundtruth_index_past_last_frame(dataset_copy):
+    path = dataset_copy / HARBOR.groundtruth_folder / HARBOR.groundtruth_file(1)
+    lines = path.read_text().splitlines()
+    fields = lines[-1].split()
+    fields[0] = "500.0"
+    lines[-1] = " ".join(fields)
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(DataFormatError, match=rf"new_harbor_colmap_traj_sequence_01\.txt:{len(lines)}: frame index 500 is past the last frame 35"):
+        load_sequence(dataset_copy, 1)
+
+
+def test_groundtruth_malformed_row(dataset_copy):
+    path = dataset_copy / HARBOR.groundtruth_folder / HARBOR.groundtruth_file(1)
+    _edit_line(path, 3, "10.0 1 2 3")
+    with pytest.raises(DataFormatError, match=r"colmap_traj_sequence_01\.txt:3: expected 8 columns"):
+        load_sequence(dataset_copy, 1)
+
+
+@pytest.mark.parametrize(
+    ("file", "key"),
+    [
+        ("harbor_camera_calib.yaml", "intrinsics"),
+        ("harbor_camera_calib.yaml", "distortion_coeffs"),
+        ("harbor_imu_camera_calib.yaml", "T_cam_imu"),
+        ("harbor_imu_camera_calib.yaml", "timeshift_cam_imu"),
+    ],
+)
+def test_calibration_missing_key(dataset_copy, file, key):
+    path = dataset_copy / HARBOR.calibration_folder / file
+    content = yaml.safe_load(path.read_text())
+    del content["cam0"][key]
+    path.write_text(yaml.safe_dump(content))
+    with pytest.raises(DataFormatError, match=rf"{file}: missing key 'cam0\.{key}'"):
+        load_sequence(dataset_copy, 1)
+
+
+def test_calibration_wrong_shape(dataset_copy):
+    path = dataset_copy / HARBOR.calibration_folder / "harbor_camera_calib.yaml"
+    content = yaml.safe_load(path.read_text())
+    content["cam0"]["intrinsics"] = [413.0, 413.0, 306.0]
+    path.write_text(yaml.safe_dump(content))
+    with pytest.raises(DataFormatError, match=r"harbor_camera_calib\.yaml: key 'cam0\.intrinsics' must be \(4,\)"):
+        load_sequence(dataset_copy, 1)
+
+
+def test_dataset_folder_missing(tmp_path):
+    with pytest.raises(DataFormatError, match="does not exist"):
+        load_sequence(tmp_path / "nowhere", 1)

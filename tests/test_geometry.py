@@ -1,0 +1,61 @@
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from duvio import geometry
+
+
+def _random_poses(n: int, seed: int = 0) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    return geometry.make_pose(Rotation.random(n, random_state=seed).as_matrix(), rng.normal(size=(n, 3)))
+
+
+def test_euler_convention_is_rz_ry_rx():
+    rx, ry, rz = 0.1, -0.2, 0.3
+    pose = geometry.vector_to_pose(np.array([1.0, 2.0, 3.0, rx, ry, rz]))
+    expected = (
+        Rotation.from_euler("z", rz).as_matrix()
+        @ Rotation.from_euler("y", ry).as_matrix()
+        @ Rotation.from_euler("x", rx).as_matrix()
+    )
+    np.testing.assert_allclose(pose[:3, :3], expected, atol=1e-12)
+    np.testing.assert_allclose(pose[:3, 3], [1.0, 2.0, 3.0])
+
+
+def test_vector_round_trip():
+    poses = _random_poses(20)
+    np.testing.assert_allclose(geometry.vector_to_pose(geometry.pose_to_vector(poses)), poses, atol=1e-10)
+
+
+def test_relative_pose_is_motion_in_first_frame():
+    first = geometry.make_pose(Rotation.from_euler("z", 90, degrees=True).as_matrix(), [1.0, 0.0, 0.0])
+    second = geometry.make_pose(Rotation.from_euler("z", 90, degrees=True).as_matrix(), [1.0, 2.0, 0.0])
+    # Moving +2 m along world y is moving +2 m along the first camera's x axis.
+    vector = geometry.pose_to_vector(geometry.relative_pose(first, second))
+    np.testing.assert_allclose(vector, [2.0, 0.0, 0.0, 0.0, 0.0, 0.0], atol=1e-12)
+    poses = _random_poses(5, seed=1)
+    chained = poses[0] @ np.linalg.multi_dot(list(geometry.consecutive_relative_poses(poses)))
+    np.testing.assert_allclose(chained, poses[-1], atol=1e-10)
+
+
+def test_interpolation_linear_position_slerp_rotation():
+    start = geometry.make_pose(np.eye(3), [0.0, 0.0, 0.0])
+    end = geometry.make_pose(Rotation.from_euler("z", 80, degrees=True).as_matrix(), [2.0, 4.0, 0.0])
+    middle = geometry.interpolate_poses(np.array([0.0, 1.0]), np.stack([start, end]), np.array([0.25]))[0]
+    np.testing.assert_allclose(middle[:3, 3], [0.5, 1.0, 0.0])
+    np.testing.assert_allclose(Rotation.from_matrix(middle[:3, :3]).as_euler("xyz", degrees=True), [0, 0, 20], atol=1e-9)
+
+
+def test_quaternion_round_trip_and_path_length():
+    poses = _random_poses(10, seed=2)
+    quat = geometry.quaternions_from_poses(poses)
+    assert np.all(quat[:, 3] >= 0)
+    np.testing.assert_allclose(geometry.poses_from_quaternions(poses[:, :3, 3], quat), poses, atol=1e-10)
+    line = geometry.make_pose(np.eye(3), np.array([[0, 0, 0], [3, 4, 0], [3, 4, 1]], float))
+    assert geometry.path_length(line) == pytest.approx(6.0)
+
+
+def test_skew_and_vee_are_inverse():
+    vector = np.array([0.3, -1.0, 2.0])
+    np.testing.assert_allclose(geometry.skew(vector) @ np.array([1.0, 2.0, 3.0]), np.cross(vector, [1.0, 2.0, 3.0]))
+    np.testing.assert_allclose(geometry.vee(geometry.skew(vector)), vector)

@@ -1,0 +1,150 @@
+"""Physical consistency of the synthetic generator: IMU, trajectory and images agree."""
+
+import hashlib
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from duvio import geometry
+from duvio.data.aqualoc import HARBOR, DataFormatError, read_sensor_csv
+from duvio.data.sync import IMU_INTERVALS_PER_FRAME, load_sequence
+from duvio.inertial import InertialState, strapdown
+from duvio.synth.generator import HARBOR_CALIBRATION, TRUTH_FOLDER, generate_dataset
+from duvio.synth.render import FisheyeCamera, render_frame
+from duvio.synth.seabed import Seabed
+from duvio.synth.trajectory import R_BODY_CAMERA
+from duvio.tum import write_tum
+
+T_CI = HARBOR_CALIBRATION.T_cam_imu
+
+
+def _imu_state(trajectory, t: float) -> InertialState:
+    kin = trajectory.kinematics(np.array([t]))
+    r_ci, t_ci = T_CI[:3, :3], T_CI[:3, 3]
+    return InertialState(
+        rotation=kin.rotation[0] @ r_ci,
+        velocity=kin.velocity[0] + kin.rotation_dot[0] @ t_ci,
+        position=kin.position[0] + kin.rotation[0] @ t_ci,
+    )
+
+
+def _integration_errors(root: Path, generated, number: int, remove_biases: bool) -> tuple[float, float]:
+    """Integrates the synchronised IMU between consecutive ground-truth frames from the true state."""
+    sequence = load_sequence(root, number)
+    truth = generated[number]
+    base = truth.base_ns
+    grid_s = (sequence.imu_timestamps_ns - base) / 1e9
+    imu = sequence.imu.copy()
+    if remove_biases:
+        stamps, biases = read_sensor_csv(root / TRUTH_FOLDER / f"harbor_sequence_{number:02d}_imu_biases.csv", 6)
+        imu -= np.stack([np.interp(grid_s, (stamps - base) / 1e9, biases[:, c]) for c in range(6)], axis=1)
+    gt_frames = np.flatnonzero(sequence.has_groundtruth)
+    pairs = [(i, j) for i, j in zip(gt_frames[:-1], gt_frames[1:]) if j - i == HARBOR.gt_every]
+    worst_t, worst_r = 0.0, 0.0
+    for i, j in pairs:
+        samples = slice(IMU_INTERVALS_PER_FRAME * i, IMU_INTERVALS_PER_FRAME * j + 1)
+        states = strapdown(grid_s[samples], imu[samples, :3], imu[samples, 3:], _imu_state(truth.trajectory, grid_s[samples][0]))
+        end_imu = geometry.make_pose(states.rotation[-1], states.position[-1])
+        end_camera = end_imu @ geometry.invert_pose(T_CI)
+        estimated = geometry.relative_pose(sequence.poses[i], end_camera)
+        reference = geometry.relative_pose(sequence.poses[i], sequence.poses[j])
+        error = geometry.relative_pose(reference, estimated)
+        worst_t = max(worst_t, float(np.linalg.norm(error[:3, 3])))
+        worst_r = max(worst_r, float(np.degrees(Rotation.from_matrix(error[:3, :3]).magnitude())))
+    return worst_t, worst_r
+
+
+def test_integrated_exact_imu_reproduces_groundtruth_motion(noise_free_dataset):
+    root, generated = noise_free_dataset
+    for number in (1, 7):
+        translation, rotation = _integration_errors(root, generated, number, remove_biases=False)
+        assert translation < 1e-3, f"h0{number}: {translation * 1000:.2f} mm over 5 frames"
+        assert rotation < 0.02, f"h0{number}: {rotation:.4f} deg over 5 frames"
+
+
+def test_integrated_noisy_imu_with_biases_removed_reproduces_groundtruth_motion(tiny_dataset):
+    root, generated = tiny_dataset
+    translation, rotation = _integration_errors(root, generated, 7, remove_biases=True)
+    assert translation < 6e-3 and rotation < 0.2
+
+
+def test_gravity_is_on_the_imus_minus_y_axis(tiny_dataset):
+    root, _ = tiny_dataset
+    mean_accel = load_sequence(root, 1).imu[:, 3:].mean(axis=0)
+    assert mean_accel[1] == pytest.approx(-9.81, abs=0.3)
+    assert abs(mean_accel[0]) < 1.0 and abs(mean_accel[2]) < 1.0
+
+
+def test_a_seabed_point_appears_where_the_pose_projects_it():
+    camera = FisheyeCamera(HARBOR_CALIBRATION)
+    texel, size = 0.004, 2048
+    point = np.array([0.9, 0.5, 0.0])
+    rows, cols = np.mgrid[0:size, 0:size]
+    spot = np.exp(-((cols * texel - point[0]) ** 2 + (rows * texel - point[1]) ** 2) / (2 * 0.015**2))
+    seabed = Seabed(albedo=(0.02 + 0.9 * spot).astype(np.float32), texel_m=texel)
+    body = Rotation.from_euler("ZYX", [35.0, 6.0, -4.0], degrees=True).as_matrix()
+    pose = geometry.make_pose(body @ R_BODY_CAMERA, [0.4, 0.9, 1.8])
+    image = render_frame(camera, seabed, pose, exposure=3.0, rng=None).astype(float)
+    expected = camera.project((geometry.invert_pose(pose) @ np.append(point, 1.0))[None, :3])[0]
+    assert image.max() < 255, "the spot must not saturate"
+    weights = np.clip(image - 0.5 * image.max(), 0, None)
+    v, u = np.mgrid[0 : image.shape[0], 0 : image.shape[1]]
+    found = np.array([(u * weights).sum(), (v * weights).sum()]) / weights.sum()
+    assert np.linalg.norm(found - expected) < 1.0, f"spot at {found}, pose says {expected}"
+
+
+def _digest(folder: Path) -> dict[str, str]:
+    return {str(p.relative_to(folder)): hashlib.sha1(p.read_bytes()).hexdigest() for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+def test_same_seed_same_bytes(tmp_path):
+    for name, seed in (("a", 3), ("b", 3), ("c", 4)):
+        generate_dataset(tmp_path / name, [2], seed=seed, num_frames=8, seabed_texels=256, progress=False)
+    first, second, other = (_digest(tmp_path / n) for n in "abc")
+    assert first == second and len(first) > 8
+    assert first != other
+
+
+def _circle_tum(path: Path, altitude: np.ndarray | float, tilt_deg: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    times = np.arange(0.0, 4.0, 0.1)
+    angle = 0.5 * times
+    positions = np.column_stack([np.cos(angle), np.sin(angle), np.broadcast_to(altitude, times.shape)])
+    body = Rotation.from_euler("ZYX", np.column_stack([angle + np.pi / 2, np.zeros_like(times), np.full_like(times, np.radians(tilt_deg))])).as_matrix()
+    poses = geometry.make_pose(body @ R_BODY_CAMERA, positions)
+    write_tum(path, times + 100.0, poses)
+    return times + 100.0, poses
+
+
+def test_external_tum_trajectory_drives_the_camera(tmp_path):
+    times, poses = _circle_tum(tmp_path / "circle.tum", 2.0)
+    generate_dataset(tmp_path / "out", [1], trajectory_file=tmp_path / "circle.tum", seabed_texels=256, progress=False)
+    sequence = load_sequence(tmp_path / "out", 1)
+    assert sequence.report.frames == int((times[-1] - times[0] - 1.0) * 20) + 1
+    # The frames start 0.5 s into the trajectory; compare with the TUM poses interpolated there.
+    frame_s = (sequence.timestamps_ns - sequence.timestamps_ns[0]) / 1e9 + 0.5 + (times[0])
+    reference = geometry.interpolate_poses(times, poses, frame_s)
+    assert np.abs(sequence.poses[:, :3, 3] - reference[:, :3, 3]).max() < 0.01
+
+
+def test_tum_trajectory_below_the_seabed_is_refused(tmp_path):
+    _circle_tum(tmp_path / "dive.tum", np.linspace(2.0, -0.5, 40))
+    with pytest.raises(DataFormatError, match="below the seabed"):
+        generate_dataset(tmp_path / "out", [1], trajectory_file=tmp_path / "dive.tum", seabed_texels=256, progress=False)
+
+
+def test_tum_trajectory_looking_at_the_horizon_is_refused(tmp_path):
+    _circle_tum(tmp_path / "tilted.tum", 2.0, tilt_deg=70.0)
+    with pytest.raises(DataFormatError, match="out of view"):
+        generate_dataset(tmp_path / "out", [1], trajectory_file=tmp_path / "tilted.tum", seabed_texels=256, progress=False)
+
+
+def test_auxiliary_sensors_are_written(tiny_dataset):
+    root, generated = tiny_dataset
+    raw = root / HARBOR.raw_archive_folder(1) / "raw_data"
+    _, mag = read_sensor_csv(raw / HARBOR.mag_csv(1), 3)
+    _, depth = read_sensor_csv(raw / HARBOR.depth_csv(1), 1)
+    assert np.linalg.norm(mag, axis=1).mean() == pytest.approx(np.hypot(21.0, 42.0), rel=0.05)
+    altitude = generated[1].trajectory.kinematics(generated[1].frame_times_s).position[:, 2]
+    assert 6.5 - altitude.max() - 0.1 < depth.mean() < 6.5 - altitude.min() + 0.1
