@@ -32,6 +32,7 @@ class SynthConfig:
         seabed_texels: side of the periodic seabed tile, 4 mm texels.
         workers: rendering threads.
         progress: show progress bars.
+        reuse: keep sequences already written with the same settings instead of rewriting them.
     """
 
     out_dir: str = "${oc.env:DUVIO_DATA_DIR,data}/synthetic"
@@ -44,6 +45,7 @@ class SynthConfig:
     seabed_texels: int = 4096
     workers: int = 2
     progress: bool = True
+    reuse: bool = True
 
 
 @dataclass

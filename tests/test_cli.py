@@ -26,7 +26,7 @@ def test_synth_then_info(tmp_path):
     result = _run("duvio-synth", f"out_dir={out}", "sequences=[1,7]", "num_frames=20", "seed=0", "seabed_texels=256",
                   f"hydra.run.dir={tmp_path / 'run'}", cwd=tmp_path)
     assert result.returncode == 0, result.stderr
-    assert "h07" in result.stdout and "wrote" in result.stdout
+    assert "h07" in result.stdout and "ready in" in result.stdout
     assert (out / "Harbor_sites_sequences" / "harbor_sequence_07_raw_data" / "raw_data" / "harbor_images_sequence_07" / "frame000019.png").is_file()
     for root in (out, out / "Harbor_sites_sequences"):
         info = _run("duvio-data", "info", str(root), "--json", cwd=tmp_path)

@@ -107,6 +107,15 @@ def test_same_seed_same_bytes(tmp_path):
     assert first != other
 
 
+def test_reuse_skips_sequences_written_with_the_same_settings(tmp_path):
+    kwargs = dict(num_frames=6, seabed_texels=256, progress=False, reuse=True)
+    assert [g.number for g in generate_dataset(tmp_path, [1, 2], seed=0, **kwargs)] == [1, 2]
+    before = _digest(tmp_path)
+    assert generate_dataset(tmp_path, [1, 2], seed=0, **kwargs) == []
+    assert _digest(tmp_path) == before
+    assert [g.number for g in generate_dataset(tmp_path, [2], seed=1, **kwargs)] == [2]
+
+
 def _circle_tum(path: Path, altitude: np.ndarray | float, tilt_deg: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     times = np.arange(0.0, 4.0, 0.1)
     angle = 0.5 * times

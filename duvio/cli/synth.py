@@ -22,7 +22,7 @@ def main(cfg: SynthConfig) -> None:
     out_dir = absolute(cfg.out_dir)
     started = time.perf_counter()
     try:
-        generate_dataset(
+        generated = generate_dataset(
             out_dir,
             list(cfg.sequences),
             seed=cfg.seed,
@@ -33,12 +33,17 @@ def main(cfg: SynthConfig) -> None:
             seabed_texels=cfg.seabed_texels,
             workers=cfg.workers,
             progress=cfg.progress,
+            reuse=cfg.reuse,
         )
     except (DataFormatError, KeyError, ValueError) as err:
         sys.exit(f"duvio-synth: error: {err}")
     root = out_dir / HARBOR.folder
+    written = {g.number for g in generated}
+    reused = [HARBOR.sequence_name(n) for n in cfg.sequences if n not in written]
     print(format_table(summarize(root)))
-    print(f"wrote {root} ({folder_size_mb(root):.0f} MiB) in {time.perf_counter() - started:.1f} s")
+    if reused:
+        print(f"reused {', '.join(reused)} (already written with these settings; reuse=false rewrites them)")
+    print(f"dataset {root} ({folder_size_mb(root):.0f} MiB) ready in {time.perf_counter() - started:.1f} s")
 
 
 if __name__ == "__main__":

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import hashlib
+import json
 import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -34,6 +36,11 @@ OLD_GT_SCALE = 0.7
 """The old (non-``new_``) AQUALOC ground truth has a scale about 30 % off; ours mimics that."""
 BASE_EPOCH_NS = 1_528_000_000 * 10**9
 AUTO_EXPOSURE_TAU_S = 0.7
+TRUTH_FOLDER = "synthetic_truth"
+"""Beside the AQUALOC folders: what only a simulator knows (IMU biases, generation settings)."""
+TRUTH_HEADER = "#timestamp [ns],b_w_x,b_w_y,b_w_z,b_a_x,b_a_y,b_a_z"
+GENERATOR_VERSION = 1
+"""Bump when the generator's output changes, so that reused datasets are rebuilt."""
 
 HARBOR_CALIBRATION = Calibration(
     resolution=(640, 512),
@@ -213,10 +220,6 @@ def _write_aux_sensors(raw: Path, number: int, trajectory: SplineTrajectory, cal
     aqualoc.write_depth_csv(raw / HARBOR.depth_csv(number), BASE_EPOCH_NS + np.round(depth_t * 1e9).astype(np.int64), depth)
 
 
-TRUTH_FOLDER = "synthetic_truth"
-TRUTH_HEADER = "#timestamp [ns],b_w_x,b_w_y,b_w_z,b_a_x,b_a_y,b_a_z"
-
-
 def _write_truth(root: Path, number: int, imu_ns: np.ndarray, imu: ImuSamples) -> None:
     """IMU biases per sample, outside the AQUALOC layout (no real download has this)."""
     rows = [TRUTH_HEADER]
@@ -236,6 +239,7 @@ def generate_dataset(
     seabed_texels: int = 4096,
     workers: int = 2,
     progress: bool = True,
+    reuse: bool = False,
 ) -> list[GeneratedSequence]:
     """Writes ``out_dir/Harbor_sites_sequences`` with the requested synthetic sequences.
 
@@ -251,6 +255,10 @@ def generate_dataset(
         seabed_texels: side of the seabed tile in texels (4 mm each).
         workers: rendering threads.
         progress: show progress bars.
+        reuse: skip a sequence already written with the same settings (same seed, same bytes).
+
+    Returns:
+        The sequences generated now (reused ones are left out).
     """
     for number in sequences:
         get_preset(number)
@@ -259,7 +267,25 @@ def generate_dataset(
         raise ValueError(f"num_frames must be at least 2, got {num_frames}")
     root = Path(out_dir) / HARBOR.folder
     aqualoc.write_calibration(root / HARBOR.calibration_folder, HARBOR, HARBOR_CALIBRATION, HARBOR_IMU_NOISE)
-    return [
-        generate_sequence(root, n, seed, num_frames, external, imu_noise, gt_gaps, seabed_texels, workers, progress)
-        for n in sequences
-    ]
+    settings = {
+        "generator": GENERATOR_VERSION,
+        "seed": seed,
+        "num_frames": num_frames,
+        "trajectory_sha1": hashlib.sha1(Path(trajectory_file).read_bytes()).hexdigest() if trajectory_file else None,
+        "imu_noise": imu_noise,
+        "gt_gaps": gt_gaps,
+        "seabed_texels": seabed_texels,
+    }
+    generated = []
+    for number in sequences:
+        stamp = root / TRUTH_FOLDER / f"{HARBOR.raw_archive_folder(number)}_settings.json"
+        wanted = json.dumps({**settings, "sequence": number}, indent=2, sort_keys=True)
+        complete = (root / HARBOR.raw_archive_folder(number) / "raw_data" / HARBOR.image_csv(number)).is_file()
+        if reuse and complete and stamp.is_file() and stamp.read_text() == wanted:
+            continue
+        stamp.unlink(missing_ok=True)
+        generated.append(
+            generate_sequence(root, number, seed, num_frames, external, imu_noise, gt_gaps, seabed_texels, workers, progress)
+        )
+        write_text_atomic(stamp, wanted)
+    return generated

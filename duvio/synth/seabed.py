@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
+import scipy.fft
 
 
 @dataclass(frozen=True)
@@ -27,12 +28,13 @@ class Seabed:
 
 def fractal_noise(rng: np.random.Generator, size: int, beta: float) -> np.ndarray:
     """Periodic (size, size) noise with power spectrum ~ f^-beta, zero mean, unit std."""
-    spectrum = np.fft.rfft2(rng.standard_normal((size, size)).astype(np.float32))
-    fy = np.fft.fftfreq(size)[:, None]
-    fx = np.fft.rfftfreq(size)[None, :]
-    radius = np.sqrt(fx**2 + fy**2)
+    spectrum = scipy.fft.rfft2(rng.standard_normal((size, size), dtype=np.float32), workers=-1)
+    fy = scipy.fft.fftfreq(size).astype(np.float32)[:, None]
+    fx = scipy.fft.rfftfreq(size).astype(np.float32)[None, :]
+    radius = fx**2 + fy**2
     radius[0, 0] = np.inf
-    field = np.fft.irfft2(spectrum * radius ** (-beta / 2), s=(size, size)).astype(np.float32)
+    spectrum *= radius ** np.float32(-beta / 4)
+    field = scipy.fft.irfft2(spectrum, s=(size, size), workers=-1)
     return (field - field.mean()) / field.std()
 
 
