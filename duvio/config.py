@@ -62,6 +62,12 @@ class DataConfig:
         cache_dir: where decoded frames are cached.
         synthesize_if_missing: generate the default synthetic dataset when ``root`` has none.
         seed: seed of that generation.
+        seq_len: frames per training window (paper: 11).
+        stride: frames between the starts of training windows.
+        image_size: (W, H) the network sees, resized on the device (paper: 512 x 256).
+        cache_size: (W, H) of the frame cache; ``None`` caches the native frames.
+        batch_size: windows (pose) or frames (dehazer) per batch.
+        num_workers: DataLoader worker processes.
     """
 
     root: str = MISSING
@@ -72,6 +78,31 @@ class DataConfig:
     fraction: float = 1.0
     cache_dir: str = "${oc.env:DUVIO_CACHE_DIR,data/cache}"
     synthesize_if_missing: bool = True
+    seed: int = 0
+    seq_len: int = 11
+    stride: int = 1
+    image_size: list[int] = field(default_factory=lambda: [512, 256])
+    cache_size: list[int] | None = None
+    batch_size: int = 16
+    num_workers: int = 2
+
+
+@dataclass
+class ScenarioConfig:
+    """Which disturbance each split sees (names of :func:`duvio.scenarios.build_scenario`).
+
+    Attributes:
+        train: scenario of the training batches.
+        val: scenario of the validation batches.
+        test: scenario of the test batches.
+        severity: in [0, 1] for all of them; ``None`` takes each scenario's paper default.
+        seed: seeds the validation and test degradations, so that every evaluation sees the same frames.
+    """
+
+    train: str = "original"
+    val: str = "original"
+    test: str = "original"
+    severity: float | None = None
     seed: int = 0
 
 
@@ -85,6 +116,7 @@ def register_configs() -> None:
     store = ConfigStore.instance()
     store.store(name="synth_schema", node=SynthConfig)
     store.store(group="data", name="schema", node=DataConfig)
+    store.store(group="scenario", name="schema", node=ScenarioConfig)
 
 
 register_configs()

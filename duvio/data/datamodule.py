@@ -1,0 +1,303 @@
+"""LightningDataModules: VIO windows for the pose network, (degraded, clean) pairs for the dehazer.
+
+Frames travel to the device as uint8 and are converted, resized and degraded there, in
+``on_after_batch_transfer``, each split with its own scenario. Training draws fresh degradations
+from the global generator (seeded by Lightning); validation and test degradations are seeded per
+window (per frame for the dehazer), so every evaluation of the same data sees the same frames.
+"""
+
+from __future__ import annotations
+
+import zlib
+from pathlib import Path
+
+import lightning as L
+import numpy as np
+import torch
+import torch.nn.functional as F
+from lightning.pytorch.trainer.states import RunningStage
+from torch import Tensor, nn
+from torch.utils.data import DataLoader, Dataset
+
+from duvio.config import DataConfig, ScenarioConfig, absolute
+from duvio.data import aqualoc
+from duvio.data.cache import FrameCache
+from duvio.data.sync import SyncedSequence, load_sequence
+from duvio.data.windows import Frames, PoseWindows
+from duvio.scenarios import build_scenario
+from duvio.synth.generator import generate_dataset
+
+SPLITS = ("train", "val", "test")
+
+
+def to_network_input(frames: Tensor, size: tuple[int, int]) -> Tensor:
+    """uint8 frames (..., 1, H, W) -> float in [0, 1] at ``size`` = (W, H) (antialiased bilinear)."""
+    x = frames.float().div_(255.0)
+    if tuple(x.shape[-2:]) == (size[1], size[0]):
+        return x
+    flat = x.reshape(-1, *x.shape[-3:])
+    resized = F.interpolate(flat, size=(size[1], size[0]), mode="bilinear", antialias=True, align_corners=False)
+    return resized.reshape(*x.shape[:-2], size[1], size[0]).clamp_(0.0, 1.0)
+
+
+def seeded(scenario: nn.Module, frames: Tensor, seed: int) -> Tensor:
+    """Applies ``scenario`` with the global generators seeded to ``seed``, leaving their state as it was."""
+    devices = [frames.device.index or 0] if frames.is_cuda else []
+    with torch.random.fork_rng(devices=devices):
+        torch.manual_seed(seed)
+        return scenario(frames)
+
+
+def degradation_seed(seed: int, sequence: str, index: int) -> int:
+    """A stable seed for one window (or frame) of one sequence."""
+    return zlib.crc32(f"{seed}/{sequence}/{index}".encode())
+
+
+class SequenceStore:
+    """Synchronised sequences and frame caches of one dataset, generated first if allowed.
+
+    Args:
+        data: the data config.
+        progress: show progress bars while generating or caching.
+    """
+
+    def __init__(self, data: DataConfig, progress: bool = True) -> None:
+        self.data = data
+        self.root = absolute(data.root)
+        self.site = aqualoc.get_site(data.site)
+        self.cache = FrameCache(absolute(data.cache_dir))
+        self.progress = progress
+
+    def ensure(self, numbers: list[int]) -> None:
+        """Makes sure the sequences exist: generates the synthetic default or fails naming what is missing."""
+        present = set(aqualoc.available_sequences(self.root, self.site)) if self.root.is_dir() else set()
+        missing = sorted(set(numbers) - present)
+        if not missing:
+            return
+        if not self.data.synthesize_if_missing:
+            raise aqualoc.DataFormatError(
+                f"{self.root}: sequences {missing} not found (set data.root to the AQUALOC folder)"
+            )
+        generate_dataset(self.root, sorted(set(numbers)), seed=self.data.seed, progress=self.progress, reuse=True)
+
+    def load(self, numbers: list[int]) -> list[SyncedSequence]:
+        """The sequences, validated and synchronised, with ``data.fraction`` applied."""
+        return [load_sequence(self.root, n, self.site).head(self.data.fraction) for n in numbers]
+
+    def cache_path(self, sequence: SyncedSequence) -> Path:
+        """The sequence's frame cache (built on first use)."""
+        size = tuple(self.data.cache_size) if self.data.cache_size else None
+        self.cache.load(sequence.images, size, progress=self.progress)
+        return self.cache.path_for(sequence.images, size)
+
+
+class _DeviceTransformDataModule(L.LightningDataModule):
+    """Shared plumbing: the store, the datasets, the loaders and the current split."""
+
+    def __init__(self, data: DataConfig, progress: bool = True) -> None:
+        super().__init__()
+        self.data = data
+        self.store = SequenceStore(data, progress)
+        self.image_size = (int(data.image_size[0]), int(data.image_size[1]))
+        self.datasets: dict[str, Dataset] = {}
+
+    def current_split(self) -> str:
+        """``train``, ``val`` or ``test``, from the attached trainer's stage."""
+        stage = self.trainer.state.stage if self.trainer is not None else None
+        if stage == RunningStage.TRAINING:
+            return "train"
+        if stage in (RunningStage.VALIDATING, RunningStage.SANITY_CHECKING):
+            return "val"
+        return "test"
+
+    def _loader(self, split: str, shuffle: bool, batch_size: int | None = None) -> DataLoader:
+        workers = self.data.num_workers
+        return DataLoader(
+            self.datasets[split],
+            batch_size=batch_size or self.data.batch_size,
+            shuffle=shuffle,
+            num_workers=workers,
+            persistent_workers=workers > 0,
+            pin_memory=torch.cuda.is_available(),
+            generator=torch.Generator().manual_seed(self.data.seed) if shuffle else None,
+        )
+
+    def on_after_batch_transfer(self, batch: dict, dataloader_idx: int) -> dict:
+        return self.prepare_batch(batch, self.current_split())
+
+    def prepare_batch(self, batch: dict, split: str) -> dict:
+        raise NotImplementedError
+
+
+class PoseDataModule(_DeviceTransformDataModule):
+    """VIO windows split by sequence.
+
+    Batches on the device: ``frames`` (B, T, 1, H, W) float in [0, 1] at ``data.image_size``, degraded
+    by the split's scenario; ``imu`` (B, T-1, 11, 6); ``target`` (B, T-1, 6); ``sequence``, ``start``,
+    ``window``. Training windows start every ``data.stride`` frames and are shuffled; validation and
+    test windows share their end frames (stride ``seq_len - 1``), in order, and cover each sequence.
+
+    Args:
+        data: the data config.
+        scenario: the per-split scenarios.
+        progress: show progress bars while generating or caching.
+    """
+
+    def __init__(self, data: DataConfig, scenario: ScenarioConfig, progress: bool = True) -> None:
+        super().__init__(data, progress)
+        self.scenario_config = scenario
+        self.scenarios = {split: build_scenario(getattr(scenario, split), scenario.severity) for split in SPLITS}
+
+    def prepare_data(self) -> None:
+        numbers = sorted({*self.data.train_sequences, *self.data.val_sequences, *self.data.test_sequences})
+        self.store.ensure(numbers)
+        for sequence in self.store.load(numbers):
+            self.store.cache_path(sequence)
+
+    def setup(self, stage: str | None = None) -> None:
+        plan = {
+            "fit": ("train", "val"),
+            "validate": ("val",),
+            "test": ("test",),
+            "predict": ("test",),
+            None: SPLITS,
+        }[stage]
+        for split in plan:
+            if split not in self.datasets:
+                self.datasets[split] = self.windows(split)
+
+    def windows(self, split: str) -> PoseWindows:
+        """The split's windows (training stride for ``train``, covering windows otherwise)."""
+        numbers = list(getattr(self.data, f"{split}_sequences"))
+        sequences = self.store.load(numbers)
+        paths = [self.store.cache_path(s) for s in sequences]
+        seq_len = self.data.seq_len
+        if split == "train":
+            return PoseWindows(sequences, paths, seq_len, self.data.stride)
+        return PoseWindows(sequences, paths, seq_len, seq_len - 1, include_tail=True)
+
+    def train_dataloader(self) -> DataLoader:
+        return self._loader("train", shuffle=True)
+
+    def val_dataloader(self) -> DataLoader:
+        return self._loader("val", shuffle=False, batch_size=1)
+
+    def test_dataloader(self) -> DataLoader:
+        return self._loader("test", shuffle=False, batch_size=1)
+
+    def prepare_batch(self, batch: dict, split: str) -> dict:
+        """Converts, resizes and degrades a batch that is already on its device."""
+        frames = to_network_input(batch["frames"], self.image_size)
+        scenario = self.scenarios[split]
+        if split == "train":
+            frames = scenario(frames)
+        else:
+            names = self.datasets[split].names
+            frames = torch.cat(
+                [
+                    seeded(scenario, frames[b : b + 1], degradation_seed(self.scenario_config.seed, names[int(s)], int(start)))
+                    for b, (s, start) in enumerate(zip(batch["sequence"], batch["start"]))
+                ]
+            )
+        return {**batch, "frames": frames}
+
+
+class DehazeDataModule(_DeviceTransformDataModule):
+    """(degraded, clean) frame pairs made on the device from the same frames and scenarios.
+
+    The dehazer learns from the frames of the pose training and validation sequences (the pose test
+    sequences stay unseen): the first ``train_fraction`` of each sequence trains it, the rest after a
+    gap of ``gap_frames`` validates it, so the two share no frame. The test split is every
+    ``test_every``-th frame of the test sequences. Each frame is degraded by one of ``scenarios``
+    (frame ``i`` by ``scenarios[i % len(scenarios)]``).
+
+    Batches on the device: ``degraded`` and ``clean`` (B, 1, H, W) in [0, 1], ``scenario`` (B,) index
+    into ``scenarios``, and ``index``, ``sequence``, ``row`` (see :class:`duvio.data.windows.Frames`).
+
+    Args:
+        data: the data config (``batch_size`` counts frames here).
+        scenarios: the disturbances to undo.
+        severity: their severity (``None``: paper defaults).
+        seed: seeds the validation and test degradations.
+        train_fraction: share of each sequence used for training (paper: 80 % of all images).
+        gap_frames: frames left out between the training and validation parts.
+        test_every: frame step on the test sequences.
+        progress: show progress bars while generating or caching.
+    """
+
+    def __init__(
+        self,
+        data: DataConfig,
+        scenarios: list[str] | tuple[str, ...] = ("distortion", "turbid"),
+        severity: float | None = None,
+        seed: int = 0,
+        train_fraction: float = 0.8,
+        gap_frames: int = 10,
+        test_every: int = 5,
+        progress: bool = True,
+    ) -> None:
+        super().__init__(data, progress)
+        if not scenarios:
+            raise ValueError("at least one scenario is needed")
+        if not 0.0 < train_fraction < 1.0:
+            raise ValueError(f"train_fraction must be in (0, 1), got {train_fraction}")
+        self.scenario_names = list(scenarios)
+        self.pair_scenarios = [build_scenario(n, severity) for n in self.scenario_names]
+        self.seed = seed
+        self.train_fraction = train_fraction
+        self.gap_frames = gap_frames
+        self.test_every = test_every
+
+    def _numbers(self, split: str) -> list[int]:
+        if split == "test":
+            return list(self.data.test_sequences)
+        return sorted({*self.data.train_sequences, *self.data.val_sequences})
+
+    def prepare_data(self) -> None:
+        numbers = sorted({*self._numbers("train"), *self._numbers("test")})
+        self.store.ensure(numbers)
+        for sequence in self.store.load(numbers):
+            self.store.cache_path(sequence)
+
+    def setup(self, stage: str | None = None) -> None:
+        for split in SPLITS:
+            if split in self.datasets:
+                continue
+            sequences = self.store.load(self._numbers(split))
+            rows = [self._rows(s, split) for s in sequences]
+            self.datasets[split] = Frames([s.name for s in sequences], [self.store.cache_path(s) for s in sequences], rows)
+
+    def _rows(self, sequence: SyncedSequence, split: str) -> np.ndarray:
+        rows = sequence.frame_rows
+        if split == "test":
+            return rows[:: self.test_every]
+        cut = int(round(len(rows) * self.train_fraction))
+        return rows[:cut] if split == "train" else rows[cut + self.gap_frames :]
+
+    def train_dataloader(self) -> DataLoader:
+        return self._loader("train", shuffle=True)
+
+    def val_dataloader(self) -> DataLoader:
+        return self._loader("val", shuffle=False)
+
+    def test_dataloader(self) -> DataLoader:
+        return self._loader("test", shuffle=False)
+
+    def prepare_batch(self, batch: dict, split: str) -> dict:
+        """Makes (degraded, clean) pairs from a batch of uint8 frames already on its device."""
+        clean = to_network_input(batch["frame"], self.image_size)
+        choice = batch["index"] % len(self.pair_scenarios)
+        degraded = torch.empty_like(clean)
+        for k, scenario in enumerate(self.pair_scenarios):
+            members = (choice == k).nonzero().flatten()
+            if not len(members):
+                continue
+            if split == "train":
+                degraded[members] = scenario(clean[members, None])[:, 0]
+            else:
+                names = self.datasets[split].names
+                for m in members.tolist():
+                    key = f"{names[int(batch['sequence'][m])]}/{self.scenario_names[k]}"
+                    seed = degradation_seed(self.seed, key, int(batch["row"][m]))
+                    degraded[m] = seeded(scenario, clean[m, None, None], seed)[0, 0]
+        return {**batch, "clean": clean, "degraded": degraded, "scenario": choice}

@@ -1,0 +1,124 @@
+"""Datasets over cached frames: VIO windows for the pose network, single frames for the dehazer.
+
+Frames leave these datasets as uint8 (conversion, resizing and degradation happen on the device,
+see :mod:`duvio.data.datamodule`). Frame caches are opened lazily in each worker process, so a
+dataset pickles cheaply and every worker shares the page cache.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch.utils.data import Dataset
+
+from duvio.data.sync import SyncedSequence
+
+
+class _CachedFrames:
+    """Lazily opened, read-only memmaps of frame caches (one per process)."""
+
+    def __init__(self, cache_paths: list[Path]) -> None:
+        self.cache_paths = [Path(p) for p in cache_paths]
+        self._arrays: list[np.ndarray] | None = None
+
+    def __getitem__(self, sequence: int) -> np.ndarray:
+        if self._arrays is None:
+            self._arrays = [np.load(p, mmap_mode="r") for p in self.cache_paths]
+        return self._arrays[sequence]
+
+    def __getstate__(self) -> dict:
+        return {"cache_paths": self.cache_paths, "_arrays": None}
+
+
+def window_starts(num_frames: int, seq_len: int, stride: int, include_tail: bool = False) -> list[tuple[int, int]]:
+    """(start, length) of the windows of ``seq_len`` frames every ``stride`` frames.
+
+    With ``include_tail`` a last, shorter window (at least two frames) covers the frames the regular
+    windows leave out at the end, so that windows with ``stride = seq_len - 1`` cover the sequence.
+    """
+    if seq_len < 2 or stride < 1:
+        raise ValueError(f"seq_len must be >= 2 and stride >= 1, got {seq_len} and {stride}")
+    windows = [(start, seq_len) for start in range(0, num_frames - seq_len + 1, stride)]
+    covered = windows[-1][0] + seq_len if windows else 0
+    if include_tail and num_frames - max(covered - 1, 0) >= 2:
+        start = max(covered - 1, 0)
+        windows.append((start, num_frames - start))
+    return windows
+
+
+class PoseWindows(Dataset):
+    """Windows of consecutive frames with their IMU and relative-pose targets.
+
+    Each item is a dict: ``frames`` (T, 1, H, W) uint8, ``imu`` (T-1, 11, 6) float32 (channels
+    :data:`duvio.data.sync.IMU_CHANNELS`), ``target`` (T-1, 6) float32 relative poses
+    (:data:`duvio.geometry.POSE_VECTOR_NAMES`), ``sequence`` and ``start`` (indices) and ``window``
+    (the item's index, a stable id for seeding the evaluation scenarios).
+
+    Args:
+        sequences: synchronised sequences (fraction already applied).
+        cache_paths: one frame cache per sequence, rows as in the image CSV.
+        seq_len: frames per window (paper: 11).
+        stride: frames between window starts.
+        include_tail: add a last, shorter window per sequence (evaluation over whole sequences).
+    """
+
+    def __init__(
+        self,
+        sequences: list[SyncedSequence],
+        cache_paths: list[Path],
+        seq_len: int,
+        stride: int,
+        include_tail: bool = False,
+    ) -> None:
+        self.names = [s.name for s in sequences]
+        self.frame_rows = [s.frame_rows for s in sequences]
+        self.imu = [np.ascontiguousarray(s.imu_windows(), dtype=np.float32) for s in sequences]
+        self.targets = [s.relative_poses().astype(np.float32) for s in sequences]
+        self.frames = _CachedFrames(cache_paths)
+        self.index = [
+            (s, start, length)
+            for s, sequence in enumerate(sequences)
+            for start, length in window_starts(sequence.num_frames, seq_len, stride, include_tail)
+        ]
+
+    def __len__(self) -> int:
+        return len(self.index)
+
+    def __getitem__(self, item: int) -> dict:
+        s, start, length = self.index[item]
+        rows = self.frame_rows[s][start : start + length]
+        frames = np.asarray(self.frames[s][rows])
+        pairs = slice(start, start + length - 1)
+        return {
+            "frames": torch.from_numpy(frames)[:, None],
+            "imu": torch.from_numpy(self.imu[s][pairs]),
+            "target": torch.from_numpy(self.targets[s][pairs]),
+            "sequence": s,
+            "start": start,
+            "window": item,
+        }
+
+
+class Frames(Dataset):
+    """Single frames: ``frame`` (1, H, W) uint8, ``index`` (item), ``sequence`` (index into ``names``), ``row``.
+
+    Args:
+        names: sequence names, one per cache.
+        cache_paths: frame caches.
+        rows: for each cache, the rows (frames) this dataset serves.
+    """
+
+    def __init__(self, names: list[str], cache_paths: list[Path], rows: list[np.ndarray]) -> None:
+        self.names = names
+        self.frames = _CachedFrames(cache_paths)
+        self.index = [(s, int(r)) for s, seq_rows in enumerate(rows) for r in seq_rows]
+
+    def __len__(self) -> int:
+        return len(self.index)
+
+    def __getitem__(self, item: int) -> dict:
+        s, row = self.index[item]
+        frame = torch.from_numpy(np.asarray(self.frames[s][row]))[None]
+        return {"frame": frame, "index": item, "sequence": s, "row": row}

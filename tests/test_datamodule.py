@@ -1,0 +1,108 @@
+"""The DataModules: documented shapes, targets matching the reader, splits, device-side degradation."""
+
+import numpy as np
+import pytest
+import torch
+from omegaconf import OmegaConf
+
+from duvio.config import DataConfig, ScenarioConfig
+from duvio.data.aqualoc import DataFormatError
+from duvio.data.datamodule import DehazeDataModule, PoseDataModule, to_network_input
+from duvio.data.sync import IMU_WINDOW_SAMPLES, load_sequence
+from duvio.data.windows import window_starts
+
+SIZE = (96, 48)
+
+
+def _data(root, tmp_path, **overrides) -> DataConfig:
+    config = DataConfig(
+        root=str(root), cache_dir=str(tmp_path / "cache"), train_sequences=[1], val_sequences=[7],
+        test_sequences=[7], image_size=list(SIZE), batch_size=3, num_workers=0, seq_len=5, stride=2,
+    )
+    return OmegaConf.merge(OmegaConf.structured(config), overrides)
+
+
+def _pose_module(tiny_dataset, tmp_path, **scenario) -> PoseDataModule:
+    module = PoseDataModule(_data(tiny_dataset[0], tmp_path), OmegaConf.structured(ScenarioConfig(**scenario)), progress=False)
+    module.prepare_data()
+    module.setup()
+    return module
+
+
+def test_window_starts_cover_a_sequence_with_shared_end_frames():
+    assert window_starts(12, 5, 4, include_tail=True) == [(0, 5), (4, 5), (8, 4)]
+    assert window_starts(13, 5, 4, include_tail=True) == [(0, 5), (4, 5), (8, 5)]
+    assert window_starts(3, 5, 4, include_tail=True) == [(0, 3)]
+    assert window_starts(12, 5, 2) == [(0, 5), (2, 5), (4, 5), (6, 5)]
+
+
+def test_training_batches_have_the_documented_shapes_and_targets(tiny_dataset, tmp_path):
+    module = _pose_module(tiny_dataset, tmp_path)
+    batch = module.prepare_batch(next(iter(module.train_dataloader())), "train")
+    assert batch["frames"].shape == (3, 5, 1, SIZE[1], SIZE[0]) and batch["frames"].dtype == torch.float32
+    assert 0.0 <= float(batch["frames"].min()) and float(batch["frames"].max()) <= 1.0
+    assert batch["imu"].shape == (3, 4, IMU_WINDOW_SAMPLES, 6)
+    assert batch["target"].shape == (3, 4, 6)
+    sequence = load_sequence(tiny_dataset[0], 1)
+    start = int(batch["start"][0])
+    np.testing.assert_allclose(batch["target"][0].numpy(), sequence.relative_poses()[start : start + 4], rtol=1e-5, atol=1e-7)
+    np.testing.assert_allclose(batch["imu"][0].numpy(), sequence.imu_windows()[start : start + 4], rtol=1e-5)
+
+
+def test_evaluation_windows_cover_each_sequence_in_order(tiny_dataset, tmp_path):
+    module = _pose_module(tiny_dataset, tmp_path)
+    windows = [module.datasets["test"][i] for i in range(len(module.datasets["test"]))]
+    starts = [int(w["start"]) for w in windows]
+    assert starts == sorted(starts) and starts[0] == 0
+    lengths = [w["frames"].shape[0] for w in windows]
+    assert all(s + n - 1 == nxt for s, n, nxt in zip(starts, lengths, starts[1:]))
+    assert starts[-1] + lengths[-1] == load_sequence(tiny_dataset[0], 7).num_frames
+
+
+def test_each_split_has_its_own_scenario_and_evaluation_repeats(tiny_dataset, tmp_path):
+    module = _pose_module(tiny_dataset, tmp_path, train="original", test="turbid")
+    raw = next(iter(module.test_dataloader()))
+    first = module.prepare_batch(raw, "test")["frames"]
+    second = module.prepare_batch(raw, "test")["frames"]
+    assert torch.equal(first, second)
+    clean = to_network_input(raw["frames"], SIZE)
+    assert (first - clean).abs().mean() > 0.01
+    assert torch.equal(module.prepare_batch(raw, "train")["frames"], clean)
+
+
+def test_fraction_shortens_every_split(tiny_dataset, tmp_path):
+    half = PoseDataModule(OmegaConf.merge(_data(tiny_dataset[0], tmp_path), {"fraction": 0.5}), ScenarioConfig(), progress=False)
+    half.setup()
+    assert half.datasets["test"].index[-1][1] + half.datasets["test"].index[-1][2] == round(load_sequence(tiny_dataset[0], 7).num_frames / 2)
+
+
+def test_loader_workers_share_the_frame_cache(tiny_dataset, tmp_path):
+    module = PoseDataModule(OmegaConf.merge(_data(tiny_dataset[0], tmp_path), {"num_workers": 2}), ScenarioConfig(), progress=False)
+    module.prepare_data()
+    module.setup("fit")
+    batches = list(module.train_dataloader())
+    assert sum(len(b["window"]) for b in batches) == len(module.datasets["train"])
+
+
+def test_missing_sequences_fail_without_synthesis(tiny_dataset, tmp_path):
+    data = OmegaConf.merge(_data(tiny_dataset[0], tmp_path), {"train_sequences": [2], "synthesize_if_missing": False})
+    with pytest.raises(DataFormatError, match=r"sequences \[2\] not found"):
+        PoseDataModule(data, ScenarioConfig(), progress=False).prepare_data()
+
+
+def test_dehaze_pairs_and_splits(tiny_dataset, tmp_path):
+    module = DehazeDataModule(_data(tiny_dataset[0], tmp_path), scenarios=["distortion", "turbid"], gap_frames=2, progress=False)
+    module.prepare_data()
+    module.setup()
+    train, val = module.datasets["train"], module.datasets["val"]
+    assert not set(train.index) & set(val.index), "train and validation share no frame"
+    assert len(train) > 3 * len(val) > 0
+    raw = next(iter(module.val_dataloader()))
+    batch = module.prepare_batch(raw, "val")
+    assert batch["clean"].shape == batch["degraded"].shape == (3, 1, SIZE[1], SIZE[0])
+    torch.testing.assert_close(batch["clean"], to_network_input(raw["frame"], SIZE))
+    assert (batch["degraded"] - batch["clean"]).abs().mean() > 0.01
+    assert batch["scenario"].tolist() == [i % 2 for i in raw["index"].tolist()]
+    assert torch.equal(module.prepare_batch(raw, "val")["degraded"], batch["degraded"])
+    test_names = {module.datasets["test"].names[s] for s, _ in module.datasets["test"].index}
+    assert test_names == {"h07"}

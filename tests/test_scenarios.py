@@ -1,0 +1,97 @@
+"""The underwater scenarios: shapes, ranges, severity, temporal consistency and exact repeats."""
+
+import pytest
+import torch
+
+from duvio.scenarios import DEFAULT_SEVERITY, SCENARIOS, build_scenario, turbid_medium
+
+
+def _window(batch: int = 2, frames: int = 4, seed: int = 0) -> torch.Tensor:
+    """Textured windows: the same frame repeated T times in each window."""
+    g = torch.Generator().manual_seed(seed)
+    base = torch.rand(batch, 1, 1, 48, 96, generator=g)
+    base = torch.nn.functional.avg_pool2d(base.flatten(0, 1), 3, 1, 1).view(batch, 1, 1, 48, 96)
+    return base.expand(batch, frames, 1, 48, 96).contiguous()
+
+
+@pytest.mark.parametrize("name", sorted(SCENARIOS))
+@pytest.mark.parametrize("dtype", [torch.float32, torch.float64])
+def test_shape_range_dtype(name, dtype):
+    x = _window().to(dtype)
+    torch.manual_seed(0)
+    y = build_scenario(name)(x)
+    assert y.shape == x.shape and y.dtype == dtype and y.device == x.device
+    assert float(y.min()) >= 0.0 and float(y.max()) <= 1.0
+
+
+@pytest.mark.parametrize("name", sorted(SCENARIOS))
+def test_severity_zero_gives_the_input_back(name):
+    x = _window()
+    assert torch.equal(build_scenario(name, severity=0.0)(x), x)
+
+
+@pytest.mark.parametrize("name", ["distortion", "turbid", "distortion+turbid"])
+def test_degrades_and_repeats_exactly_under_a_seed(name):
+    x = _window()
+    scenario = build_scenario(name)
+    torch.manual_seed(5)
+    first = scenario(x)
+    torch.manual_seed(5)
+    second = scenario(x)
+    torch.manual_seed(6)
+    third = scenario(x)
+    assert torch.equal(first, second)
+    assert not torch.equal(first, third)
+    assert (first - x).abs().mean() > 0.01
+
+
+@pytest.mark.parametrize("name", ["distortion", "turbid"])
+def test_medium_and_warp_are_shared_within_a_window_and_new_per_window(name):
+    x = _window(batch=2, frames=5)
+    x[1] = x[0]  # two windows with the same content
+    scenario = build_scenario(name)
+    torch.manual_seed(0)
+    per_window = scenario.per_window(x)
+    for t in range(1, 5):
+        torch.testing.assert_close(per_window[:, t], per_window[:, 0])
+    assert (per_window[0] - per_window[1]).abs().mean() > 1e-3
+    torch.manual_seed(0)
+    full = scenario(x)
+    assert (full[0, 0] - full[0, 1]).abs().mean() > 1e-4, "noise (and snow) must change per frame"
+
+
+def _texture_contrast(frames: torch.Tensor) -> float:
+    flat = frames.flatten(0, 1)
+    return float((flat - torch.nn.functional.avg_pool2d(flat, 9, 1, 4, count_include_pad=False)).std())
+
+
+def test_turbidity_lowers_contrast_and_lifts_black():
+    x = _window(batch=4)
+    torch.manual_seed(1)
+    light = build_scenario("turbid", severity=0.3).per_window(x)  # the medium alone, no snow or noise
+    torch.manual_seed(1)
+    heavy = build_scenario("turbid", severity=1.0).per_window(x)
+    assert _texture_contrast(heavy) < _texture_contrast(light) < _texture_contrast(x)
+    torch.manual_seed(1)
+    assert build_scenario("turbid", severity=0.5)(torch.zeros(1, 2, 1, 32, 64)).mean() > 0.05
+
+
+def test_turbid_medium_follows_the_formation_model():
+    image = torch.full((1, 1, 8, 8), 0.5)
+    ones = torch.ones(1)
+    clear = turbid_medium(image, ones, 0 * ones, 0 * ones, 0.6 * ones, torch.ones(1, 1, 8, 8), 0 * ones)
+    torch.testing.assert_close(clear, image)
+    murky = turbid_medium(image, 2 * ones, 0.5 * ones, 0.5 * ones, 0.6 * ones, torch.ones(1, 1, 8, 8), 0 * ones)
+    centre_range = 2.0 / torch.cos(torch.tensor(0.05))  # near the optical axis
+    expected = 0.5 * torch.exp(-2 * 0.5 * centre_range) + 0.6 * (1 - torch.exp(-0.5 * centre_range))
+    assert float(murky[0, 0, 3:5, 3:5].mean()) == pytest.approx(float(expected), abs=0.03)
+
+
+def test_defaults_and_errors():
+    assert build_scenario("turbid").severity == DEFAULT_SEVERITY["turbid"]
+    with pytest.raises(KeyError, match="known: \\['distortion', 'original', 'turbid'\\]"):
+        build_scenario("murky")
+    with pytest.raises(ValueError, match="severity"):
+        build_scenario("turbid", severity=1.5)
+    with pytest.raises(ValueError, match="B, T, C, H, W"):
+        build_scenario("turbid")(torch.rand(2, 1, 8, 8))
