@@ -1,29 +1,90 @@
-"""``duvio-data``: inspect an AQUALOC-format dataset folder."""
+"""``duvio-data``: inspect an AQUALOC-format dataset, preview the scenarios, export degraded copies."""
 
 from __future__ import annotations
 
 import argparse
 import json
 import sys
+from pathlib import Path
 
+import numpy as np
+import torch
+from torchvision.utils import save_image
+
+from duvio.data import aqualoc
 from duvio.data.aqualoc import SITES, DataFormatError
+from duvio.data.cache import decode_frame
+from duvio.data.datamodule import to_network_input
+from duvio.data.export import export_degraded
 from duvio.data.summary import format_table, summarize
+from duvio.data.sync import load_sequence
+from duvio.scenarios import SCENARIOS, scenario_grid
+
+
+def _info(args: argparse.Namespace) -> None:
+    rows = summarize(args.root, args.site)
+    print(json.dumps(rows, indent=2) if args.json else format_table(rows))
+
+
+def _preview(args: argparse.Namespace) -> None:
+    sequence = load_sequence(args.root, args.sequence, aqualoc.get_site(args.site))
+    rows = sequence.frame_rows[args.start : args.start + args.seq_len]
+    if len(rows) < 2:
+        raise DataFormatError(f"{sequence.name}: no window of {args.seq_len} frames starts at frame {args.start}")
+    paths = sequence.images.paths()
+    window = torch.from_numpy(np.stack([decode_frame(paths[r], None) for r in rows]))[:, None]
+    grid = scenario_grid(to_network_input(window, tuple(args.size)), severity=args.severity, seed=args.seed)
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    save_image(grid, out)
+    print(f"wrote {out}: clean | distortion | turbid, frames {args.start}..{args.start + len(rows) - 1} of {sequence.name}")
+
+
+def _degrade(args: argparse.Namespace) -> None:
+    target = export_degraded(
+        args.root, args.sequence, args.out, args.scenario, args.severity, args.seed, args.window, args.site
+    )
+    print(f"wrote {target} ({args.scenario}, sequence {args.sequence})")
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="duvio-data", description=__doc__)
     commands = parser.add_subparsers(dest="command", required=True)
+
     info = commands.add_parser("info", help="one row per sequence: frames, IMU, ground truth, path length")
     info.add_argument("root", help="the Harbor_sites_sequences folder or its parent")
     info.add_argument("--json", action="store_true", help="print a JSON list of objects instead of a table")
-    info.add_argument("--site", default="harbor", choices=sorted(SITES))
+    info.set_defaults(run=_info)
+
+    preview = commands.add_parser("preview", help="render clean | distortion | turbid for one window to a PNG")
+    preview.add_argument("root")
+    preview.add_argument("--sequence", type=int, default=1)
+    preview.add_argument("--start", type=int, default=0, help="first frame of the window (kept frames)")
+    preview.add_argument("--seq-len", type=int, default=11)
+    preview.add_argument("--size", type=int, nargs=2, default=[512, 256], metavar=("W", "H"))
+    preview.add_argument("--out", default="outputs/scenarios.png")
+    preview.set_defaults(run=_preview)
+
+    degrade = commands.add_parser("degrade", help="write a degraded copy of a sequence in the AQUALOC layout")
+    degrade.add_argument("root")
+    degrade.add_argument("out", help="folder that receives the copy's site folder")
+    degrade.add_argument("--sequence", type=int, required=True)
+    degrade.add_argument("--scenario", required=True, help=f"one of {sorted(SCENARIOS)} or a '+' composition")
+    degrade.add_argument("--window", type=int, default=11, help="frames that share one medium and warp")
+    degrade.set_defaults(run=_degrade)
+
+    for command in (preview, degrade):
+        command.add_argument("--severity", type=float, default=None, help="in [0, 1] (default: the paper's)")
+        command.add_argument("--seed", type=int, default=0)
+    for command in (info, preview, degrade):
+        command.add_argument("--site", default="harbor", choices=sorted(SITES))
+
     args = parser.parse_args(argv)
     try:
-        rows = summarize(args.root, args.site)
-    except DataFormatError as err:
+        args.run(args)
+    except (DataFormatError, KeyError, ValueError) as err:
         print(f"duvio-data: error: {err}", file=sys.stderr)
         return 1
-    print(json.dumps(rows, indent=2) if args.json else format_table(rows))
     return 0
 
 

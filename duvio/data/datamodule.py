@@ -16,7 +16,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 from lightning.pytorch.trainer.states import RunningStage
-from torch import Tensor, nn
+from torch import Tensor
 from torch.utils.data import DataLoader, Dataset
 
 from duvio.config import DataConfig, ScenarioConfig, absolute
@@ -24,7 +24,7 @@ from duvio.data import aqualoc
 from duvio.data.cache import FrameCache
 from duvio.data.sync import SyncedSequence, load_sequence
 from duvio.data.windows import Frames, PoseWindows
-from duvio.scenarios import build_scenario
+from duvio.scenarios import build_scenario, seeded
 from duvio.synth.generator import generate_dataset
 
 SPLITS = ("train", "val", "test")
@@ -38,14 +38,6 @@ def to_network_input(frames: Tensor, size: tuple[int, int]) -> Tensor:
     flat = x.reshape(-1, *x.shape[-3:])
     resized = F.interpolate(flat, size=(size[1], size[0]), mode="bilinear", antialias=True, align_corners=False)
     return resized.reshape(*x.shape[:-2], size[1], size[0]).clamp_(0.0, 1.0)
-
-
-def seeded(scenario: nn.Module, frames: Tensor, seed: int) -> Tensor:
-    """Applies ``scenario`` with the global generators seeded to ``seed``, leaving their state as it was."""
-    devices = [frames.device.index or 0] if frames.is_cuda else []
-    with torch.random.fork_rng(devices=devices):
-        torch.manual_seed(seed)
-        return scenario(frames)
 
 
 def degradation_seed(seed: int, sequence: str, index: int) -> int:

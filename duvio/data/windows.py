@@ -120,5 +120,5 @@ class Frames(Dataset):
 
     def __getitem__(self, item: int) -> dict:
         s, row = self.index[item]
-        frame = torch.from_numpy(np.asarray(self.frames[s][row]))[None]
+        frame = torch.from_numpy(np.array(self.frames[s][row]))[None]
         return {"frame": frame, "index": item, "sequence": s, "row": row}
