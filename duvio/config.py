@@ -106,6 +106,134 @@ class ScenarioConfig:
     seed: int = 0
 
 
+@dataclass
+class ModelConfig:
+    """Widths, resolution and dropout of the pose network; defaults are the paper's.
+
+    Attributes:
+        image_size: (W, H) of the input frames (paper: 512 x 256).
+        encoder_channels: output channels of the nine FlowNetS layers.
+        encoder_dropout: dropout after each FlowNetS layer.
+        visual_dim: visual feature size.
+        imu_window: IMU readings per frame pair.
+        inertial_channels: channels of the three Conv1d layers.
+        inertial_dim: inertial feature size.
+        lstm_hidden: LSTM units.
+        lstm_layers: LSTM layers.
+        lstm_dropout: dropout between LSTM layers.
+        head_hidden: hidden width of the output MLP.
+        head_dropout: dropout before the MLP.
+        flownets_checkpoint: optional local FlowNetS ``.pth.tar`` to start the encoder from.
+    """
+
+    image_size: list[int] = field(default_factory=lambda: [512, 256])
+    encoder_channels: list[int] = field(default_factory=lambda: [64, 128, 256, 256, 512, 512, 512, 512, 1024])
+    encoder_dropout: list[float] = field(default_factory=lambda: [0.2] * 8 + [0.5])
+    visual_dim: int = 512
+    imu_window: int = 11
+    inertial_channels: list[int] = field(default_factory=lambda: [64, 128, 256])
+    inertial_dim: int = 256
+    lstm_hidden: int = 1024
+    lstm_layers: int = 2
+    lstm_dropout: float = 0.2
+    head_hidden: int = 128
+    head_dropout: float = 0.2
+    flownets_checkpoint: str | None = None
+
+
+@dataclass
+class OptimConfig:
+    """Adam, its schedule and the loss weight (paper: lr 1e-6, betas (0.9, 0.999), alpha 100, constant).
+
+    Attributes:
+        schedule: ``constant`` or ``cosine`` (decay to ``lr * final_lr_ratio`` over the run).
+    """
+
+    lr: float = 1e-6
+    betas: list[float] = field(default_factory=lambda: [0.9, 0.999])
+    weight_decay: float = 0.0
+    alpha: float = 100.0
+    schedule: str = "constant"
+    final_lr_ratio: float = 0.01
+
+
+@dataclass
+class TrainerConfig:
+    """Lightning Trainer settings (see ``lightning.Trainer``); scale out with ``strategy=ddp``."""
+
+    max_epochs: int = 20
+    max_steps: int = -1
+    accelerator: str = "auto"
+    devices: str = "auto"
+    strategy: str = "auto"
+    num_nodes: int = 1
+    precision: str = "32-true"
+    limit_train_batches: float = 1.0
+    limit_val_batches: float = 1.0
+    val_check_interval: float = 1.0
+    log_every_n_steps: int = 10
+    gradient_clip_val: float | None = None
+    deterministic: bool = False
+    enable_progress_bar: bool = True
+
+
+@dataclass
+class DehazerRef:
+    """A trained dehazer to put, frozen, in front of the pose network (DU-VIO); ``None``: U-VIO."""
+
+    checkpoint: str | None = None
+
+
+@dataclass
+class TrainConfig:
+    """``duvio-train``: the pose network on the embedded synthetic dataset or AQUALOC.
+
+    Attributes:
+        seed: fixes data order, degradations and initialisation.
+        resume: continue from the run dir's ``checkpoints/last.ckpt`` when it exists.
+        ckpt_path: explicit checkpoint to resume from.
+        scenario_grid: log clean | distortion | turbid frames at the start.
+        require_dehazer: refuse to start without ``dehazer.checkpoint`` (DU-VIO presets).
+    """
+
+    data: DataConfig = field(default_factory=DataConfig)
+    scenario: ScenarioConfig = field(default_factory=ScenarioConfig)
+    model: ModelConfig = field(default_factory=ModelConfig)
+    optim: OptimConfig = field(default_factory=OptimConfig)
+    trainer: TrainerConfig = field(default_factory=TrainerConfig)
+    dehazer: DehazerRef = field(default_factory=DehazerRef)
+    seed: int = 0
+    resume: bool = True
+    ckpt_path: str | None = None
+    scenario_grid: bool = True
+    require_dehazer: bool = False
+
+
+@dataclass
+class EvalConfig:
+    """``duvio-eval``: a checkpoint over whole test sequences under several scenarios.
+
+    Attributes:
+        ckpt_path: the PoseTask checkpoint.
+        data: the data (its ``image_size`` is taken from the checkpoint).
+        scenarios: one evaluation per scenario.
+        severity: their severity (``None``: paper defaults).
+        seed: seeds the degradations (the same seed gives the same frames).
+        device: ``auto``, ``cpu`` or ``cuda``.
+        bf16: bfloat16 autocast.
+        progress: show progress bars.
+    """
+
+    ckpt_path: str = MISSING
+    data: DataConfig = field(default_factory=DataConfig)
+    scenarios: list[str] = field(default_factory=lambda: ["original", "distortion", "turbid"])
+    severity: float | None = None
+    seed: int = 0
+    device: str = "auto"
+    bf16: bool = False
+    progress: bool = True
+
+
 def absolute(path: str) -> Path:
     """A config path resolved against the launch directory (Hydra may have changed the cwd)."""
     return Path(to_absolute_path(str(Path(path).expanduser())))
@@ -117,6 +245,10 @@ def register_configs() -> None:
     store.store(name="synth_schema", node=SynthConfig)
     store.store(group="data", name="schema", node=DataConfig)
     store.store(group="scenario", name="schema", node=ScenarioConfig)
+    store.store(group="model", name="schema", node=ModelConfig)
+    store.store(group="trainer", name="schema", node=TrainerConfig)
+    store.store(name="train_schema", node=TrainConfig)
+    store.store(name="eval_schema", node=EvalConfig)
 
 
 register_configs()

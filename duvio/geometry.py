@@ -59,6 +59,21 @@ def consecutive_relative_poses(poses: np.ndarray) -> np.ndarray:
     return relative_pose(poses[:-1], poses[1:])
 
 
+def chain(start: np.ndarray, steps: np.ndarray) -> np.ndarray:
+    """Chains (N, 4, 4) relative poses from a (4, 4) start pose -> (N + 1, 4, 4) poses."""
+    poses = np.empty((len(steps) + 1, 4, 4))
+    poses[0] = start
+    for k, step in enumerate(steps):
+        poses[k + 1] = poses[k] @ step
+    return poses
+
+
+def rotation_angle(rotation: np.ndarray) -> np.ndarray:
+    """(..., 3, 3) rotations -> (...) rotation angles in radians."""
+    cos = (np.trace(rotation, axis1=-2, axis2=-1) - 1.0) / 2.0
+    return np.arccos(np.clip(cos, -1.0, 1.0))
+
+
 def pose_to_vector(pose: np.ndarray) -> np.ndarray:
     """(..., 4, 4) poses -> (..., 6) vectors ordered :data:`POSE_VECTOR_NAMES`."""
     flat = pose.reshape(-1, 4, 4)

@@ -1,0 +1,18 @@
+# @package _global_
+# U-VIO in minutes on 2 CPU cores: small network, 128 x 64 frames, bf16 autocast.
+defaults:
+  - override /model: small
+
+data:
+  image_size: [128, 64]
+  cache_size: [128, 64]
+  stride: 2
+  batch_size: 8
+  num_workers: 1
+optim:
+  lr: 2e-3
+  schedule: cosine
+trainer:
+  max_epochs: 8
+  precision: bf16-mixed
+  log_every_n_steps: 5

@@ -1,0 +1,4 @@
+# Lightning Trainer (schema: duvio.config.TrainerConfig).
+defaults:
+  - schema
+  - _self_

@@ -1,0 +1,49 @@
+"""``duvio-eval``: run a checkpoint over whole test sequences under several scenarios, with baselines."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import hydra
+import torch
+from hydra.core.hydra_config import HydraConfig
+from omegaconf import OmegaConf
+from torch.utils.tensorboard import SummaryWriter
+
+from duvio.config import CONF_DIR, EvalConfig, absolute
+from duvio.data.aqualoc import DataFormatError
+from duvio.evaluate import evaluate, format_metrics
+from duvio.scenarios import build_scenario
+from duvio.tasks.pose import PoseTask
+
+
+def run(cfg: EvalConfig, out_dir: Path) -> dict:
+    for name in cfg.scenarios:
+        build_scenario(name, cfg.severity)  # unknown names fail before any work
+    ckpt = absolute(cfg.ckpt_path)
+    if not ckpt.is_file():
+        raise FileNotFoundError(f"{ckpt}: checkpoint not found")
+    task = PoseTask.load_from_checkpoint(ckpt, map_location="cpu")
+    data = OmegaConf.merge(cfg.data, {"image_size": list(task.hparams.model["image_size"])})
+    device = torch.device("cuda" if cfg.device == "auto" and torch.cuda.is_available() else ("cpu" if cfg.device == "auto" else cfg.device))
+    writer = SummaryWriter(str(out_dir / "tensorboard"))
+    try:
+        results = evaluate(task, data, list(cfg.scenarios), out_dir, cfg.severity, cfg.seed, device, cfg.bf16, writer, cfg.progress)
+    finally:
+        writer.close()
+    print(format_metrics(results))
+    print(f"wrote {out_dir / 'metrics.json'} and {out_dir / 'trajectories'}")
+    return results
+
+
+@hydra.main(version_base="1.3", config_path=CONF_DIR, config_name="eval")
+def main(cfg: EvalConfig) -> None:
+    try:
+        run(cfg, Path(HydraConfig.get().runtime.output_dir))
+    except (DataFormatError, FileNotFoundError, ValueError, KeyError) as err:
+        sys.exit(f"duvio-eval: error: {err}")
+
+
+if __name__ == "__main__":
+    main()

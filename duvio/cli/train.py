@@ -1,0 +1,89 @@
+"""``duvio-train``: train the pose network (U-VIO, or DU-VIO with ``dehazer.checkpoint=FILE``)."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import hydra
+import lightning as L
+from hydra.core.hydra_config import HydraConfig
+from lightning.pytorch.callbacks import ModelCheckpoint
+from lightning.pytorch.loggers import TensorBoardLogger
+from omegaconf import OmegaConf
+
+from duvio.atomic import write_text_atomic
+from duvio.callbacks import ScenarioGrid
+from duvio.config import CONF_DIR, TrainConfig, TrainerConfig, absolute
+from duvio.data.aqualoc import DataFormatError
+from duvio.data.datamodule import PoseDataModule
+from duvio.models.dehazer import load_dehazer
+from duvio.tasks.pose import PoseTask
+
+
+def trainer_kwargs(config: TrainerConfig) -> dict:
+    """Lightning Trainer arguments from the typed config (``devices`` may be a count)."""
+    kwargs = OmegaConf.to_container(config) if OmegaConf.is_config(config) else dict(vars(config))
+    devices = str(kwargs["devices"])
+    kwargs["devices"] = int(devices) if devices.isdigit() else devices
+    return kwargs
+
+
+def build_task(cfg: TrainConfig) -> PoseTask:
+    """The PoseTask of a config, with the dehazer's weights loaded when one is given."""
+    if cfg.require_dehazer and not cfg.dehazer.checkpoint:
+        raise ValueError("this preset trains DU-VIO: pass dehazer.checkpoint=FILE (a duvio-train-dehazer output)")
+    spec, dehazer = load_dehazer(absolute(cfg.dehazer.checkpoint)) if cfg.dehazer.checkpoint else (None, None)
+    task = PoseTask(
+        model=OmegaConf.to_container(cfg.model, resolve=True),
+        lr=cfg.optim.lr,
+        betas=tuple(cfg.optim.betas),
+        weight_decay=cfg.optim.weight_decay,
+        alpha=cfg.optim.alpha,
+        dehazer=spec,
+        schedule=cfg.optim.schedule,
+        final_lr_ratio=cfg.optim.final_lr_ratio,
+    )
+    if dehazer is not None:
+        task.dehazer.load_state_dict(dehazer.state_dict())
+    return task
+
+
+def train(cfg: TrainConfig, run_dir: Path) -> float:
+    """Trains and returns the best validation loss (the value a Hydra sweeper optimises)."""
+    if list(cfg.model.image_size) != list(cfg.data.image_size):
+        raise ValueError(f"model.image_size {list(cfg.model.image_size)} differs from data.image_size {list(cfg.data.image_size)}")
+    L.seed_everything(cfg.seed, workers=True)
+    module = PoseDataModule(cfg.data, cfg.scenario)
+    task = build_task(cfg)
+    write_text_atomic(run_dir / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True))
+    checkpoints = ModelCheckpoint(
+        dirpath=run_dir / "checkpoints",
+        filename="epoch{epoch:03d}-val{val/loss:.5f}",
+        monitor="val/loss",
+        save_last=True,
+        auto_insert_metric_name=False,
+    )
+    callbacks = [checkpoints, *([ScenarioGrid(cfg.scenario.severity, cfg.scenario.seed)] if cfg.scenario_grid else [])]
+    logger = TensorBoardLogger(save_dir=str(run_dir), name="tensorboard", version="")
+    trainer = L.Trainer(**trainer_kwargs(cfg.trainer), logger=logger, callbacks=callbacks, default_root_dir=str(run_dir))
+    last = run_dir / "checkpoints" / "last.ckpt"
+    resume = absolute(cfg.ckpt_path) if cfg.ckpt_path else (last if cfg.resume and last.is_file() else None)
+    if resume is not None:
+        print(f"resuming from {resume}")
+    trainer.fit(task, datamodule=module, ckpt_path=str(resume) if resume else None)
+    best = checkpoints.best_model_score
+    print(f"checkpoints in {run_dir / 'checkpoints'} (best val/loss {float(best) if best is not None else float('nan'):.6f})")
+    return float(best) if best is not None else float("nan")
+
+
+@hydra.main(version_base="1.3", config_path=CONF_DIR, config_name="train")
+def main(cfg: TrainConfig) -> float:
+    try:
+        return train(cfg, Path(HydraConfig.get().runtime.output_dir))
+    except (DataFormatError, FileNotFoundError, ValueError, KeyError) as err:
+        sys.exit(f"duvio-train: error: {err}")
+
+
+if __name__ == "__main__":
+    main()

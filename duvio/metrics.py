@@ -1,0 +1,88 @@
+"""Trajectory metrics: the paper's sub-sequence RMSE, and the field's ATE, RPE and drift (as evo computes them)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from duvio import geometry
+from duvio.geometry import ROTATION, TRANSLATION
+
+SUBSEQUENCES = 3
+"""The paper cuts each test sequence into three equal parts."""
+
+
+def subsequence_rmse(estimate: np.ndarray, reference: np.ndarray, parts: int = SUBSEQUENCES) -> tuple[list[float], list[float]]:
+    """RMSE of the relative translation (m) and rotation (deg) vectors, per equal part of the sequence.
+
+    Args:
+        estimate: (N, 6) relative poses, :data:`duvio.geometry.POSE_VECTOR_NAMES` order.
+        reference: (N, 6) ground-truth relative poses.
+        parts: number of consecutive parts.
+
+    Returns:
+        ``parts`` translation RMSEs and ``parts`` rotation RMSEs.
+    """
+    error = estimate - reference
+    translation, rotation = [], []
+    for chunk in np.array_split(error, parts):
+        translation.append(float(np.sqrt(np.mean(np.sum(chunk[:, TRANSLATION] ** 2, axis=1)))))
+        rotation.append(float(np.degrees(np.sqrt(np.mean(np.sum(chunk[:, ROTATION] ** 2, axis=1))))))
+    return translation, rotation
+
+
+def umeyama_alignment(source: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rigid (SE(3), no scale) least-squares alignment of (N, 3) ``source`` onto ``target``.
+
+    Returns:
+        rotation (3, 3) and translation (3,) with ``target ~ rotation @ source + translation``.
+    """
+    mu_s, mu_t = source.mean(0), target.mean(0)
+    covariance = (target - mu_t).T @ (source - mu_s) / len(source)
+    u, _, vt = np.linalg.svd(covariance)
+    sign = np.eye(3)
+    sign[2, 2] = np.sign(np.linalg.det(u @ vt)) or 1.0
+    rotation = u @ sign @ vt
+    return rotation, mu_t - rotation @ mu_s
+
+
+def ate_rmse(estimate: np.ndarray, reference: np.ndarray) -> float:
+    """Absolute trajectory error (m) of (N, 4, 4) poses after SE(3) Umeyama alignment."""
+    rotation, translation = umeyama_alignment(estimate[:, :3, 3], reference[:, :3, 3])
+    aligned = estimate[:, :3, 3] @ rotation.T + translation
+    return float(np.sqrt(np.mean(np.sum((aligned - reference[:, :3, 3]) ** 2, axis=1))))
+
+
+def rpe(estimate: np.ndarray, reference: np.ndarray, delta: int = 1) -> tuple[float, float]:
+    """Relative pose error over ``delta`` frames: RMSE of translation (m) and rotation angle (deg)."""
+    est = geometry.relative_pose(estimate[:-delta], estimate[delta:])
+    ref = geometry.relative_pose(reference[:-delta], reference[delta:])
+    error = geometry.relative_pose(ref, est)
+    translation = np.sqrt(np.mean(np.sum(error[:, :3, 3] ** 2, axis=1)))
+    rotation = np.degrees(np.sqrt(np.mean(geometry.rotation_angle(error[:, :3, :3]) ** 2)))
+    return float(translation), float(rotation)
+
+
+def drift_pct(estimate: np.ndarray, reference: np.ndarray) -> float:
+    """End-point position error as a percentage of the reference path length."""
+    length = geometry.path_length(reference)
+    end_error = np.linalg.norm(estimate[-1, :3, 3] - reference[-1, :3, 3])
+    return float(100.0 * end_error / length) if length > 0 else float("nan")
+
+
+def trajectory_metrics(relative: np.ndarray, reference_poses: np.ndarray) -> dict:
+    """Every metric of one estimate, from its (N-1, 6) relative poses and the (N, 4, 4) reference.
+
+    The estimate is chained from the first reference pose.
+    """
+    estimate = geometry.chain(reference_poses[0], geometry.vector_to_pose(relative))
+    reference_relative = geometry.pose_to_vector(geometry.consecutive_relative_poses(reference_poses))
+    translation, rotation = subsequence_rmse(relative, reference_relative)
+    rpe_t, rpe_r = rpe(estimate, reference_poses)
+    return {
+        "trans_rmse_m": translation,
+        "rot_rmse_deg": rotation,
+        "ate_rmse_m": ate_rmse(estimate, reference_poses),
+        "rpe_trans_m": rpe_t,
+        "rpe_rot_deg": rpe_r,
+        "drift_pct": drift_pct(estimate, reference_poses),
+    }

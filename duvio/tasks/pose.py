@@ -1,0 +1,107 @@
+"""PoseTask: trains the DU-VIO network (U-VIO without a dehazer, DU-VIO with a frozen one)."""
+
+from __future__ import annotations
+
+import lightning as L
+import torch
+from torch import Tensor
+
+from duvio.config import ModelConfig
+from duvio.geometry import ROTATION, TRANSLATION
+from duvio.models.dehazer import build_dehazer, frozen
+from duvio.models.vio import DUVIONet
+
+DEFAULT_ROTATION_WEIGHT = 100.0
+SCHEDULES = ("constant", "cosine")
+
+
+def pose_loss(prediction: Tensor, target: Tensor, alpha: float = DEFAULT_ROTATION_WEIGHT) -> tuple[Tensor, Tensor, Tensor]:
+    """Mean over steps of ``|v_hat - v|^2 + alpha |phi_hat - phi|^2`` (metres, radians).
+
+    Args:
+        prediction: (B, T-1, 6) relative poses.
+        target: (B, T-1, 6) relative poses.
+        alpha: weight of the rotation term.
+
+    Returns:
+        The loss and its translation and rotation terms (before weighting).
+    """
+    translation = ((prediction[..., TRANSLATION] - target[..., TRANSLATION]) ** 2).sum(-1).mean()
+    rotation = ((prediction[..., ROTATION] - target[..., ROTATION]) ** 2).sum(-1).mean()
+    return translation + alpha * rotation, translation, rotation
+
+
+class PoseTask(L.LightningModule):
+    """The pose network, its loss and optimiser.
+
+    Args:
+        model: :class:`~duvio.config.ModelConfig` fields.
+        lr: Adam learning rate (paper: 1e-6).
+        betas: Adam betas (paper: 0.9, 0.999).
+        weight_decay: Adam weight decay.
+        alpha: rotation weight of the loss (VS-VIO: 100).
+        schedule: ``constant`` or ``cosine`` (per step, down to ``lr * final_lr_ratio``).
+        final_lr_ratio: end of the cosine schedule, relative to ``lr``.
+        dehazer: spec of a frozen dehazer in front of the encoder (``None``: U-VIO); its weights
+            come with the checkpoint, or from :func:`duvio.models.dehazer.load_dehazer` for a new run.
+    """
+
+    def __init__(
+        self,
+        model: dict,
+        lr: float = 1e-6,
+        betas: tuple[float, float] = (0.9, 0.999),
+        weight_decay: float = 0.0,
+        alpha: float = DEFAULT_ROTATION_WEIGHT,
+        dehazer: dict | None = None,
+        schedule: str = "constant",
+        final_lr_ratio: float = 0.01,
+    ) -> None:
+        super().__init__()
+        if schedule not in SCHEDULES:
+            raise ValueError(f"unknown schedule {schedule!r}; known: {SCHEDULES}")
+        self.save_hyperparameters()
+        self.net = DUVIONet(ModelConfig(**model))
+        self.dehazer = frozen(build_dehazer(dehazer)) if dehazer else None
+
+    def train(self, mode: bool = True) -> PoseTask:
+        super().train(mode)
+        if self.dehazer is not None:
+            self.dehazer.eval()
+        return self
+
+    def dehaze(self, frames: Tensor) -> Tensor:
+        """(B, T, 1, H, W) -> the frames the encoder sees (through the frozen dehazer, if any)."""
+        if self.dehazer is None:
+            return frames
+        with torch.no_grad():
+            return self.dehazer(frames.flatten(0, 1)).view_as(frames)
+
+    def forward(self, frames: Tensor, imu: Tensor, state=None, modality: str = "both"):
+        """See :meth:`duvio.models.vio.DUVIONet.forward`."""
+        return self.net(self.dehaze(frames), imu, state, modality)
+
+    def _step(self, batch: dict, split: str) -> Tensor:
+        prediction, _ = self(batch["frames"], batch["imu"])
+        loss, translation, rotation = pose_loss(prediction.float(), batch["target"], self.hparams.alpha)
+        size = batch["frames"].shape[0]
+        self.log(f"{split}/loss", loss, prog_bar=True, batch_size=size, sync_dist=split != "train")
+        self.log(f"{split}/trans_mse", translation, batch_size=size, sync_dist=split != "train")
+        self.log(f"{split}/rot_mse", rotation, batch_size=size, sync_dist=split != "train")
+        return loss
+
+    def training_step(self, batch: dict, batch_idx: int) -> Tensor:
+        return self._step(batch, "train")
+
+    def validation_step(self, batch: dict, batch_idx: int) -> Tensor:
+        return self._step(batch, "val")
+
+    def configure_optimizers(self):
+        optimizer = torch.optim.Adam(
+            self.net.parameters(), lr=self.hparams.lr, betas=tuple(self.hparams.betas), weight_decay=self.hparams.weight_decay
+        )
+        if self.hparams.schedule == "constant":
+            return optimizer
+        steps = max(1, int(self.trainer.estimated_stepping_batches))
+        schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimizer, steps, eta_min=self.hparams.lr * self.hparams.final_lr_ratio)
+        return {"optimizer": optimizer, "lr_scheduler": {"scheduler": schedule, "interval": "step"}}

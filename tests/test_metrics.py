@@ -1,0 +1,68 @@
+"""Metrics against hand-worked examples, and TUM files."""
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from duvio import geometry
+from duvio.metrics import ate_rmse, drift_pct, rpe, subsequence_rmse, trajectory_metrics, umeyama_alignment
+from duvio.tum import read_tum, write_tum
+
+
+def _line(n: int = 30, step: float = 0.1) -> np.ndarray:
+    positions = np.column_stack([np.arange(n) * step, np.sin(np.arange(n) * 0.3), np.zeros(n)])
+    rotations = Rotation.from_euler("z", np.linspace(0, 60, n)[:, None], degrees=True).as_matrix()
+    return geometry.make_pose(rotations, positions)
+
+
+def test_a_rigid_offset_gives_zero_ate_after_alignment():
+    reference = _line()
+    offset = geometry.make_pose(Rotation.from_euler("xyz", [10, -20, 35], degrees=True).as_matrix(), [1.0, -2.0, 0.5])
+    assert ate_rmse(offset @ reference, reference) == pytest.approx(0.0, abs=1e-9)
+    rotation, translation = umeyama_alignment((offset @ reference)[:, :3, 3], reference[:, :3, 3])
+    np.testing.assert_allclose(rotation, offset[:3, :3].T, atol=1e-9)
+
+
+def test_a_known_drift_gives_the_expected_rpe_and_drift():
+    reference = _line(n=11)
+    extra = geometry.make_pose(Rotation.from_euler("z", 1.0, degrees=True).as_matrix(), [0.01, 0.0, 0.0])
+    steps = geometry.consecutive_relative_poses(reference) @ extra
+    estimate = geometry.chain(reference[0], steps)
+    translation, rotation = rpe(estimate, reference)
+    assert translation == pytest.approx(0.01, rel=1e-6)
+    assert rotation == pytest.approx(1.0, rel=1e-6)
+    assert drift_pct(reference, reference) == 0.0
+    shifted = reference.copy()
+    shifted[-1, 0, 3] += 0.5
+    assert drift_pct(shifted, reference) == pytest.approx(100 * 0.5 / geometry.path_length(reference))
+
+
+def test_subsequence_rmse_by_hand():
+    reference = np.zeros((6, 6))
+    estimate = np.zeros((6, 6))
+    estimate[:2, 0] = 0.3  # first third: 0.3 m error in x
+    estimate[2:4, 1] = 0.4  # second third: 0.4 m in y
+    estimate[4:, 5] = np.radians(2.0)  # last third: 2 deg about z
+    translation, rotation = subsequence_rmse(estimate, reference)
+    np.testing.assert_allclose(translation, [0.3, 0.4, 0.0], atol=1e-12)
+    np.testing.assert_allclose(rotation, [0.0, 0.0, 2.0], atol=1e-12)
+
+
+def test_trajectory_metrics_of_the_truth_are_zero():
+    reference = _line()
+    relative = geometry.pose_to_vector(geometry.consecutive_relative_poses(reference))
+    metrics = trajectory_metrics(relative, reference)
+    assert metrics["ate_rmse_m"] == pytest.approx(0.0, abs=1e-9)
+    assert max(metrics["trans_rmse_m"]) == pytest.approx(0.0, abs=1e-12)
+    assert set(metrics) == {"trans_rmse_m", "rot_rmse_deg", "ate_rmse_m", "rpe_trans_m", "rpe_rot_deg", "drift_pct"}
+
+
+def test_tum_round_trip(tmp_path):
+    reference = _line()
+    times = 1_528_000_000.0 + np.arange(len(reference)) * 0.05
+    write_tum(tmp_path / "a.tum", times, reference)
+    read_times, poses = read_tum(tmp_path / "a.tum")
+    np.testing.assert_allclose(read_times, times, rtol=0, atol=1e-6)
+    np.testing.assert_allclose(poses, reference, atol=1e-8)
+    first = (tmp_path / "a.tum").read_text().splitlines()[0].split()
+    assert len(first) == 8

@@ -1,0 +1,91 @@
+"""The pose network: the paper preset, overfitting, carried state, FlowNetS checkpoints."""
+
+import pytest
+import torch
+
+from duvio.config import ModelConfig
+from duvio.models.vio import DUVIONet, FLOWNETS_LAYERS, load_flownets_checkpoint
+from duvio.tasks.pose import pose_loss
+
+SMALL = dict(
+    image_size=[64, 32], encoder_channels=[8, 8, 16, 16, 16, 16, 16, 16, 32], encoder_dropout=[0.0] * 9,
+    visual_dim=32, inertial_channels=[8, 16, 16], inertial_dim=16, lstm_hidden=32, head_hidden=16,
+    lstm_dropout=0.0, head_dropout=0.0,
+)
+
+
+def test_paper_preset_shapes_and_parameter_count():
+    net = DUVIONet(ModelConfig())
+    assert net.visual.feature_shape == (1024, 4, 8)
+    assert sum(p.numel() for p in net.parameters()) == pytest.approx(48e6, rel=0.02)
+    net.eval()
+    poses, (h, c) = net(torch.rand(1, 3, 1, 256, 512), torch.randn(1, 2, 11, 6))
+    assert poses.shape == (1, 2, 6)
+    assert h.shape == c.shape == (2, 1, 1024)
+
+
+def test_wrong_input_size_is_a_clear_error():
+    net = DUVIONet(ModelConfig(**SMALL))
+    with pytest.raises(ValueError, match=r"built for 64 x 32 \(W x H\) frames, got 128 x 64"):
+        net(torch.rand(1, 3, 1, 64, 128), torch.randn(1, 2, 11, 6))
+    with pytest.raises(ValueError, match="IMU windows"):
+        net(torch.rand(1, 3, 1, 32, 64), torch.randn(1, 3, 11, 6))
+
+
+def test_overfitting_one_window_drives_the_loss_near_zero():
+    torch.manual_seed(0)
+    net = DUVIONet(ModelConfig(**SMALL))
+    frames, imu = torch.rand(2, 6, 1, 32, 64), torch.randn(2, 5, 11, 6)
+    target = 0.05 * torch.randn(2, 5, 6)
+    optimizer = torch.optim.Adam(net.parameters(), lr=3e-3)
+    first = None
+    for _ in range(300):
+        optimizer.zero_grad()
+        loss, _, _ = pose_loss(net(frames, imu)[0], target)
+        loss.backward()
+        optimizer.step()
+        first = first if first is not None else float(loss)
+    assert float(loss) < 0.01 * first
+
+
+def test_carried_state_equals_one_long_run():
+    torch.manual_seed(1)
+    net = DUVIONet(ModelConfig(**SMALL)).eval()
+    frames, imu = torch.rand(1, 9, 1, 32, 64), torch.randn(1, 8, 11, 6)
+    with torch.no_grad():
+        whole, _ = net(frames, imu)
+        first, state = net(frames[:, :5], imu[:, :4])
+        second, _ = net(frames[:, 4:], imu[:, 4:], state)
+    torch.testing.assert_close(torch.cat([first, second], dim=1), whole, atol=1e-6, rtol=1e-5)
+
+
+def test_modality_masking_changes_the_output():
+    torch.manual_seed(2)
+    net = DUVIONet(ModelConfig(**SMALL)).eval()
+    frames, imu = torch.rand(1, 4, 1, 32, 64), torch.randn(1, 3, 11, 6)
+    with torch.no_grad():
+        outputs = [net(frames, imu, modality=m)[0] for m in ("both", "vision", "inertial")]
+    assert not torch.allclose(outputs[0], outputs[1]) and not torch.allclose(outputs[0], outputs[2])
+    with pytest.raises(ValueError, match="modality"):
+        net(frames, imu, modality="sonar")
+
+
+def test_flownets_checkpoint_is_mapped_with_a_grayscale_conv1(tmp_path):
+    net = DUVIONet(ModelConfig(**SMALL))
+    channels, previous, state = SMALL["encoder_channels"], 6, {}
+    for (name, kernel, _), out in zip(FLOWNETS_LAYERS, channels):
+        state[f"{name}.0.weight"] = torch.randn(out, previous, kernel, kernel)
+        for stat in ("weight", "bias", "running_mean", "running_var"):
+            state[f"{name}.1.{stat}"] = torch.rand(out)
+        state[f"{name}.1.num_batches_tracked"] = torch.tensor(7)
+        previous = out
+    state["predict_flow6.weight"] = torch.randn(2, 32, 3, 3)  # decoder keys are ignored
+    path = tmp_path / "flownets_bn_EPE2.459.pth.tar"
+    torch.save({"arch": "flownets_bn", "state_dict": state, "div_flow": 20}, path)
+    loaded = load_flownets_checkpoint(net.visual, path)
+    assert "conv1.0.weight" in loaded and "predict_flow6.weight" not in loaded
+    expected = state["conv1.0.weight"].view(8, 2, 3, 7, 7).sum(2)
+    torch.testing.assert_close(net.visual.conv1[0].weight, expected)
+    torch.testing.assert_close(net.visual.conv5_1[1].running_mean, state["conv5_1.1.running_mean"])
+    with pytest.raises(FileNotFoundError, match="model.flownets_checkpoint"):
+        load_flownets_checkpoint(net.visual, tmp_path / "missing.pth.tar")

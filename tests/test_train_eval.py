@@ -1,0 +1,90 @@
+"""duvio-train and duvio-eval end to end on the tiny dataset (as a user runs them)."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from omegaconf import OmegaConf
+
+from duvio.config import DataConfig
+from duvio.evaluate import evaluate
+from duvio.tasks.pose import PoseTask
+from duvio.tum import read_tum
+
+BIN = Path(sys.executable).parent
+METRIC_KEYS = {"trans_rmse_m", "rot_rmse_deg", "ate_rmse_m", "rpe_trans_m", "rpe_rot_deg", "drift_pct"}
+METHODS = {"model", "zero_motion", "imu_only", "vision_only", "inertial_only"}
+
+
+def _tiny_overrides(root: Path, cache: Path) -> list[str]:
+    return [
+        f"data.root={root}", f"data.cache_dir={cache}", "data.train_sequences=[1]", "data.val_sequences=[7]",
+        "data.test_sequences=[7]", "data.image_size=[64,32]", "data.cache_size=[64,32]", "data.seq_len=5",
+        "data.num_workers=0", "data.batch_size=4", "trainer.enable_progress_bar=false",
+    ]
+
+
+def _run(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    result = subprocess.run([str(BIN / args[0]), *args[1:]], cwd=cwd, capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stdout[-2000:] + result.stderr[-4000:]
+    return result
+
+
+@pytest.fixture(scope="module")
+def trained(tiny_dataset, tmp_path_factory) -> Path:
+    """A quickstart run, one epoch on the tiny dataset."""
+    root, _ = tiny_dataset
+    run = tmp_path_factory.mktemp("train")
+    _run("duvio-train", "experiment=quickstart", "trainer.max_epochs=1", *_tiny_overrides(root, run / "cache"),
+         f"hydra.run.dir={run}", cwd=run)
+    return run
+
+
+def test_train_leaves_checkpoints_logs_and_the_resolved_config(trained):
+    assert (trained / "checkpoints" / "last.ckpt").is_file()
+    assert list((trained / "tensorboard").glob("events.out.tfevents.*"))
+    config = OmegaConf.load(trained / "config.yaml")
+    assert config.model.image_size == [64, 32] and config.optim.schedule == "cosine"
+
+
+def test_training_resumes_from_last_checkpoint(trained, tiny_dataset):
+    result = _run("duvio-train", "experiment=quickstart", "trainer.max_epochs=2",
+                  *_tiny_overrides(tiny_dataset[0], trained / "cache"), f"hydra.run.dir={trained}", cwd=trained)
+    assert "resuming from" in result.stdout
+
+
+def test_eval_writes_metrics_and_trajectories(trained, tiny_dataset, tmp_path):
+    root, _ = tiny_dataset
+    out = tmp_path / "eval"
+    result = _run("duvio-eval", f"ckpt_path={trained / 'checkpoints' / 'last.ckpt'}", f"data.root={root}",
+                  f"data.cache_dir={tmp_path / 'cache'}", "data.test_sequences=[1,7]", "scenarios=[original,turbid]",
+                  "progress=false", f"hydra.run.dir={out}", cwd=tmp_path)
+    assert "zero_motion" in result.stdout
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert set(metrics) == {"h01", "h07"} and set(metrics["h01"]) == {"original", "turbid"}
+    for by_method in metrics["h07"].values():
+        assert set(by_method) == METHODS
+        for values in by_method.values():
+            assert set(values) == METRIC_KEYS and len(values["trans_rmse_m"]) == 3 and len(values["rot_rmse_deg"]) == 3
+    times, estimate = read_tum(out / "trajectories" / "h01_turbid_est.tum")
+    _, reference = read_tum(out / "trajectories" / "h01_turbid_gt.tum")
+    np.testing.assert_allclose(estimate[0], reference[0], atol=1e-8)  # starts at the first ground-truth pose
+    assert len(times) == len(reference) and (out / "plots" / "h01_turbid.png").is_file()
+
+
+def test_evaluating_the_same_checkpoint_twice_gives_the_same_numbers(trained, tiny_dataset, tmp_path):
+    task = PoseTask.load_from_checkpoint(trained / "checkpoints" / "last.ckpt", map_location="cpu")
+    data = OmegaConf.structured(DataConfig(root=str(tiny_dataset[0]), cache_dir=str(tmp_path / "cache"),
+                                           test_sequences=[7], image_size=[64, 32], num_workers=0))
+    first = evaluate(task, data, ["distortion"], tmp_path / "a", progress=False)
+    second = evaluate(task, data, ["distortion"], tmp_path / "b", progress=False)
+    assert first == second
+
+
+def test_a_duvio_preset_without_a_dehazer_is_refused(tmp_path):
+    result = subprocess.run([str(BIN / "duvio-train"), "experiment=paper_duvio", f"hydra.run.dir={tmp_path}"],
+                            cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert result.returncode != 0 and "dehazer.checkpoint" in result.stderr
