@@ -4,7 +4,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup demo test test-all clean-data
+.PHONY: setup demo test test-all
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -14,10 +14,12 @@ $(STAMP): pyproject.toml
 
 setup: $(STAMP)
 
-## Main job: generate the default synthetic AQUALOC-format dataset and print its summary.
+## Main job: the default synthetic dataset, the quickstart U-VIO, its evaluation under three scenarios.
+DEMO ?= outputs/demo
 demo: $(STAMP)
-	$(BIN)/duvio-synth
-	$(BIN)/duvio-data info data/synthetic
+	$(BIN)/duvio-synth hydra.run.dir=$(DEMO)/synth
+	$(BIN)/duvio-train experiment=quickstart hydra.run.dir=$(DEMO)/uvio
+	$(BIN)/duvio-eval ckpt_path=$(DEMO)/uvio/checkpoints/last.ckpt hydra.run.dir=$(DEMO)/uvio_eval
 
 ## Fast test suite (slow tests deselected).
 test: $(STAMP)

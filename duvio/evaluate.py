@@ -115,7 +115,7 @@ def evaluate(
     jobs = [(scenario, n) for scenario in scenarios for n in data.test_sequences]
     bar = tqdm(total=len(jobs), desc="evaluate", disable=not progress)
     for scenario in scenarios:
-        module = PoseDataModule(data, ScenarioConfig(test=scenario, severity=severity, seed=seed), progress)
+        module = PoseDataModule(data, ScenarioConfig(test=scenario, severity=severity, seed=seed), progress, splits=("test",))
         module.prepare_data()
         module.setup("test")
         for index, sequence in enumerate(module.store.load(list(data.test_sequences))):

@@ -133,15 +133,22 @@ class PoseDataModule(_DeviceTransformDataModule):
         data: the data config.
         scenario: the per-split scenarios.
         progress: show progress bars while generating or caching.
+        splits: the splits this module serves (only their sequences are prepared).
     """
 
-    def __init__(self, data: DataConfig, scenario: ScenarioConfig, progress: bool = True) -> None:
+    def __init__(
+        self, data: DataConfig, scenario: ScenarioConfig, progress: bool = True, splits: tuple[str, ...] = SPLITS
+    ) -> None:
         super().__init__(data, progress)
+        unknown = set(splits) - set(SPLITS)
+        if unknown:
+            raise ValueError(f"unknown splits {sorted(unknown)}; known: {SPLITS}")
+        self.splits = tuple(splits)
         self.scenario_config = scenario
         self.scenarios = {split: build_scenario(getattr(scenario, split), scenario.severity) for split in SPLITS}
 
     def prepare_data(self) -> None:
-        numbers = sorted({*self.data.train_sequences, *self.data.val_sequences, *self.data.test_sequences})
+        numbers = sorted({n for split in self.splits for n in getattr(self.data, f"{split}_sequences")})
         self.store.ensure(numbers)
         for sequence in self.store.load(numbers):
             self.store.cache_path(sequence)
@@ -155,7 +162,7 @@ class PoseDataModule(_DeviceTransformDataModule):
             None: SPLITS,
         }[stage]
         for split in plan:
-            if split not in self.datasets:
+            if split in self.splits and split not in self.datasets:
                 self.datasets[split] = self.windows(split)
 
     def windows(self, split: str) -> PoseWindows:

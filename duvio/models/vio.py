@@ -129,6 +129,7 @@ class DUVIONet(nn.Module):
         )
         if config.flownets_checkpoint:
             load_flownets_checkpoint(self.visual, config.flownets_checkpoint)
+        self.visual.to(memory_format=torch.channels_last)  # with bf16 autocast: 6.5x faster on AMX CPUs
 
     def forward(
         self,
