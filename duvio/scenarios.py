@@ -34,7 +34,6 @@ import torch
 import torch.nn.functional as F
 from kornia.augmentation import AugmentationBase2D, IntensityAugmentationBase2D
 from kornia.contrib import diamond_square
-from kornia.filters import gaussian_blur2d
 from torch import Tensor, nn
 
 DEFAULT_SEVERITY = {"original": 0.0, "distortion": 0.5, "turbid": 0.5}
@@ -58,41 +57,81 @@ def off_axis_angle(height: int, width: int, device: torch.device | str = "cpu") 
     return torch.sqrt(x**2 + y**2)
 
 
-def turbid_medium(
-    image: Tensor,
+def _separable_filter(image: Tensor, kernel: Tensor) -> Tensor:
+    """Filters (N, C, H, W) with per-image 1-D kernels (N, K) along both axes, reflect-padded.
+
+    Laid out as one image with N * C channels and a grouped convolution, which oneDNN runs several
+    times faster on CPU than a batch of single-channel images.
+    """
+    n, c, h, w = image.shape
+    radius = kernel.shape[1] // 2
+    taps = kernel.repeat_interleave(c, dim=0)
+    x = F.pad(image.reshape(1, n * c, h, w), (radius, radius, 0, 0), mode="reflect")
+    x = F.conv2d(x, taps.view(n * c, 1, 1, -1), groups=n * c)
+    x = F.pad(x, (0, 0, radius, radius), mode="reflect")
+    return F.conv2d(x, taps.view(n * c, 1, -1, 1), groups=n * c).view(n, c, h, w)
+
+
+def gaussian_blur(image: Tensor, sigma: Tensor | float) -> Tensor:
+    """Gaussian blur of (N, C, H, W) with one sigma (pixels) per image, or one for all."""
+    n = image.shape[0]
+    sigma = torch.as_tensor(sigma, device=image.device, dtype=image.dtype).clamp(min=1e-3).expand(n)
+    radius = max(1, math.ceil(3 * float(sigma.max())))
+    taps = torch.arange(-radius, radius + 1, device=image.device, dtype=image.dtype)
+    kernel = torch.exp(-0.5 * (taps[None] / sigma[:, None]) ** 2)
+    return _separable_filter(image, kernel / kernel.sum(dim=1, keepdim=True))
+
+
+def _unique_rows(keys: Tensor) -> tuple[Tensor, Tensor, Tensor]:
+    """Distinct rows of (N, D) ``keys``: (rows, index of each row's first occurrence, inverse map)."""
+    unique, inverse = torch.unique(keys, dim=0, return_inverse=True)
+    first = torch.full((len(unique),), len(keys), dtype=torch.long, device=keys.device)
+    first.scatter_reduce_(0, inverse, torch.arange(len(keys), device=keys.device), reduce="amin")
+    return unique, first, inverse
+
+
+def medium_maps(
     altitude_m: Tensor,
     beta_direct: Tensor,
     beta_backscatter: Tensor,
     veil: Tensor,
     density: Tensor,
-    blur_sigma_px: Tensor,
     beam_exponent: float = 1.0,
-) -> Tensor:
-    """Applies the scattering medium to clean images.
+) -> tuple[Tensor, Tensor]:
+    """Transmission of the direct signal and backscatter of a medium, per pixel.
 
     Args:
-        image: (N, C, H, W) clean images in [0, 1].
         altitude_m: (N,) camera altitude above the seabed.
         beta_direct: (N,) attenuation of the direct signal, 1/m.
         beta_backscatter: (N,) backscatter coefficient, 1/m.
         veil: (N,) backscatter at infinite range (water brightness under the vehicle light).
         density: (N, 1, H, W) relative medium density (1 = uniform).
-        blur_sigma_px: (N,) forward-scattering blur, pixels.
         beam_exponent: the light cone ``cos(theta)^k`` of the veil.
+
+    Returns:
+        (N, 1, H, W) transmission and (N, 1, H, W) backscatter.
+    """
+    n, _, h, w = density.shape
+    cos_theta = torch.cos(off_axis_angle(h, w, density.device)).to(density.dtype)[None, None]
+    optical_depth = density * altitude_m.view(n, 1, 1, 1) / cos_theta
+    transmission = torch.exp(-2.0 * beta_direct.view(n, 1, 1, 1) * optical_depth)
+    backscatter = veil.view(n, 1, 1, 1) * (1 - torch.exp(-beta_backscatter.view(n, 1, 1, 1) * optical_depth))
+    return transmission, backscatter * cos_theta**beam_exponent
+
+
+def turbid_medium(image: Tensor, transmission: Tensor, backscatter: Tensor, blur_sigma_px: Tensor) -> Tensor:
+    """Applies a medium (:func:`medium_maps`) to (N, C, H, W) clean images in [0, 1].
+
+    Args:
+        image: (N, C, H, W) clean images.
+        transmission: (N, 1, H, W) transmission of the direct signal.
+        backscatter: (N, 1, H, W) backscatter.
+        blur_sigma_px: (N,) forward-scattering blur, pixels.
 
     Returns:
         (N, C, H, W) turbid images in [0, 1].
     """
-    n, _, h, w = image.shape
-    theta = off_axis_angle(h, w, image.device)
-    cos_theta = torch.cos(theta)[None, None]
-    range_m = altitude_m.view(n, 1, 1, 1) / cos_theta
-    sigma = blur_sigma_px.clamp(min=1e-3).view(n, 1).expand(n, 2)
-    kernel = 2 * math.ceil(3 * float(blur_sigma_px.max())) + 1
-    blurred = gaussian_blur2d(image, (kernel, kernel), sigma) if kernel > 1 else image
-    direct = blurred * torch.exp(-2.0 * beta_direct.view(n, 1, 1, 1) * density * range_m)
-    backscatter = veil.view(n, 1, 1, 1) * (1 - torch.exp(-beta_backscatter.view(n, 1, 1, 1) * density * range_m))
-    return (direct + backscatter * cos_theta**beam_exponent).clamp(0.0, 1.0)
+    return (gaussian_blur(image, blur_sigma_px) * transmission + backscatter).clamp(0.0, 1.0)
 
 
 class RandomUnderwaterTurbidity(IntensityAugmentationBase2D):
@@ -125,39 +164,64 @@ class RandomUnderwaterTurbidity(IntensityAugmentationBase2D):
         self, input: Tensor, params: dict[str, Tensor], flags: dict[str, Any], transform: Tensor | None = None
     ) -> Tensor:
         h, w = input.shape[-2:]
-        to = {k: v.to(input.device, input.dtype) for k, v in params.items() if k in self.PARAMETERS}
-        medium = F.interpolate(to["medium"], size=(h, w), mode="bilinear", align_corners=True)
-        density = 1.0 + 0.5 * (2.0 * medium - 1.0)
-        return turbid_medium(
-            input, to["altitude_m"], to["beta_direct"], to["beta_backscatter"], to["veil"], density,
-            to["blur_sigma"] * h / 256.0,
+        to = {k: params[k].to(input.device, input.dtype) for k in self.PARAMETERS}
+        # A window's frames share their medium: build the maps once per distinct draw.
+        keys = torch.cat([to[k].flatten(1) if to[k].ndim > 1 else to[k][:, None] for k in self.PARAMETERS], dim=1)
+        _, first, inverse = _unique_rows(keys)
+        medium = F.interpolate(to["medium"][first], size=(h, w), mode="bilinear", align_corners=True)
+        transmission, backscatter = medium_maps(
+            to["altitude_m"][first], to["beta_direct"][first], to["beta_backscatter"][first], to["veil"][first],
+            density=1.0 + 0.5 * (2.0 * medium - 1.0),
         )
+        return turbid_medium(input, transmission[inverse], backscatter[inverse], to["blur_sigma"] * h / 256.0)
+
+
+def refraction_field(coarse: Tensor, waves: Tensor, height: int, width: int) -> Tensor:
+    """(N, 2, H, W) displacement in [-1, 1]: the coarse grid upsampled bicubically, plus ripples.
+
+    Args:
+        coarse: (N, 2, h, w) displacements in [-1, 1] on a coarse grid.
+        waves: (N, K, 5) ripples: amplitude in [0, 1], wavelength (fraction of the image), direction,
+            phase (radians) and the direction of displacement (radians).
+        height: output height.
+        width: output width.
+    """
+    y, x = torch.meshgrid(
+        torch.linspace(-1.0, 1.0, height, device=coarse.device, dtype=coarse.dtype),
+        torch.linspace(-1.0, 1.0, width, device=coarse.device, dtype=coarse.dtype),
+        indexing="ij",
+    )
+    field = F.interpolate(coarse, size=(height, width), mode="bicubic", align_corners=True)
+    amp, wavelength, direction, phase, push = (waves[..., i, None, None] for i in range(5))
+    ripple = amp * torch.sin(math.pi * (x * torch.cos(direction) + y * torch.sin(direction)) / wavelength + phase)
+    push = torch.stack([(ripple * torch.cos(push)).sum(1), (ripple * torch.sin(push)).sum(1)], dim=1)
+    return field + push / waves.shape[1]
 
 
 def refraction_warp(image: Tensor, coarse: Tensor, waves: Tensor, amplitude: float) -> Tensor:
     """Warps images by a smooth random field plus refraction ripples (reflection at the borders).
 
+    The field is smooth, so it is computed once per distinct parameter set (a window's frames share
+    one) at a quarter of the resolution and upsampled.
+
     Args:
         image: (N, C, H, W) images.
-        coarse: (N, 2, h, w) displacements in [-1, 1] on a coarse grid, upsampled bicubically.
-        waves: (N, K, 5) ripples: amplitude in [0, 1], wavelength (fraction of the image), direction,
-            phase (radians) and the direction of displacement (radians).
+        coarse: (N, 2, h, w) see :func:`refraction_field`.
+        waves: (N, K, 5) see :func:`refraction_field`.
         amplitude: largest displacement as a fraction of the image size (normalised units / 2).
 
     Returns:
         (N, C, H, W) warped images.
     """
     n, _, h, w = image.shape
+    _, first, inverse = _unique_rows(torch.cat([coarse.flatten(1), waves.flatten(1)], dim=1))
+    fields = refraction_field(coarse[first], waves[first], max(16, h // 4), max(16, w // 4))
+    field = F.interpolate(fields, size=(h, w), mode="bilinear", align_corners=True)[inverse]
     y, x = torch.meshgrid(
         torch.linspace(-1.0, 1.0, h, device=image.device, dtype=image.dtype),
         torch.linspace(-1.0, 1.0, w, device=image.device, dtype=image.dtype),
         indexing="ij",
     )
-    field = F.interpolate(coarse, size=(h, w), mode="bicubic", align_corners=True)
-    amp, wavelength, direction, phase, push = (waves[..., i, None, None] for i in range(5))
-    along = x * torch.cos(direction) + y * torch.sin(direction)
-    ripple = amp * torch.sin(math.pi * along / wavelength + phase)
-    field = field + torch.stack([(ripple * torch.cos(push)).sum(1), (ripple * torch.sin(push)).sum(1)], dim=1) / waves.shape[1]
     grid = torch.stack([x, y], dim=-1)[None] + 2.0 * amplitude * field.permute(0, 2, 3, 1)
     return F.grid_sample(image, grid, mode="bilinear", padding_mode="reflection", align_corners=True)
 
@@ -225,19 +289,41 @@ class RandomMarineSnow(IntensityAugmentationBase2D):
     def apply_transform(
         self, input: Tensor, params: dict[str, Tensor], flags: dict[str, Any], transform: Tensor | None = None
     ) -> Tensor:
-        n, c, h, w = input.shape
-        position = params["position"].to(input.device)
-        index = (position[..., 1] * (h - 1)).round().long() * w + (position[..., 0] * (w - 1)).round().long()
+        n, _, h, w = input.shape
+        position = params["position"].to(input.device, input.dtype) * input.new_tensor([w - 1, h - 1])
         brightness = params["brightness"].to(input.device, input.dtype)
-        large = params["large"].to(input.device)
-        snow = torch.zeros(n, 1, h, w, device=input.device, dtype=input.dtype)
-        for mask, sigma_256 in ((~large, 0.7), (large, 3.0)):
-            sigma = sigma_256 * h / 256.0
-            impulses = torch.zeros(n, h * w, device=input.device, dtype=input.dtype)
-            impulses.scatter_add_(1, index, brightness * mask * 2 * math.pi * sigma**2)
-            kernel = 2 * math.ceil(3 * sigma) + 1
-            snow = snow + gaussian_blur2d(impulses.view(n, 1, h, w), (kernel, kernel), (sigma, sigma))
+        sigma = torch.where(params["large"].to(input.device), 3.0, 0.7).to(input.dtype) * h / 256.0
+        snow = splat_gaussians(n, h, w, position, sigma, brightness)
         return 1.0 - (1.0 - input) * (1.0 - snow.clamp(0.0, 1.0))
+
+
+def splat_gaussians(n: int, height: int, width: int, centre: Tensor, sigma: Tensor, peak: Tensor) -> Tensor:
+    """Renders Gaussian blobs directly (no full-image blur).
+
+    Args:
+        n: images.
+        height: image height.
+        width: image width.
+        centre: (N, P, 2) blob centres (x, y) in pixels.
+        sigma: (N, P) blob widths in pixels.
+        peak: (N, P) blob peak values.
+
+    Returns:
+        (N, 1, H, W) sum of the blobs.
+    """
+    radius = max(1, math.ceil(3 * float(sigma.max())))
+    offsets = torch.arange(-radius, radius + 1, device=centre.device, dtype=centre.dtype)
+    dy, dx = torch.meshgrid(offsets, offsets, indexing="ij")
+    base = centre.round()
+    px = base[..., 0, None] + dx.flatten()  # (N, P, K*K)
+    py = base[..., 1, None] + dy.flatten()
+    distance2 = (px - centre[..., 0, None]) ** 2 + (py - centre[..., 1, None]) ** 2
+    weight = peak[..., None] * torch.exp(-0.5 * distance2 / sigma[..., None] ** 2)
+    inside = (px >= 0) & (px < width) & (py >= 0) & (py < height)
+    index = (py.clamp(0, height - 1) * width + px.clamp(0, width - 1)).long()
+    canvas = torch.zeros(n, height * width, device=centre.device, dtype=centre.dtype)
+    canvas.scatter_add_(1, index.flatten(1), (weight * inside).flatten(1))
+    return canvas.view(n, 1, height, width)
 
 
 class RandomSensorNoise(IntensityAugmentationBase2D):

@@ -3,7 +3,9 @@
 import pytest
 import torch
 
-from duvio.scenarios import DEFAULT_SEVERITY, SCENARIOS, build_scenario, turbid_medium
+from kornia.filters import gaussian_blur2d
+
+from duvio.scenarios import DEFAULT_SEVERITY, SCENARIOS, build_scenario, gaussian_blur, medium_maps, turbid_medium
 
 
 def _window(batch: int = 2, frames: int = 4, seed: int = 0) -> torch.Tensor:
@@ -78,13 +80,20 @@ def test_turbidity_lowers_contrast_and_lifts_black():
 
 def test_turbid_medium_follows_the_formation_model():
     image = torch.full((1, 1, 8, 8), 0.5)
-    ones = torch.ones(1)
-    clear = turbid_medium(image, ones, 0 * ones, 0 * ones, 0.6 * ones, torch.ones(1, 1, 8, 8), 0 * ones)
+    ones, density = torch.ones(1), torch.ones(1, 1, 8, 8)
+    clear = turbid_medium(image, *medium_maps(ones, 0 * ones, 0 * ones, 0.6 * ones, density), 0 * ones)
     torch.testing.assert_close(clear, image)
-    murky = turbid_medium(image, 2 * ones, 0.5 * ones, 0.5 * ones, 0.6 * ones, torch.ones(1, 1, 8, 8), 0 * ones)
+    transmission, backscatter = medium_maps(2 * ones, 0.5 * ones, 0.5 * ones, 0.6 * ones, density)
+    murky = turbid_medium(image, transmission, backscatter, 0 * ones)
     centre_range = 2.0 / torch.cos(torch.tensor(0.05))  # near the optical axis
     expected = 0.5 * torch.exp(-2 * 0.5 * centre_range) + 0.6 * (1 - torch.exp(-0.5 * centre_range))
     assert float(murky[0, 0, 3:5, 3:5].mean()) == pytest.approx(float(expected), abs=0.03)
+
+
+def test_gaussian_blur_matches_kornia():
+    image = torch.rand(3, 1, 20, 30)
+    expected = gaussian_blur2d(image, (9, 9), (1.3, 1.3), border_type="reflect")
+    torch.testing.assert_close(gaussian_blur(image, 1.3), expected, atol=1e-5, rtol=1e-4)
 
 
 def test_defaults_and_errors():

@@ -68,11 +68,15 @@ def _rate(step, items_per_call: int, calls: int, warmup: int = 2) -> float:
     return items_per_call * calls / (time.perf_counter() - started)
 
 
-def bench_pipeline(root: str, size: tuple[int, int], model: str, batch_size: int, workers: int, batches: int, scenario: str) -> dict:
+def bench_pipeline(
+    root: str, size: tuple[int, int], cache_size: tuple[int, int] | None, model: str, batch_size: int, workers: int,
+    batches: int, scenario: str,
+) -> dict:
     """Windows per second: the loader plus on-device scenarios, and one training step of the network."""
     data = OmegaConf.structured(
         DataConfig(root=root, cache_dir=tempfile.mkdtemp(prefix="duvio-bench-cache-"), image_size=list(size),
-                   batch_size=batch_size, num_workers=workers, synthesize_if_missing=False)
+                   cache_size=list(cache_size) if cache_size else None, batch_size=batch_size, num_workers=workers,
+                   synthesize_if_missing=False)
     )
     module = PoseDataModule(data, ScenarioConfig(train=scenario), progress=False, splits=("train",))
     module.prepare_data()
@@ -105,6 +109,7 @@ def bench_pipeline(root: str, size: tuple[int, int], model: str, batch_size: int
     training = _rate(training_step, batch_size, max(2, batches // 4), warmup=1)
     return {
         "size": f"{size[0]}x{size[1]}",
+        "cache_size": f"{cache_size[0]}x{cache_size[1]}" if cache_size else "native",
         "model": model,
         "scenario": scenario,
         "batch_size": batch_size,
@@ -126,6 +131,8 @@ def main(argv: list[str] | None = None) -> int:
     pipe = commands.add_parser("pipeline", help="loader + on-device scenarios vs the training step, windows/s")
     pipe.add_argument("root", help="the Harbor_sites_sequences folder or its parent")
     pipe.add_argument("--size", type=int, nargs=2, default=[512, 256], metavar=("W", "H"))
+    pipe.add_argument("--cache-size", type=int, nargs=2, metavar=("W", "H"), help="frame cache size (default: --size)")
+    pipe.add_argument("--native-cache", action="store_true", help="cache native frames and resize every batch")
     pipe.add_argument("--model", choices=["small", "paper"], default="paper")
     pipe.add_argument("--scenario", default="turbid")
     pipe.add_argument("--batch-size", type=int, default=16)
@@ -136,7 +143,10 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "data":
             result = bench_data(args.root, args.sequence, args.site, tuple(args.size) if args.size else None)
         else:
-            result = bench_pipeline(args.root, tuple(args.size), args.model, args.batch_size, args.workers, args.batches, args.scenario)
+            cache_size = None if args.native_cache else tuple(args.cache_size or args.size)
+            result = bench_pipeline(
+                args.root, tuple(args.size), cache_size, args.model, args.batch_size, args.workers, args.batches, args.scenario
+            )
     except DataFormatError as err:
         print(f"duvio-bench: error: {err}", file=sys.stderr)
         return 1
