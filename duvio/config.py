@@ -13,7 +13,10 @@ from hydra.utils import to_absolute_path
 from omegaconf import MISSING
 
 CONF_DIR = str(Path(__file__).resolve().parents[1] / "conf")
-"""The repository's ``conf/`` folder (the package is installed in editable mode)."""
+"""The repository's ``conf/`` folder (the package is installed in editable mode): pose commands."""
+DEHAZE_CONF_DIR = str(Path(CONF_DIR) / "dehaze")
+"""The dehazer commands' config root (their own ``experiment`` group); data and trainer presets
+are shared through the ConfigStore."""
 ALL_SEQUENCES = [1, 2, 3, 4, 5, 6, 7]
 
 
@@ -234,6 +237,92 @@ class EvalConfig:
     progress: bool = True
 
 
+@dataclass
+class BackboneConfig:
+    """The generator's encoder (``dehazer/backbone=<name>``).
+
+    Attributes:
+        name: densenet121, resnet50, mobilenet_v2, vgg16 or vit_b_16.
+        pretrained: torchvision ImageNet weights (needs network access or torch's hub cache).
+        weights_path: a local torchvision state dict instead.
+    """
+
+    name: str = "densenet121"
+    pretrained: bool = False
+    weights_path: str | None = None
+
+
+@dataclass
+class DehazerConfig:
+    """The GAN dehazer (pix2pix conventions by default).
+
+    Attributes:
+        backbone: the generator's encoder.
+        decoder_channels: channels of the five decoder stages, coarse to fine.
+        conditional: the discriminator also sees the degraded input.
+        disc_width: channels of the discriminator's first layer.
+        l1_weight: weight of the L1 term.
+        perceptual_weight: weight of the VGG-16 perceptual term (0: off).
+        perceptual_weights_path: local VGG-16 weights for that term.
+        lr: Adam learning rate.
+        betas: Adam betas.
+    """
+
+    backbone: BackboneConfig = field(default_factory=BackboneConfig)
+    decoder_channels: list[int] = field(default_factory=lambda: [256, 128, 64, 32, 16])
+    conditional: bool = True
+    disc_width: int = 64
+    l1_weight: float = 100.0
+    perceptual_weight: float = 0.0
+    perceptual_weights_path: str | None = None
+    lr: float = 2e-4
+    betas: list[float] = field(default_factory=lambda: [0.5, 0.999])
+
+
+@dataclass
+class DehazeTrainConfig:
+    """``duvio-train-dehazer``: the GAN dehazer on (degraded, clean) pairs.
+
+    Attributes:
+        scenarios: the disturbances it learns to undo.
+        severity: their severity (``None``: paper defaults).
+        train_fraction: share of each sequence used for training (paper: 80 % of the images).
+        seed: fixes data order, degradations and initialisation.
+        resume: continue from the run dir's ``checkpoints/last.ckpt`` when it exists.
+    """
+
+    data: DataConfig = field(default_factory=DataConfig)
+    trainer: TrainerConfig = field(default_factory=TrainerConfig)
+    dehazer: DehazerConfig = field(default_factory=DehazerConfig)
+    scenarios: list[str] = field(default_factory=lambda: ["distortion", "turbid"])
+    severity: float | None = None
+    train_fraction: float = 0.8
+    seed: int = 0
+    resume: bool = True
+
+
+@dataclass
+class DehazeEvalConfig:
+    """``duvio-eval-dehazer``: a dehazer and the classical baselines on the test sequences' frames.
+
+    Attributes:
+        ckpt_path: a dehazer file or a ``duvio-train-dehazer`` checkpoint.
+        scenarios: one evaluation per scenario.
+        severity: their severity (``None``: paper defaults).
+        seed: seeds the degradations.
+        test_every: frame step on the test sequences.
+        device: ``auto``, ``cpu`` or ``cuda``.
+    """
+
+    ckpt_path: str = MISSING
+    data: DataConfig = field(default_factory=DataConfig)
+    scenarios: list[str] = field(default_factory=lambda: ["distortion", "turbid"])
+    severity: float | None = None
+    seed: int = 0
+    test_every: int = 5
+    device: str = "auto"
+
+
 def absolute(path: str) -> Path:
     """A config path resolved against the launch directory (Hydra may have changed the cwd)."""
     return Path(to_absolute_path(str(Path(path).expanduser())))
@@ -243,12 +332,17 @@ def register_configs() -> None:
     """Stores every schema under the name its YAML files extend."""
     store = ConfigStore.instance()
     store.store(name="synth_schema", node=SynthConfig)
-    store.store(group="data", name="schema", node=DataConfig)
     store.store(group="scenario", name="schema", node=ScenarioConfig)
     store.store(group="model", name="schema", node=ModelConfig)
-    store.store(group="trainer", name="schema", node=TrainerConfig)
     store.store(name="train_schema", node=TrainConfig)
     store.store(name="eval_schema", node=EvalConfig)
+    store.store(name="train_dehazer_schema", node=DehazeTrainConfig)
+    store.store(name="eval_dehazer_schema", node=DehazeEvalConfig)
+    # Presets shared by the pose and the dehazer commands (their YAML roots differ).
+    store.store(group="data", name="synthetic", node=DataConfig(root="${oc.env:DUVIO_DATA_DIR,data}/synthetic"))
+    store.store(group="data", name="aqualoc", node=DataConfig(synthesize_if_missing=False, fraction=1 / 3))
+    store.store(group="trainer", name="default", node=TrainerConfig())
+    store.store(group="trainer", name="ddp", node=TrainerConfig(accelerator="gpu", strategy="ddp", precision="bf16-mixed"))
 
 
 register_configs()

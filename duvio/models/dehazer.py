@@ -11,9 +11,11 @@ from collections.abc import Callable
 from pathlib import Path
 
 import torch
+import torch.nn.functional as F
 from torch import Tensor, nn
 
 from duvio.atomic import atomic_path
+from duvio.models.backbones import create_backbone
 
 DEHAZER_FORMAT = "duvio-dehazer-1"
 
@@ -26,7 +28,91 @@ class IdentityDehazer(nn.Module):
         return frames
 
 
-DEHAZERS: dict[str, Callable[..., nn.Module]] = {"identity": IdentityDehazer}
+PAD_MULTIPLE = 32
+
+
+def _block(in_channels: int, out_channels: int) -> nn.Sequential:
+    return nn.Sequential(
+        nn.Conv2d(in_channels, out_channels, 3, padding=1, bias=False), nn.BatchNorm2d(out_channels), nn.ReLU(inplace=True)
+    )
+
+
+class DehazeGenerator(nn.Module):
+    """Encoder-decoder with skip connections: a backbone pyramid, then transposed convolutions.
+
+    Each decoder stage doubles the size with a ConvTranspose2d, concatenates the encoder map of that
+    scale and convolves; the last stage also sees the input image. Inputs of any size are padded
+    (reflect) to a multiple of 32 and the output is cropped back; the output is in [0, 1].
+
+    Args:
+        backbone: a name of :data:`duvio.models.backbones.BACKBONES`.
+        in_channels: image channels.
+        pretrained: ImageNet weights for the backbone (torchvision).
+        weights_path: a local backbone state dict (no network needed).
+        decoder_channels: channels of the five decoder stages, coarse to fine.
+    """
+
+    def __init__(
+        self,
+        backbone: str = "densenet121",
+        in_channels: int = 1,
+        pretrained: bool = False,
+        weights_path: str | None = None,
+        decoder_channels: list[int] | tuple[int, ...] = (256, 128, 64, 32, 16),
+    ) -> None:
+        super().__init__()
+        self.encoder = create_backbone(backbone, in_channels, pretrained, weights_path)
+        skips = list(self.encoder.channels[:-1])[::-1] + [in_channels]  # strides 16, 8, 4, 2, then the image
+        previous = self.encoder.channels[-1]
+        self.up = nn.ModuleList()
+        self.fuse = nn.ModuleList()
+        for out, skip in zip(decoder_channels, skips):
+            self.up.append(nn.Sequential(nn.ConvTranspose2d(previous, out, 4, 2, 1), nn.BatchNorm2d(out), nn.ReLU(inplace=True)))
+            self.fuse.append(_block(out + skip, out))
+            previous = out
+        self.head = nn.Conv2d(previous, in_channels, 3, padding=1)
+
+    def forward(self, images: Tensor) -> Tensor:
+        """(B, C, H, W) degraded images in [0, 1] -> (B, C, H, W) restored images in [0, 1]."""
+        h, w = images.shape[-2:]
+        pad_h, pad_w = (-h) % PAD_MULTIPLE, (-w) % PAD_MULTIPLE
+        mode = "reflect" if pad_h < h and pad_w < w else "replicate"
+        x_in = F.pad(images, (0, pad_w, 0, pad_h), mode=mode) if pad_h or pad_w else images
+        features = self.encoder(x_in)
+        skips = features[:-1][::-1] + [x_in]
+        x = features[-1]
+        for up, fuse, skip in zip(self.up, self.fuse, skips):
+            x = fuse(torch.cat([up(x), skip], dim=1))
+        return torch.sigmoid(self.head(x))[..., :h, :w]
+
+
+class PatchDiscriminator(nn.Module):
+    """PatchGAN: strided 4x4 convolutions, BatchNorm and LeakyReLU(0.2), one logit per patch (70 x 70 field).
+
+    Args:
+        in_channels: channels of the judged image.
+        conditional: also see the degraded input (pix2pix), concatenated to the judged image.
+        width: channels of the first layer (doubled per layer, at most 8x).
+    """
+
+    def __init__(self, in_channels: int = 1, conditional: bool = True, width: int = 64) -> None:
+        super().__init__()
+        self.conditional = conditional
+        channels = [in_channels * (2 if conditional else 1), width, 2 * width, 4 * width, 8 * width]
+        layers: list[nn.Module] = [nn.Conv2d(channels[0], width, 4, 2, 1), nn.LeakyReLU(0.2, inplace=True)]
+        for k, (cin, cout) in enumerate(zip(channels[1:-1], channels[2:])):
+            stride = 2 if k < 2 else 1
+            layers += [nn.Conv2d(cin, cout, 4, stride, 1, bias=False), nn.BatchNorm2d(cout), nn.LeakyReLU(0.2, inplace=True)]
+        layers.append(nn.Conv2d(channels[-1], 1, 4, 1, 1))
+        self.net = nn.Sequential(*layers)
+
+    def forward(self, judged: Tensor, degraded: Tensor | None = None) -> Tensor:
+        """(B, C, H, W) image (and its degraded input) -> (B, 1, h, w) real/fake logits."""
+        x = torch.cat([judged, degraded], dim=1) if self.conditional else judged
+        return self.net(x)
+
+
+DEHAZERS: dict[str, Callable[..., nn.Module]] = {"identity": IdentityDehazer, "generator": DehazeGenerator}
 
 
 def build_dehazer(spec: dict) -> nn.Module:
@@ -45,14 +131,21 @@ def save_dehazer(path: str | os.PathLike, spec: dict, module: nn.Module) -> None
 
 
 def read_dehazer(path: str | os.PathLike) -> tuple[dict, dict]:
-    """Reads a dehazer file -> (spec, state_dict), with a clear error for anything else."""
+    """Reads a dehazer file or a ``duvio-train-dehazer`` Lightning checkpoint -> (spec, state_dict)."""
     path = Path(path).expanduser()
     if not path.is_file():
         raise FileNotFoundError(f"{path}: dehazer checkpoint not found")
     content = torch.load(path, map_location="cpu", weights_only=True)
-    if not isinstance(content, dict) or content.get("format") != DEHAZER_FORMAT:
-        raise ValueError(f"{path}: not a duvio dehazer file (expected format {DEHAZER_FORMAT!r})")
-    return content["spec"], content["state_dict"]
+    if isinstance(content, dict) and content.get("format") == DEHAZER_FORMAT:
+        return content["spec"], content["state_dict"]
+    generator = content.get("hyper_parameters", {}).get("generator") if isinstance(content, dict) else None
+    if generator is None:
+        raise ValueError(
+            f"{path}: not a duvio dehazer file (format {DEHAZER_FORMAT!r}) nor a duvio-train-dehazer checkpoint"
+        )
+    prefix = "generator."
+    state = {k[len(prefix):]: v for k, v in content["state_dict"].items() if k.startswith(prefix)}
+    return {"name": "generator", **generator}, state
 
 
 def frozen(module: nn.Module) -> nn.Module:

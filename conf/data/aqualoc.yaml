@@ -1,8 +1,0 @@
-# The real AQUALOC harbor download: pass data.root=/path/to/Harbor_sites_sequences (or its parent).
-# Paper setting: one third of each sequence.
-defaults:
-  - schema
-  - _self_
-
-synthesize_if_missing: false
-fraction: 0.3333333333333333

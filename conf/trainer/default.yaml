@@ -1,4 +1,0 @@
-# Lightning Trainer (schema: duvio.config.TrainerConfig).
-defaults:
-  - schema
-  - _self_

@@ -1,0 +1,179 @@
+"""DehazeGAN: the generator and a PatchGAN discriminator trained adversarially (manual optimisation).
+
+Generator loss: adversarial + ``l1_weight`` * L1 (+ optional perceptual term); discriminator loss:
+BCE-with-logits on real and generated pairs. With two optimisers stepped per batch, Lightning's
+``global_step`` counts both (it advances by two per batch).
+"""
+
+from __future__ import annotations
+
+import lightning as L
+import torch
+import torch.nn.functional as F
+import torchvision
+from lightning.pytorch.loggers import TensorBoardLogger
+from torch import Tensor, nn
+from torchmetrics import MeanSquaredError, MetricCollection
+from torchmetrics.image import PeakSignalNoiseRatio, StructuralSimilarityIndexMeasure
+
+from duvio.models.backbones import create_backbone
+from duvio.models.dehazer import DehazeGenerator, PatchDiscriminator
+
+PIXEL_RANGE = 255.0
+"""Metrics are computed on the 0-255 scale (as the paper's MSE of 150-260 implies)."""
+
+
+def image_metrics() -> MetricCollection:
+    """PSNR, SSIM, MSE and RMSE of images on the 0-255 scale."""
+    return MetricCollection(
+        {
+            "psnr": PeakSignalNoiseRatio(data_range=PIXEL_RANGE),
+            "ssim": StructuralSimilarityIndexMeasure(data_range=PIXEL_RANGE),
+            "mse": MeanSquaredError(),
+            "rmse": MeanSquaredError(squared=False),
+        }
+    )
+
+
+class PerceptualLoss(nn.Module):
+    """L1 between VGG-16 features (strides 2 to 8) of two grayscale images; meaningful with ImageNet weights.
+
+    Args:
+        pretrained: torchvision ImageNet weights.
+        weights_path: a local VGG-16 state dict.
+    """
+
+    def __init__(self, pretrained: bool = False, weights_path: str | None = None) -> None:
+        super().__init__()
+        self.features = create_backbone("vgg16", 1, pretrained, weights_path)
+        self.features.stages = self.features.stages[:3]
+        for parameter in self.parameters():
+            parameter.requires_grad_(False)
+        self.eval()
+
+    def train(self, mode: bool = True) -> PerceptualLoss:
+        return super().train(False)
+
+    def forward(self, output: Tensor, target: Tensor) -> Tensor:
+        return sum(F.l1_loss(a, b) for a, b in zip(self.features(output), self.features(target)))
+
+
+class DehazeGAN(L.LightningModule):
+    """The dehazer and its adversarial training.
+
+    Args:
+        generator: :class:`~duvio.models.dehazer.DehazeGenerator` arguments (the spec stored in dehazer files).
+        conditional: the discriminator also sees the degraded input.
+        disc_width: channels of the discriminator's first layer.
+        l1_weight: weight of the L1 term (pix2pix: 100).
+        perceptual_weight: weight of the perceptual term (0: off).
+        perceptual_weights_path: local VGG-16 weights for the perceptual term.
+        lr: Adam learning rate of both networks.
+        betas: Adam betas.
+        scenarios: names of the scenarios in the batches' ``scenario`` index (for per-scenario metrics).
+    """
+
+    def __init__(
+        self,
+        generator: dict,
+        conditional: bool = True,
+        disc_width: int = 64,
+        l1_weight: float = 100.0,
+        perceptual_weight: float = 0.0,
+        perceptual_weights_path: str | None = None,
+        lr: float = 2e-4,
+        betas: tuple[float, float] = (0.5, 0.999),
+        scenarios: tuple[str, ...] = ("distortion", "turbid"),
+    ) -> None:
+        super().__init__()
+        self.save_hyperparameters()
+        self.automatic_optimization = False
+        self.generator = DehazeGenerator(**generator)
+        self.discriminator = PatchDiscriminator(generator.get("in_channels", 1), conditional, disc_width)
+        self.perceptual = (
+            PerceptualLoss(pretrained=False, weights_path=perceptual_weights_path) if perceptual_weight > 0 else None
+        )
+        self.metrics = nn.ModuleDict(
+            {split: nn.ModuleDict({name: image_metrics() for name in scenarios}) for split in ("val", "test")}
+        )
+
+    def forward(self, degraded: Tensor) -> Tensor:
+        return self.generator(degraded)
+
+    def _adversarial(self, logits: Tensor, real: bool) -> Tensor:
+        return F.binary_cross_entropy_with_logits(logits, torch.full_like(logits, 1.0 if real else 0.0))
+
+    def training_step(self, batch: dict, batch_idx: int) -> None:
+        degraded, clean = batch["degraded"], batch["clean"]
+        opt_g, opt_d = self.optimizers()
+        fake = self.generator(degraded)
+
+        self.toggle_optimizer(opt_d)
+        loss_d = 0.5 * (
+            self._adversarial(self.discriminator(clean, degraded), True)
+            + self._adversarial(self.discriminator(fake.detach(), degraded), False)
+        )
+        opt_d.zero_grad()
+        self.manual_backward(loss_d)
+        opt_d.step()
+        self.untoggle_optimizer(opt_d)
+
+        self.toggle_optimizer(opt_g)
+        adversarial = self._adversarial(self.discriminator(fake, degraded), True)
+        l1 = F.l1_loss(fake, clean)
+        loss_g = adversarial + self.hparams.l1_weight * l1
+        if self.perceptual is not None:
+            loss_g = loss_g + self.hparams.perceptual_weight * self.perceptual(fake, clean)
+        opt_g.zero_grad()
+        self.manual_backward(loss_g)
+        opt_g.step()
+        self.untoggle_optimizer(opt_g)
+
+        size = degraded.shape[0]
+        self.log_dict(
+            {"train/loss_g": loss_g, "train/loss_d": loss_d, "train/l1": l1, "train/adversarial": adversarial},
+            prog_bar=True, batch_size=size,
+        )
+
+    def _evaluate(self, batch: dict, split: str, batch_idx: int) -> None:
+        restored = self.generator(batch["degraded"])
+        self.log(f"{split}/l1", F.l1_loss(restored, batch["clean"]), batch_size=len(restored), prog_bar=True, sync_dist=True)
+        for index, name in enumerate(self.hparams.scenarios):
+            members = batch["scenario"] == index
+            if members.any():
+                self.metrics[split][name].update(restored[members] * PIXEL_RANGE, batch["clean"][members] * PIXEL_RANGE)
+        if split == "val" and batch_idx == 0:
+            self._log_grid(batch["degraded"], restored, batch["clean"])
+
+    def _log_grid(self, degraded: Tensor, restored: Tensor, clean: Tensor, shown: int = 4) -> None:
+        """TensorBoard grid: rows of degraded | dehazed | clean."""
+        rows = torch.cat([degraded[:shown], restored[:shown], clean[:shown]], dim=3)
+        grid = torchvision.utils.make_grid(rows.float().cpu(), nrow=1, padding=2)
+        for logger in self.loggers:
+            if isinstance(logger, TensorBoardLogger):
+                logger.experiment.add_image("dehazer/degraded_dehazed_clean", grid, self.global_step)
+
+    def _log_metrics(self, split: str) -> None:
+        for name, collection in self.metrics[split].items():
+            if collection["psnr"].update_count:
+                self.log_dict({f"{split}/{name}/{k}": v for k, v in collection.compute().items()}, sync_dist=True)
+            collection.reset()
+
+    def validation_step(self, batch: dict, batch_idx: int) -> None:
+        self._evaluate(batch, "val", batch_idx)
+
+    def on_validation_epoch_end(self) -> None:
+        self._log_metrics("val")
+
+    def test_step(self, batch: dict, batch_idx: int) -> None:
+        self._evaluate(batch, "test", batch_idx)
+
+    def on_test_epoch_end(self) -> None:
+        self._log_metrics("test")
+
+    def configure_optimizers(self):
+        betas = tuple(self.hparams.betas)
+        return (
+            torch.optim.Adam(self.generator.parameters(), lr=self.hparams.lr, betas=betas),
+            torch.optim.Adam(self.discriminator.parameters(), lr=self.hparams.lr, betas=betas),
+        )
