@@ -287,6 +287,7 @@ class DehazeTrainConfig:
         scenarios: the disturbances it learns to undo.
         severity: their severity (``None``: paper defaults).
         train_fraction: share of each sequence used for training (paper: 80 % of the images).
+        gap_frames: frames left out between the training and validation parts of a sequence.
         seed: fixes data order, degradations and initialisation.
         resume: continue from the run dir's ``checkpoints/last.ckpt`` when it exists.
     """
@@ -297,6 +298,7 @@ class DehazeTrainConfig:
     scenarios: list[str] = field(default_factory=lambda: ["distortion", "turbid"])
     severity: float | None = None
     train_fraction: float = 0.8
+    gap_frames: int = 10
     seed: int = 0
     resume: bool = True
 

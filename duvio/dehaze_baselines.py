@@ -30,14 +30,14 @@ def dark_channel(images: Tensor, patch: int = 15) -> Tensor:
 def dark_channel_prior(
     images: Tensor, patch: int = 15, omega: float = 0.95, t0: float = 0.1, radius: int = 30, eps: float = 1e-3
 ) -> Tensor:
-    """He et al.'s dark channel prior: airlight from the brightest 0.1 % of the dark channel,
+    """He et al.'s dark channel prior: airlight = the brightest input pixel among the 0.1 % of highest dark channel,
     transmission ``1 - omega * dark(I / A)`` refined by a guided filter, then ``J = (I - A) / max(t, t0) + A``.
     """
     n = images.shape[0]
     dark = dark_channel(images, patch).flatten(1)
     count = max(1, int(dark.shape[1] * 0.001))
     brightest = dark.topk(count, dim=1).indices
-    airlight = images.flatten(2).mean(1).gather(1, brightest).mean(1).clamp(min=1e-3).view(n, 1, 1, 1)
+    airlight = images.flatten(2).mean(1).gather(1, brightest).max(1).values.clamp(min=1e-3).view(n, 1, 1, 1)
     transmission = 1.0 - omega * dark_channel(images / airlight, patch)
     guide = images.mean(dim=1, keepdim=True)
     refined = guided_blur(guide, transmission, 2 * radius + 1, eps)

@@ -64,8 +64,9 @@ def predict(task: PoseTask, module: PoseDataModule, sequence: int, device: torch
         batch = {k: v.to(device) if torch.is_tensor(v) else v for k, v in default_collate([dataset[item]]).items()}
         batch = module.prepare_batch(batch, "test")
         with autocast:
+            frames = task.dehaze(batch["frames"])  # once for all runs
             for name, modality in NETWORK_RUNS.items():
-                prediction, states[name] = task(batch["frames"], batch["imu"], states[name], modality)
+                prediction, states[name] = task.net(frames, batch["imu"], states[name], modality)
                 outputs[name].append(prediction[0].float().cpu().numpy())
     return {name: np.concatenate(chunks).astype(np.float64) for name, chunks in outputs.items()}
 

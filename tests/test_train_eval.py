@@ -88,3 +88,18 @@ def test_a_duvio_preset_without_a_dehazer_is_refused(tmp_path):
     result = subprocess.run([str(BIN / "duvio-train"), "experiment=paper_duvio", f"hydra.run.dir={tmp_path}"],
                             cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert result.returncode != 0 and "dehazer.checkpoint" in result.stderr
+
+
+def test_compare_puts_two_evaluations_side_by_side(tmp_path, capsys):
+    from duvio.cli.eval import compare_main
+
+    metrics = {"model": {"ate_rmse_m": 1.0, "trans_rmse_m": [0.1, 0.2, 0.3], "rot_rmse_deg": [1.0, 1.0, 1.0]}}
+    for name, scale in (("a", 1.0), ("b", 0.5)):
+        (tmp_path / name).mkdir()
+        scaled = {k: ([x * scale for x in v] if isinstance(v, list) else v * scale) for k, v in metrics["model"].items()}
+        (tmp_path / name / "metrics.json").write_text(json.dumps({"h01": {"turbid": {"model": scaled}}}))
+    assert compare_main([str(tmp_path / "a" / "metrics.json"), str(tmp_path / "b" / "metrics.json"), "--names", "U-VIO", "DU-VIO"]) == 0
+    table = capsys.readouterr().out
+    assert "U-VIO ATE (m)" in table and "DU-VIO rot (deg)" in table
+    row = next(line for line in table.splitlines() if line.startswith("h01"))
+    assert row.split()[2:] == ["1.0000", "0.2000", "1.0000", "0.5000", "0.1000", "0.5000"]

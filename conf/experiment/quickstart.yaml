@@ -13,6 +13,6 @@ optim:
   lr: 2e-3
   schedule: cosine
 trainer:
-  max_epochs: 8
+  max_epochs: 6
   precision: bf16-mixed
   log_every_n_steps: 5

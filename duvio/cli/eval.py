@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import sys
 from pathlib import Path
 
@@ -14,6 +15,7 @@ from torch.utils.tensorboard import SummaryWriter
 from duvio.config import CONF_DIR, EvalConfig, absolute
 from duvio.data.aqualoc import DataFormatError
 from duvio.evaluate import evaluate, format_metrics
+from duvio.report import compare
 from duvio.scenarios import build_scenario
 from duvio.tasks.pose import PoseTask
 
@@ -35,6 +37,22 @@ def run(cfg: EvalConfig, out_dir: Path) -> dict:
     print(format_metrics(results))
     print(f"wrote {out_dir / 'metrics.json'} and {out_dir / 'trajectories'}")
     return results
+
+
+def compare_main(argv: list[str] | None = None) -> int:
+    """``duvio-compare A/metrics.json B/metrics.json --names U-VIO DU-VIO``: the models side by side."""
+    parser = argparse.ArgumentParser(prog="duvio-compare", description=compare_main.__doc__)
+    parser.add_argument("metrics", nargs="+", type=Path, help="metrics.json files of duvio-eval")
+    parser.add_argument("--names", nargs="+", help="one label per file (default: the parent folder names)")
+    args = parser.parse_args(argv)
+    names = args.names or [p.parent.name for p in args.metrics]
+    if len(names) != len(args.metrics):
+        parser.error("give one name per metrics file")
+    missing = [str(p) for p in args.metrics if not p.is_file()]
+    if missing:
+        parser.error(f"not found: {', '.join(missing)}")
+    print(compare(args.metrics, names))
+    return 0
 
 
 @hydra.main(version_base="1.3", config_path=CONF_DIR, config_name="eval")

@@ -53,7 +53,7 @@ def train_dehazer(cfg: DehazeTrainConfig, run_dir: Path) -> float:
     for name in cfg.scenarios:
         build_scenario(name, cfg.severity)
     L.seed_everything(cfg.seed, workers=True)
-    module = DehazeDataModule(cfg.data, list(cfg.scenarios), cfg.severity, cfg.seed, cfg.train_fraction)
+    module = DehazeDataModule(cfg.data, list(cfg.scenarios), cfg.severity, cfg.seed, cfg.train_fraction, cfg.gap_frames)
     gan = build_gan(cfg)
     write_text_atomic(run_dir / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True))
     checkpoints = ModelCheckpoint(

@@ -28,6 +28,8 @@ from duvio.scenarios import build_scenario, seeded
 from duvio.synth.generator import generate_dataset
 
 SPLITS = ("train", "val", "test")
+STAGE_SPLITS = {"fit": ("train", "val"), "validate": ("val",), "test": ("test",), "predict": ("test",), None: SPLITS}
+"""The splits each Lightning stage needs."""
 
 
 def to_network_input(frames: Tensor, size: tuple[int, int]) -> Tensor:
@@ -154,14 +156,7 @@ class PoseDataModule(_DeviceTransformDataModule):
             self.store.cache_path(sequence)
 
     def setup(self, stage: str | None = None) -> None:
-        plan = {
-            "fit": ("train", "val"),
-            "validate": ("val",),
-            "test": ("test",),
-            "predict": ("test",),
-            None: SPLITS,
-        }[stage]
-        for split in plan:
+        for split in STAGE_SPLITS[stage]:
             if split in self.splits and split not in self.datasets:
                 self.datasets[split] = self.windows(split)
 
@@ -259,11 +254,16 @@ class DehazeDataModule(_DeviceTransformDataModule):
             self.store.cache_path(sequence)
 
     def setup(self, stage: str | None = None) -> None:
-        for split in SPLITS:
+        for split in STAGE_SPLITS[stage]:
             if split in self.datasets:
                 continue
             sequences = self.store.load(self._numbers(split))
             rows = [self._rows(s, split) for s in sequences]
+            if not sum(len(r) for r in rows):
+                raise ValueError(
+                    f"the dehazer's {split} split is empty: sequences {[s.name for s in sequences]} are too short "
+                    f"for train_fraction={self.train_fraction} and gap_frames={self.gap_frames}"
+                )
             self.datasets[split] = Frames([s.name for s in sequences], [self.store.cache_path(s) for s in sequences], rows)
 
     def _rows(self, sequence: SyncedSequence, split: str) -> np.ndarray:

@@ -1,11 +1,18 @@
 # @package _global_
-# The dehazer in minutes on 2 CPU cores: 128 x 64 frames, bf16 autocast, a few epochs.
+# The dehazer in minutes on 2 CPU cores: MobileNet-v2 encoder (pick another with dehazer/backbone=NAME),
+# a slim decoder, 128 x 64 frames, bf16 autocast, two epochs.
+defaults:
+  - override /dehazer/backbone: mobilenet_v2
+
 data:
   image_size: [128, 64]
   cache_size: [128, 64]
   batch_size: 16
   num_workers: 1
+dehazer:
+  decoder_channels: [64, 32, 32, 16, 16]
+  disc_width: 32
 trainer:
-  max_epochs: 3
+  max_epochs: 2
   precision: bf16-mixed
   log_every_n_steps: 5

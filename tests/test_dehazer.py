@@ -1,0 +1,115 @@
+"""The dehazer: backbones, generator, discriminator, GAN step, metrics, baselines."""
+
+import math
+
+import lightning as L
+import pytest
+import torch
+import torchvision.models as tvm
+from torch.utils.data import DataLoader
+
+from duvio.dehaze_baselines import BASELINES, clahe, dark_channel_prior
+from duvio.models import backbones
+from duvio.models.backbones import BACKBONES, create_backbone
+from duvio.models.dehazer import DehazeGenerator, PatchDiscriminator, load_dehazer, save_dehazer
+from duvio.tasks.dehaze import DehazeGAN, image_metrics
+
+
+@pytest.mark.parametrize("name", BACKBONES)
+@pytest.mark.parametrize("channels", [1, 3])
+def test_every_backbone_maps_a_batch_to_the_same_shape_in_unit_range(name, channels):
+    generator = DehazeGenerator(name, in_channels=channels, decoder_channels=[32, 16, 16, 8, 8]).eval()
+    images = torch.rand(2, channels, 40, 72)  # not a multiple of 32: padded, then cropped
+    with torch.no_grad():
+        restored = generator(images)
+    assert restored.shape == images.shape
+    assert 0.0 <= float(restored.min()) and float(restored.max()) <= 1.0
+
+
+def test_unknown_backbone_lists_the_known_ones():
+    with pytest.raises(KeyError, match="known: \\['densenet121', 'resnet50', 'mobilenet_v2', 'vgg16', 'vit_b_16'\\]"):
+        create_backbone("efficientnet")
+
+
+@pytest.mark.parametrize("name", ["densenet121", "mobilenet_v2", "resnet50"])
+def test_local_weights_file_is_loaded_and_the_first_conv_adapted(name, tmp_path):
+    reference = getattr(tvm, name)(weights=None)
+    path = tmp_path / f"{name}.pth"
+    torch.save(reference.state_dict(), path)
+    backbone = create_backbone(name, in_channels=1, weights_path=path)
+    first_rgb = next(m for m in reference.modules() if isinstance(m, torch.nn.Conv2d)).weight
+    first_gray = next(m for m in backbone.modules() if isinstance(m, torch.nn.Conv2d)).weight
+    torch.testing.assert_close(first_gray, first_rgb.sum(dim=1, keepdim=True))
+    with pytest.raises(FileNotFoundError):
+        create_backbone(name, weights_path=tmp_path / "missing.pth")
+
+
+def test_pretrained_without_network_says_how_to_provide_the_file(monkeypatch):
+    build, weights, split = backbones.BUILDERS["mobilenet_v2"]
+
+    def offline(*args, **kwargs):
+        raise OSError("no network")
+
+    monkeypatch.setattr(type(weights), "get_state_dict", offline)
+    with pytest.raises(RuntimeError, match=r"weights_path=/path/to/mobilenet_v2-.*\.pth"):
+        create_backbone("mobilenet_v2", pretrained=True)
+
+
+def test_patch_discriminator_gives_patch_logits():
+    logits = PatchDiscriminator(conditional=True)(torch.rand(2, 1, 256, 256), torch.rand(2, 1, 256, 256))
+    assert logits.shape == (2, 1, 30, 30)
+
+
+def test_a_gan_step_changes_both_networks_and_logs_finite_losses():
+    torch.manual_seed(0)
+    gan = DehazeGAN(generator={"backbone": "mobilenet_v2", "decoder_channels": [32, 16, 16, 8, 8]}, disc_width=8)
+    before = {k: v.clone() for k, v in gan.state_dict().items() if k.startswith(("generator.", "discriminator."))}
+    clean = torch.rand(4, 1, 32, 64)
+    batches = [{"degraded": (clean * 0.5 + 0.3), "clean": clean}]
+    trainer = L.Trainer(max_steps=2, logger=False, enable_checkpointing=False, enable_progress_bar=False, accelerator="cpu")
+    trainer.fit(gan, train_dataloaders=DataLoader(batches, batch_size=None))
+    changed = {k.split(".")[0] for k, v in gan.state_dict().items() if k in before and not torch.equal(v, before[k])}
+    assert changed == {"generator", "discriminator"}
+    for key in ("train/loss_g", "train/loss_d", "train/l1", "train/adversarial"):
+        assert math.isfinite(float(trainer.callback_metrics[key]))
+    assert trainer.global_step == 2  # two optimisers, one batch: global_step counts both
+
+
+def test_metrics_against_hand_computed_values():
+    metrics = image_metrics()
+    clean = torch.full((2, 1, 32, 32), 100.0)
+    metrics.update(clean + 10.0, clean)
+    values = metrics.compute()
+    assert float(values["mse"]) == pytest.approx(100.0)
+    assert float(values["rmse"]) == pytest.approx(10.0)
+    assert float(values["psnr"]) == pytest.approx(20 * math.log10(255 / 10), abs=0.01)  # 28.13 dB
+    metrics.reset()
+    textured = torch.rand(2, 1, 32, 32) * 255
+    metrics.update(textured, textured)
+    assert float(metrics.compute()["ssim"]) == pytest.approx(1.0, abs=1e-4)
+
+
+def test_classical_baselines_run_and_dark_channel_prior_undoes_haze():
+    torch.manual_seed(0)
+    clean = torch.nn.functional.avg_pool2d(torch.rand(2, 1, 64, 96), 3, 1, 1) * 0.6
+    clean[..., ::6, ::6] = 0.0  # the prior: every patch holds a dark pixel
+    transmission = torch.full_like(clean, 0.5)
+    transmission[..., :16, :16] = 0.0  # a region at "infinity" shows the airlight
+    hazy = clean * transmission + 0.8 * (1 - transmission)  # I = J t + A (1 - t), A = 0.8
+    for name, method in BASELINES.items():
+        restored = method(hazy)
+        assert restored.shape == hazy.shape and 0.0 <= float(restored.min()) <= float(restored.max()) <= 1.0, name
+    seen = transmission > 0
+    error = lambda x: float(((x - clean)[seen] ** 2).mean())  # noqa: E731
+    assert error(dark_channel_prior(hazy)) < 0.25 * error(hazy)
+    assert float(clahe(hazy).std()) > float(hazy.std())
+
+
+def test_generator_dehazer_file_round_trip(tmp_path):
+    spec = {"name": "generator", "backbone": "mobilenet_v2", "decoder_channels": [32, 16, 16, 8, 8]}
+    generator = DehazeGenerator(**{k: v for k, v in spec.items() if k != "name"})
+    save_dehazer(tmp_path / "dehazer.pt", spec, generator)
+    loaded_spec, module = load_dehazer(tmp_path / "dehazer.pt")
+    images = torch.rand(1, 1, 32, 64)
+    assert loaded_spec == spec and not module.training
+    torch.testing.assert_close(module(images), generator.eval()(images))

@@ -1,0 +1,68 @@
+"""duvio-train-dehazer, duvio-eval-dehazer and DU-VIO training end to end on the tiny dataset."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import torch
+
+from duvio.models.dehazer import read_dehazer
+
+BIN = Path(sys.executable).parent
+IMAGE_METRICS = {"psnr", "ssim", "mse", "rmse", "latency_ms"}
+
+
+def _run(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    result = subprocess.run([str(BIN / args[0]), *args[1:]], cwd=cwd, capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stdout[-2000:] + result.stderr[-4000:]
+    return result
+
+
+def _data(root: Path, cache: Path) -> list[str]:
+    return [
+        f"data.root={root}", f"data.cache_dir={cache}", "data.train_sequences=[1]", "data.val_sequences=[7]",
+        "data.test_sequences=[7]", "data.image_size=[64,32]", "data.cache_size=[64,32]", "data.num_workers=0",
+        "data.batch_size=8",
+    ]
+
+
+@pytest.fixture(scope="module")
+def dehazer_run(tiny_dataset, tmp_path_factory) -> Path:
+    root, _ = tiny_dataset
+    run = tmp_path_factory.mktemp("dehazer")
+    _run("duvio-train-dehazer", "experiment=quickstart", "dehazer/backbone=mobilenet_v2",
+         "dehazer.decoder_channels=[32,16,16,8,8]", "dehazer.disc_width=8", "gap_frames=2", "trainer.max_epochs=1",
+         "trainer.enable_progress_bar=false", *_data(root, run / "cache"), f"hydra.run.dir={run}", cwd=run)
+    return run
+
+
+def test_train_dehazer_leaves_checkpoints_and_a_dehazer_file(dehazer_run):
+    assert (dehazer_run / "checkpoints" / "last.ckpt").is_file()
+    spec, state = read_dehazer(dehazer_run / "dehazer.pt")
+    assert spec["name"] == "generator" and spec["backbone"] == "mobilenet_v2"
+    spec_from_ckpt, state_from_ckpt = read_dehazer(dehazer_run / "checkpoints" / "last.ckpt")
+    assert spec_from_ckpt == spec and state_from_ckpt.keys() == state.keys()
+
+
+def test_eval_dehazer_writes_metrics_for_every_method(dehazer_run, tiny_dataset, tmp_path):
+    out = tmp_path / "eval"
+    _run("duvio-eval-dehazer", f"ckpt_path={dehazer_run / 'dehazer.pt'}", *_data(tiny_dataset[0], tmp_path / "cache"),
+         "scenarios=[distortion,turbid]", f"hydra.run.dir={out}", cwd=tmp_path)
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert set(metrics) == {"distortion", "turbid"}
+    for by_method in metrics.values():
+        assert set(by_method) == {"model", "identity", "clahe", "dark_channel_prior"}
+        assert all(set(values) == IMAGE_METRICS for values in by_method.values())
+
+
+def test_duvio_trains_with_the_dehazer_in_front(dehazer_run, tiny_dataset, tmp_path):
+    _run("duvio-train", "experiment=quickstart", f"dehazer.checkpoint={dehazer_run / 'dehazer.pt'}", "trainer.max_epochs=1",
+         "data.seq_len=5", "trainer.enable_progress_bar=false", *_data(tiny_dataset[0], tmp_path / "cache"),
+         f"hydra.run.dir={tmp_path / 'duvio'}", cwd=tmp_path)
+    checkpoint = torch.load(tmp_path / "duvio" / "checkpoints" / "last.ckpt", map_location="cpu", weights_only=False)
+    assert checkpoint["hyper_parameters"]["dehazer"]["backbone"] == "mobilenet_v2"
+    _, state = read_dehazer(dehazer_run / "dehazer.pt")
+    key = next(iter(state))
+    torch.testing.assert_close(checkpoint["state_dict"][f"dehazer.{key}"], state[key])  # frozen: unchanged
