@@ -8,25 +8,15 @@ from pathlib import Path
 import hydra
 import lightning as L
 from hydra.core.hydra_config import HydraConfig
-from lightning.pytorch.callbacks import ModelCheckpoint
-from lightning.pytorch.loggers import TensorBoardLogger
 from omegaconf import OmegaConf
 
-from duvio.atomic import write_text_atomic
 from duvio.callbacks import ScenarioGrid
-from duvio.config import CONF_DIR, TrainConfig, TrainerConfig, absolute
+from duvio.config import CONF_DIR, TrainConfig, absolute
 from duvio.data.aqualoc import DataFormatError
 from duvio.data.datamodule import PoseDataModule
+from duvio.fit import fit
 from duvio.models.dehazer import load_dehazer
 from duvio.tasks.pose import PoseTask
-
-
-def trainer_kwargs(config: TrainerConfig) -> dict:
-    """Lightning Trainer arguments from the typed config (``devices`` may be a count)."""
-    kwargs = OmegaConf.to_container(config) if OmegaConf.is_config(config) else dict(vars(config))
-    devices = str(kwargs["devices"])
-    kwargs["devices"] = int(devices) if devices.isdigit() else devices
-    return kwargs
 
 
 def build_task(cfg: TrainConfig) -> PoseTask:
@@ -56,22 +46,8 @@ def train(cfg: TrainConfig, run_dir: Path) -> float:
     L.seed_everything(cfg.seed, workers=True)
     module = PoseDataModule(cfg.data, cfg.scenario)
     task = build_task(cfg)
-    write_text_atomic(run_dir / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True))
-    checkpoints = ModelCheckpoint(
-        dirpath=run_dir / "checkpoints",
-        filename="epoch{epoch:03d}-val{val/loss:.5f}",
-        monitor="val/loss",
-        save_last=True,
-        auto_insert_metric_name=False,
-    )
-    callbacks = [checkpoints, *([ScenarioGrid(cfg.scenario.severity, cfg.scenario.seed)] if cfg.scenario_grid else [])]
-    logger = TensorBoardLogger(save_dir=str(run_dir), name="tensorboard", version="")
-    trainer = L.Trainer(**trainer_kwargs(cfg.trainer), logger=logger, callbacks=callbacks, default_root_dir=str(run_dir))
-    last = run_dir / "checkpoints" / "last.ckpt"
-    resume = absolute(cfg.ckpt_path) if cfg.ckpt_path else (last if cfg.resume and last.is_file() else None)
-    if resume is not None:
-        print(f"resuming from {resume}")
-    trainer.fit(task, datamodule=module, ckpt_path=str(resume) if resume else None)
+    callbacks = [ScenarioGrid(cfg.scenario.severity, cfg.scenario.seed)] if cfg.scenario_grid else []
+    checkpoints = fit(task, module, cfg, run_dir, "val/loss", callbacks, absolute(cfg.ckpt_path) if cfg.ckpt_path else None)
     best = checkpoints.best_model_score
     print(f"checkpoints in {run_dir / 'checkpoints'} (best val/loss {float(best) if best is not None else float('nan'):.6f})")
     return float(best) if best is not None else float("nan")

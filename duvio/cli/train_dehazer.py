@@ -8,16 +8,12 @@ from pathlib import Path
 import hydra
 import lightning as L
 from hydra.core.hydra_config import HydraConfig
-from lightning.pytorch.callbacks import ModelCheckpoint
-from lightning.pytorch.loggers import TensorBoardLogger
-from omegaconf import OmegaConf
 
-from duvio.atomic import write_text_atomic
 from duvio.callbacks import ScenarioGrid
-from duvio.cli.train import trainer_kwargs
 from duvio.config import DEHAZE_CONF_DIR, DehazeTrainConfig
 from duvio.data.aqualoc import DataFormatError
 from duvio.data.datamodule import DehazeDataModule
+from duvio.fit import fit
 from duvio.models.dehazer import read_dehazer, save_dehazer
 from duvio.scenarios import build_scenario
 from duvio.tasks.dehaze import DehazeGAN
@@ -55,19 +51,8 @@ def train_dehazer(cfg: DehazeTrainConfig, run_dir: Path) -> float:
     L.seed_everything(cfg.seed, workers=True)
     module = DehazeDataModule(cfg.data, list(cfg.scenarios), cfg.severity, cfg.seed, cfg.train_fraction, cfg.gap_frames)
     gan = build_gan(cfg)
-    write_text_atomic(run_dir / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True))
-    checkpoints = ModelCheckpoint(
-        dirpath=run_dir / "checkpoints", filename="epoch{epoch:03d}-l1{val/l1:.4f}", monitor="val/l1",
-        save_last=True, auto_insert_metric_name=False,
-    )
-    logger = TensorBoardLogger(save_dir=str(run_dir), name="tensorboard", version="")
-    trainer = L.Trainer(
-        **trainer_kwargs(cfg.trainer), logger=logger, callbacks=[checkpoints, ScenarioGrid(cfg.severity, cfg.seed)],
-        default_root_dir=str(run_dir),
-    )
-    last = run_dir / "checkpoints" / "last.ckpt"
-    trainer.fit(gan, datamodule=module, ckpt_path=str(last) if cfg.resume and last.is_file() else None)
-    best = checkpoints.best_model_path or str(last)
+    checkpoints = fit(gan, module, cfg, run_dir, "val/l1", [ScenarioGrid(cfg.severity, cfg.seed)])
+    best = checkpoints.best_model_path or checkpoints.last_model_path
     spec, state = read_dehazer(best)
     generator = gan.generator
     generator.load_state_dict(state)

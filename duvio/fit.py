@@ -1,0 +1,57 @@
+"""One way to run a Lightning fit in a Hydra run dir: checkpoints, TensorBoard, resume."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import lightning as L
+from lightning.pytorch.callbacks import ModelCheckpoint
+from lightning.pytorch.loggers import TensorBoardLogger
+from omegaconf import OmegaConf
+
+from duvio.atomic import write_text_atomic
+from duvio.config import TrainerConfig
+
+
+def trainer_kwargs(config: TrainerConfig) -> dict:
+    """Lightning Trainer arguments from the typed config (``devices`` may be a count)."""
+    kwargs = OmegaConf.to_container(config) if OmegaConf.is_config(config) else dict(vars(config))
+    devices = str(kwargs["devices"])
+    kwargs["devices"] = int(devices) if devices.isdigit() else devices
+    return kwargs
+
+
+def fit(
+    task: L.LightningModule,
+    module: L.LightningDataModule,
+    cfg,
+    run_dir: Path,
+    monitor: str,
+    callbacks: list[L.Callback],
+    resume_from: Path | None = None,
+) -> ModelCheckpoint:
+    """Fits ``task`` with ``cfg.trainer``; writes ``config.yaml``, ``checkpoints/`` and ``tensorboard/``.
+
+    Resumes from ``resume_from`` if given, else from ``checkpoints/last.ckpt`` when ``cfg.resume``.
+
+    Returns:
+        The checkpoint callback (best path and score of ``monitor``, lower is better).
+    """
+    write_text_atomic(run_dir / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True))
+    checkpoints = ModelCheckpoint(
+        dirpath=run_dir / "checkpoints",
+        filename="epoch{epoch:03d}-" + monitor.replace("/", "_") + "{" + monitor + ":.5f}",
+        monitor=monitor,
+        save_last=True,
+        auto_insert_metric_name=False,
+    )
+    logger = TensorBoardLogger(save_dir=str(run_dir), name="tensorboard", version="")
+    trainer = L.Trainer(
+        **trainer_kwargs(cfg.trainer), logger=logger, callbacks=[checkpoints, *callbacks], default_root_dir=str(run_dir)
+    )
+    last = run_dir / "checkpoints" / "last.ckpt"
+    resume = resume_from or (last if cfg.resume and last.is_file() else None)
+    if resume is not None:
+        print(f"resuming from {resume}")
+    trainer.fit(task, datamodule=module, ckpt_path=str(resume) if resume else None)
+    return checkpoints
