@@ -1,6 +1,6 @@
 # @package _global_
 # The dehazer in minutes on 2 CPU cores: MobileNet-v2 encoder (pick another with dehazer/backbone=NAME),
-# a slim decoder, 128 x 64 frames, bf16 autocast, two epochs.
+# a slim decoder, 128 x 64 frames, bf16 autocast, two epochs at a higher learning rate.
 defaults:
   - override /dehazer/backbone: mobilenet_v2
 
@@ -12,6 +12,7 @@ data:
 dehazer:
   decoder_channels: [64, 32, 32, 16, 16]
   disc_width: 32
+  lr: 5e-4
 trainer:
   max_epochs: 2
   precision: bf16-mixed
