@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-import torch
 import torch.nn.functional as F
 from kornia.enhance import equalize_clahe
 from kornia.filters import guided_blur

@@ -77,3 +77,12 @@ def test_data_configs_compose_with_the_schema(name):
     with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
         with pytest.raises(ConfigCompositionException, match="trian_sequences"):
             compose(config_name=f"data/{name}", overrides=["data.trian_sequences=[1]"])
+
+
+def test_bench_data_reports_cold_and_warm_loads(tiny_dataset, capsys):
+    from duvio.cli import bench
+
+    assert bench.main(["data", str(tiny_dataset[0]), "--sequence", "7", "--size", "64", "32"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["sequence"] == "h07" and report["frames"] == 36 and report["resolution"] == "64x32"
+    assert report["cache_mib"] == pytest.approx(36 * 64 * 32 / 2**20, abs=0.05)

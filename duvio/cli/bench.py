@@ -68,6 +68,15 @@ def _rate(step, items_per_call: int, calls: int, warmup: int = 2) -> float:
     return items_per_call * calls / (time.perf_counter() - started)
 
 
+def _pipeline_rate(module: PoseDataModule, batch_size: int, batches: int) -> float:
+    loader = iter(module.train_dataloader())
+
+    def pipeline_step() -> None:
+        module.prepare_batch(next(loader), "train")
+
+    return _rate(pipeline_step, batch_size, batches)
+
+
 def bench_pipeline(
     root: str, size: tuple[int, int], cache_size: tuple[int, int] | None, model: str, batch_size: int, workers: int,
     batches: int, scenario: str,
@@ -81,13 +90,7 @@ def bench_pipeline(
     module = PoseDataModule(data, ScenarioConfig(train=scenario), progress=False, splits=("train",))
     module.prepare_data()
     module.setup("fit")
-    loader = iter(module.train_dataloader())
-
-    def pipeline_step() -> None:
-        module.prepare_batch(next(loader), "train")
-
-    pipeline = _rate(pipeline_step, batch_size, batches)
-    del loader
+    pipeline = _pipeline_rate(module, batch_size, batches)  # its loader workers are gone on return
     shutil.rmtree(data.cache_dir)
     task = PoseTask(model=model_preset(model, size), lr=1e-4)
     optimizer = task.configure_optimizers()

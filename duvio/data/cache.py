@@ -82,7 +82,6 @@ class FrameCache:
                 for _ in tqdm(jobs, total=len(paths), desc=f"cache {images.image_dir.name}", disable=not progress):
                     pass
             array.flush()
-            del array
         prefix = path.name.rsplit("-", 1)[0]
         for stale in self.directory.glob(f"{prefix}-*.npy"):
             if stale != path:
