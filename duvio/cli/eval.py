@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 import hydra
@@ -12,8 +11,8 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import OmegaConf
 from torch.utils.tensorboard import SummaryWriter
 
+from duvio.cli import user_errors
 from duvio.config import CONF_DIR, EvalConfig, absolute
-from duvio.data.aqualoc import DataFormatError
 from duvio.evaluate import evaluate, format_metrics
 from duvio.report import compare
 from duvio.scenarios import build_scenario
@@ -57,10 +56,8 @@ def compare_main(argv: list[str] | None = None) -> int:
 
 @hydra.main(version_base="1.3", config_path=CONF_DIR, config_name="eval")
 def main(cfg: EvalConfig) -> None:
-    try:
+    with user_errors("duvio-eval"):
         run(cfg, Path(HydraConfig.get().runtime.output_dir))
-    except (DataFormatError, FileNotFoundError, ValueError, KeyError) as err:
-        sys.exit(f"duvio-eval: error: {err}")
 
 
 if __name__ == "__main__":

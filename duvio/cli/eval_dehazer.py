@@ -2,15 +2,14 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import hydra
 import torch
 from hydra.core.hydra_config import HydraConfig
 
+from duvio.cli import user_errors
 from duvio.config import DEHAZE_CONF_DIR, DehazeEvalConfig, absolute
-from duvio.data.aqualoc import DataFormatError
 from duvio.dehaze_eval import evaluate_dehazer, format_dehazer_metrics
 from duvio.models.dehazer import load_dehazer
 from duvio.scenarios import build_scenario
@@ -32,10 +31,8 @@ def run(cfg: DehazeEvalConfig, out_dir: Path) -> dict:
 
 @hydra.main(version_base="1.3", config_path=DEHAZE_CONF_DIR, config_name="eval_dehazer")
 def main(cfg: DehazeEvalConfig) -> None:
-    try:
+    with user_errors("duvio-eval-dehazer"):
         run(cfg, Path(HydraConfig.get().runtime.output_dir))
-    except (DataFormatError, FileNotFoundError, ValueError, KeyError) as err:
-        sys.exit(f"duvio-eval-dehazer: error: {err}")
 
 
 if __name__ == "__main__":

@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import sys
 import time
 
 import hydra
 
+from duvio.cli import user_errors
 from duvio.config import CONF_DIR, SynthConfig, absolute
-from duvio.data.aqualoc import HARBOR, DataFormatError
+from duvio.data.aqualoc import HARBOR
 from duvio.data.summary import format_table, summarize
 from duvio.synth.generator import generate_dataset
 
@@ -21,7 +21,7 @@ def folder_size_mb(path) -> float:
 def main(cfg: SynthConfig) -> None:
     out_dir = absolute(cfg.out_dir)
     started = time.perf_counter()
-    try:
+    with user_errors("duvio-synth"):
         generated = generate_dataset(
             out_dir,
             list(cfg.sequences),
@@ -35,8 +35,6 @@ def main(cfg: SynthConfig) -> None:
             progress=cfg.progress,
             reuse=cfg.reuse,
         )
-    except (DataFormatError, KeyError, ValueError) as err:
-        sys.exit(f"duvio-synth: error: {err}")
     root = out_dir / HARBOR.folder
     written = {g.number for g in generated}
     reused = [HARBOR.sequence_name(n) for n in cfg.sequences if n not in written]

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import hydra
@@ -11,8 +10,8 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import OmegaConf
 
 from duvio.callbacks import ScenarioGrid
+from duvio.cli import user_errors
 from duvio.config import CONF_DIR, TrainConfig, absolute
-from duvio.data.aqualoc import DataFormatError
 from duvio.data.datamodule import PoseDataModule
 from duvio.fit import fit
 from duvio.models.dehazer import load_dehazer
@@ -55,10 +54,8 @@ def train(cfg: TrainConfig, run_dir: Path) -> float:
 
 @hydra.main(version_base="1.3", config_path=CONF_DIR, config_name="train")
 def main(cfg: TrainConfig) -> float:
-    try:
+    with user_errors("duvio-train"):
         return train(cfg, Path(HydraConfig.get().runtime.output_dir))
-    except (DataFormatError, FileNotFoundError, ValueError, KeyError) as err:
-        sys.exit(f"duvio-train: error: {err}")
 
 
 if __name__ == "__main__":

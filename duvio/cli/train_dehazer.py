@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import hydra
@@ -10,8 +9,8 @@ import lightning as L
 from hydra.core.hydra_config import HydraConfig
 
 from duvio.callbacks import ScenarioGrid
+from duvio.cli import user_errors
 from duvio.config import DEHAZE_CONF_DIR, DehazeTrainConfig
-from duvio.data.aqualoc import DataFormatError
 from duvio.data.datamodule import DehazeDataModule
 from duvio.fit import fit
 from duvio.models.dehazer import read_dehazer, save_dehazer
@@ -64,10 +63,8 @@ def train_dehazer(cfg: DehazeTrainConfig, run_dir: Path) -> float:
 
 @hydra.main(version_base="1.3", config_path=DEHAZE_CONF_DIR, config_name="train_dehazer")
 def main(cfg: DehazeTrainConfig) -> float:
-    try:
+    with user_errors("duvio-train-dehazer"):
         return train_dehazer(cfg, Path(HydraConfig.get().runtime.output_dir))
-    except (DataFormatError, FileNotFoundError, ValueError, KeyError, RuntimeError) as err:
-        sys.exit(f"duvio-train-dehazer: error: {err}")
 
 
 if __name__ == "__main__":

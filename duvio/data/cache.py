@@ -58,12 +58,16 @@ class FrameCache:
         folder = hashlib.sha1(str(images.image_dir.resolve()).encode()).hexdigest()[:8]
         return self.directory / f"{images.image_dir.name}-{folder}-{label}-{_fingerprint(images, size)}.npy"
 
-    def load(self, images: ImageIndex, size: tuple[int, int] | None = None, progress: bool = True) -> np.ndarray:
-        """(N, H, W) uint8 read-only memmap of every frame in ``images``; built on first use."""
+    def ensure(self, images: ImageIndex, size: tuple[int, int] | None = None, progress: bool = True) -> Path:
+        """The cache file of ``images`` at ``size``, built first if it is missing or stale."""
         path = self.path_for(images, size)
         if not path.is_file():
             self._build(images, size, path, progress)
-        return np.load(path, mmap_mode="r")
+        return path
+
+    def load(self, images: ImageIndex, size: tuple[int, int] | None = None, progress: bool = True) -> np.ndarray:
+        """(N, H, W) uint8 read-only memmap of every frame in ``images``; built on first use."""
+        return np.load(self.ensure(images, size, progress), mmap_mode="r")
 
     def _build(self, images: ImageIndex, size: tuple[int, int] | None, path: Path, progress: bool) -> None:
         paths = images.paths()

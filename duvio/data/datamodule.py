@@ -81,8 +81,7 @@ class SequenceStore:
     def cache_path(self, sequence: SyncedSequence) -> Path:
         """The sequence's frame cache (built on first use)."""
         size = tuple(self.data.cache_size) if self.data.cache_size else None
-        self.cache.load(sequence.images, size, progress=self.progress)
-        return self.cache.path_for(sequence.images, size)
+        return self.cache.ensure(sequence.images, size, progress=self.progress)
 
 
 class _DeviceTransformDataModule(L.LightningDataModule):
