@@ -127,6 +127,8 @@ class ModelConfig:
         head_hidden: hidden width of the output MLP.
         head_dropout: dropout before the MLP.
         flownets_checkpoint: optional local FlowNetS ``.pth.tar`` to start the encoder from.
+        gyro_prior: regress the rotation as a correction to the gyro-integrated rotation of each
+            frame pair (not in the paper; off in its presets).
     """
 
     image_size: list[int] = field(default_factory=lambda: [512, 256])
@@ -142,6 +144,7 @@ class ModelConfig:
     head_hidden: int = 128
     head_dropout: float = 0.2
     flownets_checkpoint: str | None = None
+    gyro_prior: bool = False
 
 
 @dataclass

@@ -66,7 +66,7 @@ def predict(task: PoseTask, module: PoseDataModule, sequence: int, device: torch
         with autocast:
             frames = task.dehaze(batch["frames"])  # once for all runs
             for name, modality in NETWORK_RUNS.items():
-                prediction, states[name] = task.net(frames, batch["imu"], states[name], modality)
+                prediction, states[name] = task.net(frames, batch["imu"], states[name], modality, batch["gyro_rotation"])
                 outputs[name].append(prediction[0].float().cpu().numpy())
     return {name: np.concatenate(chunks).astype(np.float64) for name, chunks in outputs.items()}
 

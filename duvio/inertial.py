@@ -19,6 +19,31 @@ class InertialState:
     position: np.ndarray
 
 
+def rotation_increments(times_s: np.ndarray, gyro: np.ndarray) -> np.ndarray:
+    """(N,) times and (N, 3) angular rates -> (N-1, 3, 3) rotations between samples (trapezoidal rule)."""
+    return Rotation.from_rotvec(0.5 * (gyro[1:] + gyro[:-1]) * np.diff(times_s)[:, None]).as_matrix()
+
+
+def preintegrate_rotations(times_s: np.ndarray, gyro: np.ndarray, samples_per_step: int) -> np.ndarray:
+    """Gyro-only rotation over each block of ``samples_per_step`` intervals, in the IMU frame.
+
+    Args:
+        times_s: (K * samples_per_step + 1,) sample times in seconds.
+        gyro: (K * samples_per_step + 1, 3) angular rate in the IMU frame.
+        samples_per_step: intervals per step (10 per frame pair on the synchronised grid).
+
+    Returns:
+        (K, 3, 3) rotation from the IMU frame at the end of each step to the one at its start.
+    """
+    if (len(times_s) - 1) % samples_per_step:
+        raise ValueError(f"{len(times_s)} samples do not split into steps of {samples_per_step} intervals")
+    increments = rotation_increments(times_s, gyro).reshape(-1, samples_per_step, 3, 3)
+    rotation = increments[:, 0]
+    for j in range(1, samples_per_step):
+        rotation = rotation @ increments[:, j]
+    return rotation
+
+
 def strapdown(
     times_s: np.ndarray,
     gyro: np.ndarray,
@@ -39,7 +64,7 @@ def strapdown(
         The states at every sample time.
     """
     dt = np.diff(times_s)
-    increments = Rotation.from_rotvec(0.5 * (gyro[1:] + gyro[:-1]) * dt[:, None]).as_matrix()
+    increments = rotation_increments(times_s, gyro)
     rotation = np.empty((len(times_s), 3, 3))
     rotation[0] = initial.rotation
     for k, step in enumerate(increments):

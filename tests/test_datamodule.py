@@ -47,6 +47,7 @@ def test_training_batches_have_the_documented_shapes_and_targets(tiny_dataset, t
     start = int(batch["start"][0])
     np.testing.assert_allclose(batch["target"][0].numpy(), sequence.relative_poses()[start : start + 4], rtol=1e-5, atol=1e-7)
     np.testing.assert_allclose(batch["imu"][0].numpy(), sequence.imu_windows()[start : start + 4], rtol=1e-5)
+    np.testing.assert_allclose(batch["gyro_rotation"][0].numpy(), sequence.gyro_rotations()[start : start + 4], rtol=1e-5, atol=1e-8)
 
 
 def test_evaluation_windows_cover_each_sequence_in_order(tiny_dataset, tmp_path):

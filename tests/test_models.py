@@ -70,6 +70,20 @@ def test_modality_masking_changes_the_output():
         net(frames, imu, modality="sonar")
 
 
+def test_gyro_prior_starts_from_the_gyro_rotation_and_is_required():
+    torch.manual_seed(3)
+    net = DUVIONet(ModelConfig(**SMALL, gyro_prior=True)).eval()
+    frames, imu, gyro = torch.rand(1, 4, 1, 32, 64), torch.randn(1, 3, 11, 6), 0.01 * torch.randn(1, 3, 3)
+    with torch.no_grad():
+        both = net(frames, imu, gyro_rotation=gyro)[0]
+        vision = net(frames, imu, modality="vision", gyro_rotation=gyro)[0]
+    torch.testing.assert_close(both[..., 3:], gyro)
+    assert torch.count_nonzero(both[..., :3]) == 9
+    torch.testing.assert_close(vision[..., 3:], torch.zeros_like(gyro))
+    with pytest.raises(ValueError, match=r"gyro_prior needs gyro_rotation of shape \(1, 3, 3\), got None"):
+        net(frames, imu)
+
+
 def test_flownets_checkpoint_is_mapped_with_a_grayscale_conv1(tmp_path):
     net = DUVIONet(ModelConfig(**SMALL))
     channels, previous, state = SMALL["encoder_channels"], 6, {}

@@ -64,6 +64,19 @@ def test_integrated_exact_imu_reproduces_groundtruth_motion(noise_free_dataset):
         assert rotation < 0.02, f"h0{number}: {rotation:.4f} deg over 5 frames"
 
 
+def test_gyro_rotations_of_exact_imu_chain_to_the_groundtruth_rotation(noise_free_dataset):
+    root, _ = noise_free_dataset
+    sequence = load_sequence(root, 7)
+    steps = geometry.vector_to_pose(np.hstack([np.zeros_like(sequence.gyro_rotations()), sequence.gyro_rotations()]))
+    gt_frames = np.flatnonzero(sequence.has_groundtruth)
+    worst = 0.0
+    for i, j in zip(gt_frames[:-1], gt_frames[1:]):
+        estimated = np.linalg.multi_dot([np.eye(4), *steps[i:j]])[:3, :3]
+        reference = geometry.relative_pose(sequence.poses[i], sequence.poses[j])[:3, :3]
+        worst = max(worst, float(np.degrees(Rotation.from_matrix(reference.T @ estimated).magnitude())))
+    assert worst < 0.02, f"{worst:.4f} deg between ground-truth frames"
+
+
 def test_integrated_noisy_imu_with_biases_removed_reproduces_groundtruth_motion(tiny_dataset):
     root, generated = tiny_dataset
     translation, rotation = _integration_errors(root, generated, 7, remove_biases=True)

@@ -1,7 +1,11 @@
 # @package _global_
-# U-VIO in minutes on 2 CPU cores: small network, 128 x 64 frames, bf16 autocast.
+# U-VIO in minutes on 2 CPU cores: small network, 128 x 64 frames, bf16 autocast, and the rotation
+# learned as a correction to the gyro-integrated rotation (model.gyro_prior, not in the paper).
 defaults:
   - override /model: small
+
+model:
+  gyro_prior: true
 
 data:
   image_size: [128, 64]

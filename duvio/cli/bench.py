@@ -104,7 +104,7 @@ def bench_pipeline(
     def training_step() -> None:
         optimizer.zero_grad()
         with torch.autocast("cpu", dtype=torch.bfloat16):
-            prediction, _ = task(batch["frames"], batch["imu"])
+            prediction, _ = task(batch["frames"], batch["imu"], gyro_rotation=batch["gyro_rotation"])
         loss = ((prediction.float() - batch["target"]) ** 2).mean()
         loss.backward()
         optimizer.step()

@@ -126,8 +126,8 @@ class PoseDataModule(_DeviceTransformDataModule):
     """VIO windows split by sequence.
 
     Batches on the device: ``frames`` (B, T, 1, H, W) float in [0, 1] at ``data.image_size``, degraded
-    by the split's scenario; ``imu`` (B, T-1, 11, 6); ``target`` (B, T-1, 6); ``sequence``, ``start``,
-    ``window``. Training windows start every ``data.stride`` frames and are shuffled; validation and
+    by the split's scenario; ``imu`` (B, T-1, 11, 6); ``target`` (B, T-1, 6); ``gyro_rotation`` (B, T-1, 3);
+    ``sequence``, ``start``, ``window``. Training windows start every ``data.stride`` frames and are shuffled; validation and
     test windows share their end frames (stride ``seq_len - 1``), in order, and cover each sequence.
 
     Args:

@@ -14,7 +14,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 
-from duvio import geometry
+from duvio import geometry, inertial
 from duvio.data import aqualoc
 from duvio.data.aqualoc import Calibration, DataFormatError, GroundTruth, ImageIndex, ImuData, Site
 
@@ -77,6 +77,14 @@ class SyncedSequence:
         """(N-1, 11, 6) read-only view: the IMU window of every frame pair."""
         windows = sliding_window_view(self.imu, IMU_WINDOW_SAMPLES, axis=0)[::IMU_INTERVALS_PER_FRAME]
         return np.swapaxes(windows, 1, 2)
+
+    def gyro_rotations(self) -> np.ndarray:
+        """(N-1, 3) camera rotation of every frame pair from the gyro alone (rotation part of the pose vector)."""
+        times_s = (self.imu_timestamps_ns - self.imu_timestamps_ns[0]) / 1e9
+        in_imu = inertial.preintegrate_rotations(times_s, self.imu[:, :3], IMU_INTERVALS_PER_FRAME)
+        r_ci = self.calibration.T_cam_imu[:3, :3]
+        in_camera = geometry.make_pose(r_ci @ in_imu @ r_ci.T, np.zeros((len(in_imu), 3)))
+        return geometry.pose_to_vector(in_camera)[:, geometry.ROTATION]
 
     def path_length_m(self) -> float:
         return geometry.path_length(self.poses)

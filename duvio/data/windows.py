@@ -53,7 +53,8 @@ class PoseWindows(Dataset):
 
     Each item is a dict: ``frames`` (T, 1, H, W) uint8, ``imu`` (T-1, 11, 6) float32 (channels
     :data:`duvio.data.sync.IMU_CHANNELS`), ``target`` (T-1, 6) float32 relative poses
-    (:data:`duvio.geometry.POSE_VECTOR_NAMES`), ``sequence`` and ``start`` (indices) and ``window``
+    (:data:`duvio.geometry.POSE_VECTOR_NAMES`), ``gyro_rotation`` (T-1, 3) float32 camera rotations
+    integrated from the gyro alone (for ``model.gyro_prior``), ``sequence`` and ``start`` (indices) and ``window``
     (the item's index, a stable id for seeding the evaluation scenarios).
 
     Args:
@@ -76,6 +77,7 @@ class PoseWindows(Dataset):
         self.frame_rows = [s.frame_rows for s in sequences]
         self.imu = [np.ascontiguousarray(s.imu_windows(), dtype=np.float32) for s in sequences]
         self.targets = [s.relative_poses().astype(np.float32) for s in sequences]
+        self.gyro_rotations = [s.gyro_rotations().astype(np.float32) for s in sequences]
         self.frames = _CachedFrames(cache_paths)
         self.index = [
             (s, start, length)
@@ -95,6 +97,7 @@ class PoseWindows(Dataset):
             "frames": torch.from_numpy(frames)[:, None],
             "imu": torch.from_numpy(self.imu[s][pairs]),
             "target": torch.from_numpy(self.targets[s][pairs]),
+            "gyro_rotation": torch.from_numpy(self.gyro_rotations[s][pairs]),
             "sequence": s,
             "start": start,
             "window": item,

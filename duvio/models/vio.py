@@ -9,6 +9,7 @@ import torch
 from torch import Tensor, nn
 
 from duvio.config import ModelConfig
+from duvio.geometry import ROTATION
 
 FLOWNETS_LAYERS = (
     # name, kernel, stride
@@ -103,6 +104,10 @@ class InertialEncoder(nn.Module):
 class DUVIONet(nn.Module):
     """Hybrid CNN-LSTM that regresses the 6-DoF motion of every frame pair.
 
+    With ``config.gyro_prior`` the rotation outputs are a correction added to the gyro-integrated
+    rotation of each pair; their weights start at zero, so an untrained network returns the gyro's
+    rotation.
+
     Args:
         config: widths, resolution and dropout.
     """
@@ -127,6 +132,10 @@ class DUVIONet(nn.Module):
             nn.LeakyReLU(0.1, inplace=True),
             nn.Linear(config.head_hidden, 6),
         )
+        if config.gyro_prior:
+            with torch.no_grad():
+                self.head[-1].weight[ROTATION].zero_()
+                self.head[-1].bias[ROTATION].zero_()
         if config.flownets_checkpoint:
             load_flownets_checkpoint(self.visual, config.flownets_checkpoint)
         self.visual.to(memory_format=torch.channels_last)  # with bf16 autocast: 6.5x faster on AMX CPUs
@@ -137,6 +146,7 @@ class DUVIONet(nn.Module):
         imu: Tensor,
         state: tuple[Tensor, Tensor] | None = None,
         modality: str = "both",
+        gyro_rotation: Tensor | None = None,
     ) -> tuple[Tensor, tuple[Tensor, Tensor]]:
         """Regresses the relative poses of a window.
 
@@ -144,7 +154,9 @@ class DUVIONet(nn.Module):
             frames: (B, T, 1, H, W) frames in [0, 1].
             imu: (B, T-1, window, 6) raw IMU per frame pair.
             state: LSTM (h, c) carried from the previous window, or ``None``.
-            modality: ``both``, or ``vision`` / ``inertial`` to mask the other encoder's features.
+            modality: ``both``, or ``vision`` / ``inertial`` to mask the other encoder's features
+                (``vision`` masks the gyro prior too).
+            gyro_rotation: (B, T-1, 3) gyro-integrated rotations; required with ``config.gyro_prior``.
 
         Returns:
             (B, T-1, 6) relative poses (``tx ty tz rx ry rz``) and the LSTM state after the window.
@@ -154,6 +166,9 @@ class DUVIONet(nn.Module):
         b, t = frames.shape[:2]
         if imu.shape[:2] != (b, t - 1):
             raise ValueError(f"{t} frames need {t - 1} IMU windows per item, got IMU of shape {tuple(imu.shape)}")
+        if self.config.gyro_prior and (gyro_rotation is None or gyro_rotation.shape != (b, t - 1, 3)):
+            shape = None if gyro_rotation is None else tuple(gyro_rotation.shape)
+            raise ValueError(f"model.gyro_prior needs gyro_rotation of shape {(b, t - 1, 3)}, got {shape}")
         pairs = torch.cat([frames[:, :-1], frames[:, 1:]], dim=2).flatten(0, 1) - PIXEL_OFFSET
         visual = self.visual(pairs.contiguous(memory_format=torch.channels_last)).view(b, t - 1, -1)
         inertial = self.inertial(imu.flatten(0, 1).to(visual.dtype)).view(b, t - 1, -1)
@@ -162,7 +177,10 @@ class DUVIONet(nn.Module):
         elif modality == "inertial":
             visual = torch.zeros_like(visual)
         features, state = self.lstm(torch.cat([visual, inertial], dim=-1), state)
-        return self.head(features), state
+        motion = self.head(features)
+        if self.config.gyro_prior and modality != "vision":
+            motion = motion + torch.cat([torch.zeros_like(gyro_rotation), gyro_rotation], dim=-1)
+        return motion, state
 
 
 def adapt_first_conv(weight: Tensor, in_channels: int) -> Tensor:

@@ -77,12 +77,12 @@ class PoseTask(L.LightningModule):
         with torch.no_grad():
             return self.dehazer(frames.flatten(0, 1)).view_as(frames)
 
-    def forward(self, frames: Tensor, imu: Tensor, state=None, modality: str = "both"):
+    def forward(self, frames: Tensor, imu: Tensor, state=None, modality: str = "both", gyro_rotation: Tensor | None = None):
         """See :meth:`duvio.models.vio.DUVIONet.forward`."""
-        return self.net(self.dehaze(frames), imu, state, modality)
+        return self.net(self.dehaze(frames), imu, state, modality, gyro_rotation)
 
     def _step(self, batch: dict, split: str) -> Tensor:
-        prediction, _ = self(batch["frames"], batch["imu"])
+        prediction, _ = self(batch["frames"], batch["imu"], gyro_rotation=batch.get("gyro_rotation"))
         loss, translation, rotation = pose_loss(prediction.float(), batch["target"], self.hparams.alpha)
         size = batch["frames"].shape[0]
         self.log(f"{split}/loss", loss, prog_bar=True, batch_size=size, sync_dist=split != "train")
