@@ -123,9 +123,9 @@ def evaluate(
             relative = predict(task, module, index, device, bf16)
             relative["zero_motion"] = np.zeros_like(relative["model"])
             relative["imu_only"] = imu_only(sequence)
-            reference = sequence.poses
+            reference, measured = sequence.poses, np.flatnonzero(sequence.has_groundtruth)
             results.setdefault(sequence.name, {})[scenario] = {
-                name: trajectory_metrics(relative[name], reference) for name in ("model", *BASELINES)
+                name: trajectory_metrics(relative[name], reference, measured) for name in ("model", *BASELINES)
             }
             times = sequence.timestamps_ns / 1e9
             chained = {name: geometry.chain(reference[0], geometry.vector_to_pose(r)) for name, r in relative.items()}
@@ -145,7 +145,10 @@ def evaluate(
 
 def format_metrics(results: dict) -> str:
     """A text table of ``metrics.json``: one row per (sequence, scenario, method)."""
-    header = f"{'sequence':8} {'scenario':10} {'method':14} {'ATE (m)':>8} {'RPE t (m)':>10} {'RPE r (deg)':>11} {'drift %':>8}  {'sub-seq trans RMSE (m)':>24}  {'sub-seq rot RMSE (deg)':>24}"
+    header = (
+        f"{'sequence':8} {'scenario':10} {'method':14} {'ATE (m)':>8} {'RPE t (m)':>10} {'RPE r (deg)':>11} "
+        f"{'GT-RPE t':>9} {'GT-RPE r':>9} {'drift %':>8}  {'sub-seq trans RMSE (m)':>24}  {'sub-seq rot RMSE (deg)':>24}"
+    )
     lines = [header, "-" * len(header)]
     for sequence, by_scenario in results.items():
         for scenario, by_method in by_scenario.items():
@@ -154,6 +157,7 @@ def format_metrics(results: dict) -> str:
                 rot = " ".join(f"{v:.3f}" for v in m["rot_rmse_deg"])
                 lines.append(
                     f"{sequence:8} {scenario:10} {method:14} {m['ate_rmse_m']:8.3f} {m['rpe_trans_m']:10.4f} "
-                    f"{m['rpe_rot_deg']:11.3f} {m['drift_pct']:8.1f}  {trans:>24}  {rot:>24}"
+                    f"{m['rpe_rot_deg']:11.3f} {m['gt_rpe_trans_m']:9.4f} {m['gt_rpe_rot_deg']:9.3f} "
+                    f"{m['drift_pct']:8.1f}  {trans:>24}  {rot:>24}"
                 )
     return "\n".join(lines)

@@ -52,14 +52,44 @@ def ate_rmse(estimate: np.ndarray, reference: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.sum((aligned - reference[:, :3, 3]) ** 2, axis=1))))
 
 
-def rpe(estimate: np.ndarray, reference: np.ndarray, delta: int = 1) -> tuple[float, float]:
-    """Relative pose error over ``delta`` frames: RMSE of translation (m) and rotation angle (deg)."""
-    est = geometry.relative_pose(estimate[:-delta], estimate[delta:])
-    ref = geometry.relative_pose(reference[:-delta], reference[delta:])
+def relative_pose_error(estimate: np.ndarray, reference: np.ndarray, starts: np.ndarray, ends: np.ndarray) -> tuple[float, float]:
+    """RMSE of the translation (m) and rotation angle (deg) errors of the motions ``starts[k] -> ends[k]``.
+
+    Args:
+        estimate: (N, 4, 4) estimated poses.
+        reference: (N, 4, 4) reference poses.
+        starts: (K,) frame indices where each motion starts.
+        ends: (K,) frame indices where each motion ends.
+    """
+    est = geometry.relative_pose(estimate[starts], estimate[ends])
+    ref = geometry.relative_pose(reference[starts], reference[ends])
     error = geometry.relative_pose(ref, est)
     translation = np.sqrt(np.mean(np.sum(error[:, :3, 3] ** 2, axis=1)))
     rotation = np.degrees(np.sqrt(np.mean(geometry.rotation_angle(error[:, :3, :3]) ** 2)))
     return float(translation), float(rotation)
+
+
+def rpe(estimate: np.ndarray, reference: np.ndarray, delta: int = 1) -> tuple[float, float]:
+    """Relative pose error over ``delta`` frames: RMSE of translation (m) and rotation angle (deg)."""
+    frames = np.arange(len(reference) - delta)
+    return relative_pose_error(estimate, reference, frames, frames + delta)
+
+
+def groundtruth_rpe(estimate: np.ndarray, reference: np.ndarray, groundtruth_frames: np.ndarray) -> tuple[float, float]:
+    """Relative pose error between consecutive ground-truth frames (the measured poses only).
+
+    AQUALOC measures every 5th frame; the per-frame reference between them is interpolated, and this
+    metric leaves the interpolation out.
+
+    Args:
+        estimate: (N, 4, 4) estimated poses.
+        reference: (N, 4, 4) reference poses.
+        groundtruth_frames: increasing indices of the frames with a measured pose (at least two).
+    """
+    frames = np.asarray(groundtruth_frames)
+    if len(frames) < 2:
+        raise ValueError("groundtruth_rpe needs at least two ground-truth frames")
+    return relative_pose_error(estimate, reference, frames[:-1], frames[1:])
 
 
 def drift_pct(estimate: np.ndarray, reference: np.ndarray) -> float:
@@ -69,20 +99,26 @@ def drift_pct(estimate: np.ndarray, reference: np.ndarray) -> float:
     return float(100.0 * end_error / length) if length > 0 else float("nan")
 
 
-def trajectory_metrics(relative: np.ndarray, reference_poses: np.ndarray) -> dict:
+def trajectory_metrics(relative: np.ndarray, reference_poses: np.ndarray, groundtruth_frames: np.ndarray | None = None) -> dict:
     """Every metric of one estimate, from its (N-1, 6) relative poses and the (N, 4, 4) reference.
 
-    The estimate is chained from the first reference pose.
+    The estimate is chained from the first reference pose. ``groundtruth_frames`` (the frames with a
+    measured pose; default: all) gives ``gt_rpe_trans_m`` and ``gt_rpe_rot_deg``.
     """
     estimate = geometry.chain(reference_poses[0], geometry.vector_to_pose(relative))
     reference_relative = geometry.pose_to_vector(geometry.consecutive_relative_poses(reference_poses))
     translation, rotation = subsequence_rmse(relative, reference_relative)
     rpe_t, rpe_r = rpe(estimate, reference_poses)
+    if groundtruth_frames is None:
+        groundtruth_frames = np.arange(len(reference_poses))
+    gt_rpe_t, gt_rpe_r = groundtruth_rpe(estimate, reference_poses, groundtruth_frames)
     return {
         "trans_rmse_m": translation,
         "rot_rmse_deg": rotation,
         "ate_rmse_m": ate_rmse(estimate, reference_poses),
         "rpe_trans_m": rpe_t,
         "rpe_rot_deg": rpe_r,
+        "gt_rpe_trans_m": gt_rpe_t,
+        "gt_rpe_rot_deg": gt_rpe_r,
         "drift_pct": drift_pct(estimate, reference_poses),
     }

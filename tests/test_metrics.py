@@ -5,7 +5,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from duvio import geometry
-from duvio.metrics import ate_rmse, drift_pct, rpe, subsequence_rmse, trajectory_metrics, umeyama_alignment
+from duvio.metrics import ate_rmse, drift_pct, groundtruth_rpe, rpe, subsequence_rmse, trajectory_metrics, umeyama_alignment
 from duvio.tum import read_tum, write_tum
 
 
@@ -37,6 +37,20 @@ def test_a_known_drift_gives_the_expected_rpe_and_drift():
     assert drift_pct(shifted, reference) == pytest.approx(100 * 0.5 / geometry.path_length(reference))
 
 
+def test_groundtruth_rpe_scores_the_measured_poses_only():
+    reference = _line(n=11)
+    extra = geometry.make_pose(Rotation.from_euler("z", 1.0, degrees=True).as_matrix(), [0.0, 0.0, 0.0])
+    estimate = geometry.chain(reference[0], geometry.consecutive_relative_poses(reference) @ extra)
+    measured = np.array([0, 5, 10])
+    assert groundtruth_rpe(estimate, reference, measured)[1] == pytest.approx(5.0, rel=1e-6)
+    wobbly = estimate.copy()
+    wobbly[[2, 7], 0, 3] += 0.3  # frames between measured poses
+    assert groundtruth_rpe(wobbly, reference, measured) == pytest.approx(groundtruth_rpe(estimate, reference, measured))
+    assert rpe(wobbly, reference)[0] > 0.1
+    with pytest.raises(ValueError, match="two ground-truth frames"):
+        groundtruth_rpe(estimate, reference, np.array([3]))
+
+
 def test_subsequence_rmse_by_hand():
     reference = np.zeros((6, 6))
     estimate = np.zeros((6, 6))
@@ -54,7 +68,10 @@ def test_trajectory_metrics_of_the_truth_are_zero():
     metrics = trajectory_metrics(relative, reference)
     assert metrics["ate_rmse_m"] == pytest.approx(0.0, abs=1e-9)
     assert max(metrics["trans_rmse_m"]) == pytest.approx(0.0, abs=1e-12)
-    assert set(metrics) == {"trans_rmse_m", "rot_rmse_deg", "ate_rmse_m", "rpe_trans_m", "rpe_rot_deg", "drift_pct"}
+    assert set(metrics) == {
+        "trans_rmse_m", "rot_rmse_deg", "ate_rmse_m", "rpe_trans_m", "rpe_rot_deg", "gt_rpe_trans_m", "gt_rpe_rot_deg", "drift_pct"
+    }
+    assert metrics["gt_rpe_trans_m"] == pytest.approx(0.0, abs=1e-9)
 
 
 def test_tum_round_trip(tmp_path):

@@ -15,7 +15,9 @@ from duvio.tasks.pose import PoseTask
 from duvio.tum import read_tum
 
 BIN = Path(sys.executable).parent
-METRIC_KEYS = {"trans_rmse_m", "rot_rmse_deg", "ate_rmse_m", "rpe_trans_m", "rpe_rot_deg", "drift_pct"}
+METRIC_KEYS = {
+    "trans_rmse_m", "rot_rmse_deg", "ate_rmse_m", "rpe_trans_m", "rpe_rot_deg", "gt_rpe_trans_m", "gt_rpe_rot_deg", "drift_pct"
+}
 METHODS = {"model", "zero_motion", "imu_only", "vision_only", "inertial_only"}
 
 
