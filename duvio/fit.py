@@ -21,6 +21,12 @@ def trainer_kwargs(config: TrainerConfig) -> dict:
     return kwargs
 
 
+def best_score(checkpoints: ModelCheckpoint) -> float:
+    """The best value of the monitored metric (what the entrypoints return to sweepers); NaN if none was logged."""
+    score = checkpoints.best_model_score
+    return float(score) if score is not None else float("nan")
+
+
 def fit(
     task: L.LightningModule,
     module: L.LightningDataModule,

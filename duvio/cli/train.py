@@ -13,7 +13,7 @@ from duvio.callbacks import ScenarioGrid
 from duvio.cli import user_errors
 from duvio.config import CONF_DIR, TrainConfig, absolute
 from duvio.data.datamodule import PoseDataModule
-from duvio.fit import fit
+from duvio.fit import best_score, fit
 from duvio.models.dehazer import load_dehazer
 from duvio.tasks.pose import PoseTask
 
@@ -47,9 +47,9 @@ def train(cfg: TrainConfig, run_dir: Path) -> float:
     task = build_task(cfg)
     callbacks = [ScenarioGrid(cfg.scenario.severity, cfg.scenario.seed)] if cfg.scenario_grid else []
     checkpoints = fit(task, module, cfg, run_dir, "val/loss", callbacks, absolute(cfg.ckpt_path) if cfg.ckpt_path else None)
-    best = checkpoints.best_model_score
-    print(f"checkpoints in {run_dir / 'checkpoints'} (best val/loss {float(best) if best is not None else float('nan'):.6f})")
-    return float(best) if best is not None else float("nan")
+    best = best_score(checkpoints)
+    print(f"checkpoints in {run_dir / 'checkpoints'} (best val/loss {best:.6f})")
+    return best
 
 
 @hydra.main(version_base="1.3", config_path=CONF_DIR, config_name="train")

@@ -12,7 +12,7 @@ from duvio.callbacks import ScenarioGrid
 from duvio.cli import user_errors
 from duvio.config import DEHAZE_CONF_DIR, DehazeTrainConfig
 from duvio.data.datamodule import DehazeDataModule
-from duvio.fit import fit
+from duvio.fit import best_score, fit
 from duvio.models.dehazer import read_dehazer, save_dehazer
 from duvio.scenarios import build_scenario
 from duvio.tasks.dehaze import DehazeGAN
@@ -56,9 +56,8 @@ def train_dehazer(cfg: DehazeTrainConfig, run_dir: Path) -> float:
     generator = gan.generator
     generator.load_state_dict(state)
     save_dehazer(run_dir / DEHAZER_FILE, spec, generator)
-    score = checkpoints.best_model_score
     print(f"wrote {run_dir / DEHAZER_FILE} (from {best}); use it with duvio-train dehazer.checkpoint={run_dir / DEHAZER_FILE}")
-    return float(score) if score is not None else float("nan")
+    return best_score(checkpoints)
 
 
 @hydra.main(version_base="1.3", config_path=DEHAZE_CONF_DIR, config_name="train_dehazer")
