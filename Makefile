@@ -16,13 +16,12 @@ setup: $(STAMP)
 
 ## Main job: synthetic dataset -> U-VIO -> dehazer -> DU-VIO, evaluated under three scenarios.
 DEMO ?= outputs/demo
-QUICK_DATA := data.image_size=[128,64] data.cache_size=[128,64]
 demo: $(STAMP)
 	$(BIN)/duvio-synth hydra.run.dir=$(DEMO)/synth
 	$(BIN)/duvio-train experiment=quickstart hydra.run.dir=$(DEMO)/uvio
 	$(BIN)/duvio-eval ckpt_path=$(DEMO)/uvio/checkpoints/last.ckpt hydra.run.dir=$(DEMO)/uvio_eval
-	$(BIN)/duvio-train-dehazer experiment=quickstart hydra.run.dir=$(DEMO)/dehazer
-	$(BIN)/duvio-eval-dehazer ckpt_path=$(DEMO)/dehazer/dehazer.pt $(QUICK_DATA) hydra.run.dir=$(DEMO)/dehazer_eval
+	$(BIN)/duvio-train-dehazer experiment=dehazer_quickstart hydra.run.dir=$(DEMO)/dehazer
+	$(BIN)/duvio-eval-dehazer ckpt_path=$(DEMO)/dehazer/dehazer.pt hydra.run.dir=$(DEMO)/dehazer_eval
 	$(BIN)/duvio-train experiment=quickstart dehazer.checkpoint=$(DEMO)/dehazer/dehazer.pt hydra.run.dir=$(DEMO)/duvio
 	$(BIN)/duvio-eval ckpt_path=$(DEMO)/duvio/checkpoints/last.ckpt hydra.run.dir=$(DEMO)/duvio_eval
 	$(BIN)/duvio-compare $(DEMO)/uvio_eval/metrics.json $(DEMO)/duvio_eval/metrics.json --names U-VIO DU-VIO

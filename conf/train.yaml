@@ -5,8 +5,11 @@ defaults:
   - scenario: original
   - model: paper
   - trainer: default
+  - logger: tensorboard
+  - callbacks: default
   - _self_
   - experiment: null
+  - debug: null
 
 hydra:
   run:

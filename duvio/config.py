@@ -7,16 +7,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from hydra.core.config_store import ConfigStore
 from hydra.utils import to_absolute_path
 from omegaconf import MISSING
 
 CONF_DIR = str(Path(__file__).resolve().parents[1] / "conf")
-"""The repository's ``conf/`` folder (the package is installed in editable mode): pose commands."""
-DEHAZE_CONF_DIR = str(Path(CONF_DIR) / "dehaze")
-"""The dehazer commands' config root (their own ``experiment`` group); data and trainer presets
-are shared through the ConfigStore."""
+"""The repository's ``conf/`` folder (the package is installed in editable mode): the one config root
+of every command; presets are YAML files in its groups."""
 ALL_SEQUENCES = [1, 2, 3, 4, 5, 6, 7]
 
 
@@ -26,7 +25,8 @@ class SynthConfig:
 
     Attributes:
         out_dir: parent folder of ``Harbor_sites_sequences``.
-        sequences: sequence numbers to write (1-7, increasing difficulty).
+        sequences: sequence numbers to write: 1-7 surveys of increasing difficulty, 8-99 randomised
+            motion (8 lateral, 9 backwards, 10 hovering with turns, 11 and up mixed).
         num_frames: frames per sequence; ``None`` takes each preset's own count.
         seed: fixes everything; the same seed gives the same bytes.
         trajectory: optional TUM file (camera-to-world, world z up, seabed z = 0) driving the camera.
@@ -67,6 +67,8 @@ class DataConfig:
         seed: seed of that generation.
         seq_len: frames per training window (paper: 11).
         stride: frames between the starts of training windows.
+        time_reversal: probability that a training window is played backwards (frames reversed,
+            targets inverted, gyro negated: :func:`duvio.data.windows.reverse_in_time`).
         image_size: (W, H) the network sees, resized on the device (paper: 512 x 256).
         cache_size: (W, H) of the frame cache; ``None`` caches the native frames.
         batch_size: windows (pose) or frames (dehazer) per batch.
@@ -84,6 +86,7 @@ class DataConfig:
     seed: int = 0
     seq_len: int = 11
     stride: int = 1
+    time_reversal: float = 0.0
     image_size: list[int] = field(default_factory=lambda: [512, 256])
     cache_size: list[int] | None = None
     batch_size: int = 16
@@ -118,7 +121,6 @@ class ModelConfig:
         encoder_channels: output channels of the nine FlowNetS layers.
         encoder_dropout: dropout after each FlowNetS layer.
         visual_dim: visual feature size.
-        imu_window: IMU readings per frame pair.
         inertial_channels: channels of the three Conv1d layers.
         inertial_dim: inertial feature size.
         lstm_hidden: LSTM units.
@@ -129,13 +131,14 @@ class ModelConfig:
         flownets_checkpoint: optional local FlowNetS ``.pth.tar`` to start the encoder from.
         gyro_prior: regress the rotation as a correction to the gyro-integrated rotation of each
             frame pair (not in the paper; off in its presets).
+        modality_dropout: probability, per training window, that one modality (chosen at random) is
+            switched off, so that ``vision_only`` and ``inertial_only`` are inputs the network trained on.
     """
 
     image_size: list[int] = field(default_factory=lambda: [512, 256])
     encoder_channels: list[int] = field(default_factory=lambda: [64, 128, 256, 256, 512, 512, 512, 512, 1024])
     encoder_dropout: list[float] = field(default_factory=lambda: [0.2] * 8 + [0.5])
     visual_dim: int = 512
-    imu_window: int = 11
     inertial_channels: list[int] = field(default_factory=lambda: [64, 128, 256])
     inertial_dim: int = 256
     lstm_hidden: int = 1024
@@ -145,6 +148,7 @@ class ModelConfig:
     head_dropout: float = 0.2
     flownets_checkpoint: str | None = None
     gyro_prior: bool = False
+    modality_dropout: float = 0.0
 
 
 @dataclass
@@ -181,6 +185,8 @@ class TrainerConfig:
     gradient_clip_val: float | None = None
     deterministic: bool = False
     enable_progress_bar: bool = True
+    fast_dev_run: bool = False
+    overfit_batches: float = 0.0
 
 
 @dataclass
@@ -198,8 +204,10 @@ class TrainConfig:
         seed: fixes data order, degradations and initialisation.
         resume: continue from the run dir's ``checkpoints/last.ckpt`` when it exists.
         ckpt_path: explicit checkpoint to resume from.
-        scenario_grid: log clean | distortion | turbid frames at the start.
         require_dehazer: refuse to start without ``dehazer.checkpoint`` (DU-VIO presets).
+        logger: Lightning loggers by name, each built by ``hydra.utils.instantiate`` with
+            ``save_dir=<run dir>`` (group ``logger/``).
+        callbacks: Lightning callbacks by name, built by ``hydra.utils.instantiate`` (group ``callbacks/``).
     """
 
     data: DataConfig = field(default_factory=DataConfig)
@@ -211,8 +219,9 @@ class TrainConfig:
     seed: int = 0
     resume: bool = True
     ckpt_path: str | None = None
-    scenario_grid: bool = True
     require_dehazer: bool = False
+    logger: dict[str, Any] = field(default_factory=dict)
+    callbacks: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass
@@ -221,7 +230,7 @@ class EvalConfig:
 
     Attributes:
         ckpt_path: the PoseTask checkpoint.
-        data: the data (its ``image_size`` is taken from the checkpoint).
+        data: the data (its ``image_size`` and ``cache_size`` are taken from the checkpoint).
         scenarios: one evaluation per scenario.
         severity: their severity (``None``: paper defaults).
         seed: seeds the degradations (the same seed gives the same frames).
@@ -293,6 +302,8 @@ class DehazeTrainConfig:
         gap_frames: frames left out between the training and validation parts of a sequence.
         seed: fixes data order, degradations and initialisation.
         resume: continue from the run dir's ``checkpoints/last.ckpt`` when it exists.
+        logger: as in :class:`TrainConfig`.
+        callbacks: as in :class:`TrainConfig`.
     """
 
     data: DataConfig = field(default_factory=DataConfig)
@@ -304,6 +315,8 @@ class DehazeTrainConfig:
     gap_frames: int = 10
     seed: int = 0
     resume: bool = True
+    logger: dict[str, Any] = field(default_factory=dict)
+    callbacks: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass
@@ -312,6 +325,8 @@ class DehazeEvalConfig:
 
     Attributes:
         ckpt_path: a dehazer file or a ``duvio-train-dehazer`` checkpoint.
+        data: the data (its ``image_size`` and ``cache_size`` are taken from the dehazer file).
+        image_size: (W, H) to evaluate at instead of the size the dehazer was trained at.
         scenarios: one evaluation per scenario.
         severity: their severity (``None``: paper defaults).
         seed: seeds the degradations.
@@ -321,6 +336,7 @@ class DehazeEvalConfig:
 
     ckpt_path: str = MISSING
     data: DataConfig = field(default_factory=DataConfig)
+    image_size: list[int] | None = None
     scenarios: list[str] = field(default_factory=lambda: ["distortion", "turbid"])
     severity: float | None = None
     seed: int = 0
@@ -337,17 +353,14 @@ def register_configs() -> None:
     """Stores every schema under the name its YAML files extend."""
     store = ConfigStore.instance()
     store.store(name="synth_schema", node=SynthConfig)
+    store.store(group="data", name="schema", node=DataConfig)
     store.store(group="scenario", name="schema", node=ScenarioConfig)
     store.store(group="model", name="schema", node=ModelConfig)
+    store.store(group="trainer", name="schema", node=TrainerConfig)
     store.store(name="train_schema", node=TrainConfig)
     store.store(name="eval_schema", node=EvalConfig)
     store.store(name="train_dehazer_schema", node=DehazeTrainConfig)
     store.store(name="eval_dehazer_schema", node=DehazeEvalConfig)
-    # Presets shared by the pose and the dehazer commands (their YAML roots differ).
-    store.store(group="data", name="synthetic", node=DataConfig(root="${oc.env:DUVIO_DATA_DIR,data}/synthetic"))
-    store.store(group="data", name="aqualoc", node=DataConfig(synthesize_if_missing=False, fraction=1 / 3))
-    store.store(group="trainer", name="default", node=TrainerConfig())
-    store.store(group="trainer", name="ddp", node=TrainerConfig(accelerator="gpu", strategy="ddp", precision="bf16-mixed"))
 
 
 register_configs()

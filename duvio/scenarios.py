@@ -24,11 +24,8 @@ shaping the backscatter veil.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from typing import Any
 
-import cv2
-import numpy as np
 import kornia.augmentation as K
 import torch
 import torch.nn.functional as F
@@ -422,49 +419,8 @@ def build_scenario(name: str, severity: float | None = None) -> nn.Module:
     parts = name.split("+")
     for part in parts:
         if part not in SCENARIOS:
-            raise KeyError(f"unknown scenario {part!r}; known: {sorted(SCENARIOS)} (compose with '+')")
+            raise ValueError(f"unknown scenario {part!r}; known: {sorted(SCENARIOS)} (compose with '+')")
     if severity is not None and not 0.0 <= severity <= 1.0:
         raise ValueError(f"severity must be in [0, 1], got {severity}")
     modules = [SCENARIOS[p](DEFAULT_SEVERITY[p] if severity is None else float(severity)) for p in parts]
     return modules[0] if len(modules) == 1 else nn.Sequential(*modules)
-
-
-def seeded(scenario: nn.Module, frames: Tensor, seed: int) -> Tensor:
-    """Applies ``scenario`` with the global generators seeded to ``seed``, leaving their state as it was."""
-    devices = [frames.device.index or 0] if frames.is_cuda else []
-    with torch.random.fork_rng(devices=devices):
-        torch.manual_seed(seed)
-        return scenario(frames)
-
-
-def scenario_grid(
-    window: Tensor,
-    names: Sequence[str] = ("original", "distortion", "turbid"),
-    severity: float | None = None,
-    seed: int = 0,
-    frames_shown: int = 3,
-) -> Tensor:
-    """Side-by-side view of scenarios on one window, with a header naming each column.
-
-    Args:
-        window: (T, 1, H, W) float frames in [0, 1].
-        names: one column per scenario (``original`` is labelled ``clean``).
-        severity: for every scenario (``None``: defaults).
-        seed: seeds every column alike.
-        frames_shown: rows: frames picked evenly from the window.
-
-    Returns:
-        (1, 24 + rows * H, columns * W) float image in [0, 1].
-    """
-    height, width = window.shape[-2:]
-    picks = sorted({int(round(t)) for t in np.linspace(0, window.shape[0] - 1, frames_shown)})
-    columns = []
-    for name in names:
-        degraded = seeded(build_scenario(name, severity), window[None].float(), seed)[0]
-        columns.append(torch.cat([degraded[t] for t in picks], dim=1))
-    header = np.zeros((24, width * len(names)), np.uint8)
-    for k, name in enumerate(names):
-        label = "clean" if name == "original" else name
-        cv2.putText(header, label, (k * width + 8, 17), cv2.FONT_HERSHEY_SIMPLEX, 0.55, 255, 1, cv2.LINE_AA)
-    top = torch.from_numpy(header).float().div(255.0)[None].to(window.device)
-    return torch.cat([top, torch.cat(columns, dim=2).cpu().to(top.device)], dim=1)

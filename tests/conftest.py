@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -14,9 +16,9 @@ TINY_FRAMES = 36
 TINY_TEXELS = 512
 
 
-def _generate(folder: Path, **kwargs) -> tuple[Path, dict[int, GeneratedSequence]]:
+def _generate(folder: Path, sequences: tuple[int, ...] = (1, 7), **kwargs) -> tuple[Path, dict[int, GeneratedSequence]]:
     generated = generate_dataset(
-        folder, [1, 7], seed=0, num_frames=TINY_FRAMES, seabed_texels=TINY_TEXELS, progress=False, **kwargs
+        folder, list(sequences), seed=0, num_frames=TINY_FRAMES, seabed_texels=TINY_TEXELS, progress=False, **kwargs
     )
     return folder / HARBOR.folder, {g.number: g for g in generated}
 
@@ -33,8 +35,26 @@ def noise_free_dataset(tmp_path_factory) -> tuple[Path, dict[int, GeneratedSeque
     return _generate(tmp_path_factory.mktemp("noise_free"), imu_noise=False)
 
 
+@pytest.fixture(scope="session")
+def random_motion_dataset(tmp_path_factory) -> tuple[Path, dict[int, GeneratedSequence]]:
+    """Randomised-motion sequences 8 (lateral), 9 (backwards), 10 (hovering), 11 (mixed), exact IMU."""
+    return _generate(tmp_path_factory.mktemp("random_motion"), (8, 9, 10, 11), imu_noise=False)
+
+
 @pytest.fixture
 def dataset_copy(tiny_dataset, tmp_path) -> Path:
     """A private copy of the tiny dataset's site folder, free to damage."""
     root, _ = tiny_dataset
     return Path(shutil.copytree(root, tmp_path / HARBOR.folder))
+
+
+BIN = Path(sys.executable).parent
+"""Where the console scripts of this environment are."""
+
+
+def run_cli(*args: str, cwd: Path, ok: bool = True, timeout: int = 600) -> subprocess.CompletedProcess:
+    """Runs a duvio console command as a user would; with ``ok`` it must exit 0 (its output shown if not)."""
+    result = subprocess.run([str(BIN / args[0]), *args[1:]], cwd=cwd, capture_output=True, text=True, timeout=timeout)
+    if ok:
+        assert result.returncode == 0, result.stdout[-2000:] + result.stderr[-4000:]
+    return result

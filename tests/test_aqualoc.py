@@ -8,8 +8,9 @@ import pytest
 import yaml
 
 from duvio.data import aqualoc
-from duvio.data.aqualoc import HARBOR, DataFormatError
+from duvio.data.aqualoc import HARBOR
 from duvio.data.sync import load_sequence
+from duvio.errors import DataFormatError
 
 
 def _raw(root: Path, number: int) -> Path:

@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 from duvio.data import cache as cache_module
-from duvio.data.aqualoc import HARBOR, DataFormatError, locate_sequence, read_image_csv
+from duvio.data.aqualoc import HARBOR, locate_sequence, read_image_csv
 from duvio.data.cache import FrameCache, decode_frame
+from duvio.errors import DataFormatError
 
 
 def _images(root):

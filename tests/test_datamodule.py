@@ -6,10 +6,11 @@ import torch
 from omegaconf import OmegaConf
 
 from duvio.config import DataConfig, ScenarioConfig
-from duvio.data.aqualoc import DataFormatError
-from duvio.data.datamodule import DehazeDataModule, PoseDataModule, to_network_input
+from duvio.data.datamodule import DehazeDataModule, PoseDataModule
 from duvio.data.sync import IMU_WINDOW_SAMPLES, load_sequence
+from duvio.data.transforms import to_network_input
 from duvio.data.windows import window_starts
+from duvio.errors import DataFormatError
 
 SIZE = (96, 48)
 

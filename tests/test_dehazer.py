@@ -8,11 +8,17 @@ import torch
 import torchvision.models as tvm
 from torch.utils.data import DataLoader
 
-from duvio.dehaze_baselines import BASELINES, clahe, dark_channel_prior
+from duvio.evaluation.classical_dehazers import BASELINES, clahe, dark_channel_prior
+from duvio.evaluation.images import image_metrics
 from duvio.models import backbones
 from duvio.models.backbones import BACKBONES, create_backbone
-from duvio.models.dehazer import DehazeGenerator, PatchDiscriminator, load_dehazer, save_dehazer
-from duvio.tasks.dehaze import DehazeGAN, image_metrics
+from duvio.models.dehazer import (
+    DehazeGenerator,
+    PatchDiscriminator,
+    load_dehazer,
+    save_dehazer,
+)
+from duvio.tasks.dehaze import DehazeGAN
 
 
 @pytest.mark.parametrize("name", BACKBONES)
@@ -27,7 +33,7 @@ def test_every_backbone_maps_a_batch_to_the_same_shape_in_unit_range(name, chann
 
 
 def test_unknown_backbone_lists_the_known_ones():
-    with pytest.raises(KeyError, match="known: \\['densenet121', 'resnet50', 'mobilenet_v2', 'vgg16', 'vit_b_16'\\]"):
+    with pytest.raises(ValueError, match="known: \\['densenet121', 'resnet50', 'mobilenet_v2', 'vgg16', 'vit_b_16'\\]"):
         create_backbone("efficientnet")
 
 
@@ -51,7 +57,7 @@ def test_pretrained_without_network_says_how_to_provide_the_file(monkeypatch):
         raise OSError("no network")
 
     monkeypatch.setattr(type(weights), "get_state_dict", offline)
-    with pytest.raises(RuntimeError, match=r"weights_path=/path/to/mobilenet_v2-.*\.pth"):
+    with pytest.raises(ValueError, match=r"weights_path=/path/to/mobilenet_v2-.*\.pth"):
         create_backbone("mobilenet_v2", pretrained=True)
 
 
@@ -113,3 +119,15 @@ def test_generator_dehazer_file_round_trip(tmp_path):
     images = torch.rand(1, 1, 32, 64)
     assert loaded_spec == spec and not module.training
     torch.testing.assert_close(module(images), generator.eval()(images))
+
+
+def test_a_perceptual_term_without_local_vgg_weights_is_refused():
+    generator = {"backbone": "mobilenet_v2", "decoder_channels": [16, 8, 8, 8, 8]}
+    with pytest.raises(ValueError, match="perceptual_weights_path"):
+        DehazeGAN(generator=generator, perceptual_weight=1.0)
+
+
+@pytest.mark.parametrize(("channels", "mean"), [(1, [0.449]), (3, [0.485, 0.456, 0.406])])
+def test_input_normalisation_follows_the_channel_count(channels, mean):
+    backbone = create_backbone("mobilenet_v2", in_channels=channels)
+    assert backbone.mean.flatten().tolist() == pytest.approx(mean, abs=1e-3)

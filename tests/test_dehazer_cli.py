@@ -1,23 +1,17 @@
 """duvio-train-dehazer, duvio-eval-dehazer and DU-VIO training end to end on the tiny dataset."""
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 import torch
 
 from duvio.models.dehazer import read_dehazer
+from tests.conftest import run_cli
 
-BIN = Path(sys.executable).parent
 IMAGE_METRICS = {"psnr", "ssim", "mse", "rmse", "latency_ms"}
 
 
-def _run(*args: str, cwd: Path) -> subprocess.CompletedProcess:
-    result = subprocess.run([str(BIN / args[0]), *args[1:]], cwd=cwd, capture_output=True, text=True, timeout=600)
-    assert result.returncode == 0, result.stdout[-2000:] + result.stderr[-4000:]
-    return result
 
 
 def _data(root: Path, cache: Path) -> list[str]:
@@ -32,7 +26,7 @@ def _data(root: Path, cache: Path) -> list[str]:
 def dehazer_run(tiny_dataset, tmp_path_factory) -> Path:
     root, _ = tiny_dataset
     run = tmp_path_factory.mktemp("dehazer")
-    _run("duvio-train-dehazer", "experiment=quickstart", "dehazer/backbone=mobilenet_v2",
+    run_cli("duvio-train-dehazer", "experiment=dehazer_quickstart", "dehazer/backbone=mobilenet_v2",
          "dehazer.decoder_channels=[32,16,16,8,8]", "dehazer.disc_width=8", "gap_frames=2", "trainer.max_epochs=1",
          "trainer.enable_progress_bar=false", *_data(root, run / "cache"), f"hydra.run.dir={run}", cwd=run)
     return run
@@ -48,7 +42,7 @@ def test_train_dehazer_leaves_checkpoints_and_a_dehazer_file(dehazer_run):
 
 def test_eval_dehazer_writes_metrics_for_every_method(dehazer_run, tiny_dataset, tmp_path):
     out = tmp_path / "eval"
-    _run("duvio-eval-dehazer", f"ckpt_path={dehazer_run / 'dehazer.pt'}", *_data(tiny_dataset[0], tmp_path / "cache"),
+    run_cli("duvio-eval-dehazer", f"ckpt_path={dehazer_run / 'dehazer.pt'}", *_data(tiny_dataset[0], tmp_path / "cache"),
          "scenarios=[distortion,turbid]", f"hydra.run.dir={out}", cwd=tmp_path)
     metrics = json.loads((out / "metrics.json").read_text())
     assert set(metrics) == {"distortion", "turbid"}
@@ -58,7 +52,7 @@ def test_eval_dehazer_writes_metrics_for_every_method(dehazer_run, tiny_dataset,
 
 
 def test_duvio_trains_with_the_dehazer_in_front(dehazer_run, tiny_dataset, tmp_path):
-    _run("duvio-train", "experiment=quickstart", f"dehazer.checkpoint={dehazer_run / 'dehazer.pt'}", "trainer.max_epochs=1",
+    run_cli("duvio-train", "experiment=quickstart", f"dehazer.checkpoint={dehazer_run / 'dehazer.pt'}", "trainer.max_epochs=1",
          "data.seq_len=5", "trainer.enable_progress_bar=false", *_data(tiny_dataset[0], tmp_path / "cache"),
          f"hydra.run.dir={tmp_path / 'duvio'}", cwd=tmp_path)
     checkpoint = torch.load(tmp_path / "duvio" / "checkpoints" / "last.ckpt", map_location="cpu", weights_only=False)

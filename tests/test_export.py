@@ -8,13 +8,13 @@ import torch
 from omegaconf import OmegaConf
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
-from duvio.callbacks import ScenarioGrid
 from duvio.cli import data as data_cli
 from duvio.config import DataConfig, ScenarioConfig
 from duvio.data.cache import decode_frame
 from duvio.data.datamodule import PoseDataModule
 from duvio.data.export import export_degraded
 from duvio.data.sync import load_sequence
+from duvio.training.callbacks import ScenarioGrid
 
 
 def _frames_digest(root) -> str:

@@ -5,8 +5,16 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from duvio import geometry
-from duvio.metrics import ate_rmse, drift_pct, groundtruth_rpe, rpe, subsequence_rmse, trajectory_metrics, umeyama_alignment
-from duvio.tum import read_tum, write_tum
+from duvio.evaluation.metrics import (
+    ate_rmse,
+    drift_pct,
+    groundtruth_rpe,
+    rpe,
+    subsequence_rmse,
+    trajectory_metrics,
+    umeyama_alignment,
+)
+from duvio.evaluation.tum import read_tum, write_tum
 
 
 def _line(n: int = 30, step: float = 0.1) -> np.ndarray:

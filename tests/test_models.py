@@ -4,7 +4,7 @@ import pytest
 import torch
 
 from duvio.config import ModelConfig
-from duvio.models.vio import DUVIONet, FLOWNETS_LAYERS, load_flownets_checkpoint
+from duvio.models.vio import FLOWNETS_LAYERS, DUVIONet, load_flownets_checkpoint
 from duvio.tasks.pose import pose_loss
 
 SMALL = dict(

@@ -3,7 +3,13 @@
 import pytest
 import torch
 
-from duvio.models.dehazer import DEHAZERS, IdentityDehazer, load_dehazer, read_dehazer, save_dehazer
+from duvio.models.dehazer import (
+    DEHAZERS,
+    IdentityDehazer,
+    load_dehazer,
+    read_dehazer,
+    save_dehazer,
+)
 from duvio.tasks.pose import PoseTask, pose_loss
 from tests.test_models import SMALL
 

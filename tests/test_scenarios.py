@@ -2,10 +2,16 @@
 
 import pytest
 import torch
-
 from kornia.filters import gaussian_blur2d
 
-from duvio.scenarios import DEFAULT_SEVERITY, SCENARIOS, build_scenario, gaussian_blur, medium_maps, turbid_medium
+from duvio.scenarios import (
+    DEFAULT_SEVERITY,
+    SCENARIOS,
+    build_scenario,
+    gaussian_blur,
+    medium_maps,
+    turbid_medium,
+)
 
 
 def _window(batch: int = 2, frames: int = 4, seed: int = 0) -> torch.Tensor:
@@ -98,7 +104,7 @@ def test_gaussian_blur_matches_kornia():
 
 def test_defaults_and_errors():
     assert build_scenario("turbid").severity == DEFAULT_SEVERITY["turbid"]
-    with pytest.raises(KeyError, match="known: \\['distortion', 'original', 'turbid'\\]"):
+    with pytest.raises(ValueError, match="known: \\['distortion', 'original', 'turbid'\\]"):
         build_scenario("murky")
     with pytest.raises(ValueError, match="severity"):
         build_scenario("turbid", severity=1.5)

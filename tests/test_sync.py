@@ -5,7 +5,12 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from duvio import geometry
-from duvio.data.sync import IMU_INTERVALS_PER_FRAME, IMU_WINDOW_SAMPLES, imu_grid, load_sequence
+from duvio.data.sync import (
+    IMU_INTERVALS_PER_FRAME,
+    IMU_WINDOW_SAMPLES,
+    imu_grid,
+    load_sequence,
+)
 
 
 def test_grid_sample_10k_falls_on_frame_k_after_the_time_shift(tiny_dataset):

@@ -8,14 +8,15 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from duvio import geometry
-from duvio.data.aqualoc import HARBOR, DataFormatError, read_sensor_csv
+from duvio.data.aqualoc import HARBOR, HARBOR_CALIBRATION, read_sensor_csv
 from duvio.data.sync import IMU_INTERVALS_PER_FRAME, load_sequence
+from duvio.errors import DataFormatError
+from duvio.evaluation.tum import write_tum
 from duvio.inertial import InertialState, strapdown
-from duvio.synth.generator import HARBOR_CALIBRATION, TRUTH_FOLDER, generate_dataset
+from duvio.synth.generator import TRUTH_FOLDER, generate_dataset
 from duvio.synth.render import FisheyeCamera, render_frame
 from duvio.synth.seabed import Seabed
-from duvio.synth.trajectory import R_BODY_CAMERA
-from duvio.tum import write_tum
+from duvio.synth.trajectory import R_BODY_CAMERA, get_preset, motion_trajectory
 
 T_CI = HARBOR_CALIBRATION.T_cam_imu
 
@@ -75,6 +76,45 @@ def test_gyro_rotations_of_exact_imu_chain_to_the_groundtruth_rotation(noise_fre
         reference = geometry.relative_pose(sequence.poses[i], sequence.poses[j])[:3, :3]
         worst = max(worst, float(np.degrees(Rotation.from_matrix(reference.T @ estimated).magnitude())))
     assert worst < 0.02, f"{worst:.4f} deg between ground-truth frames"
+
+
+@pytest.mark.parametrize("number", [8, 9, 10, 11])
+def test_randomised_motion_imu_reproduces_groundtruth_motion(random_motion_dataset, number):
+    root, generated = random_motion_dataset
+    translation, rotation = _integration_errors(root, generated, number, remove_biases=False)
+    assert translation < 1e-3, f"sequence {number}: {translation * 1000:.2f} mm over 5 frames"
+    assert rotation < 0.02, f"sequence {number}: {rotation:.4f} deg over 5 frames"
+
+
+def _camera_motion(number: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """(N, 3) camera-frame velocity (m/s) and (N,) yaw rate (deg/s) of a minute of a preset's motion."""
+    trajectory = motion_trajectory(get_preset(number), 60.0, np.random.default_rng(seed))
+    times = np.arange(1.0, 59.0, 0.05)
+    steps = geometry.pose_to_vector(geometry.consecutive_relative_poses(trajectory.poses(times)))
+    yaw = np.degrees(trajectory.kinematics(times).angular_velocity_camera[:, 2])
+    return steps[:, geometry.TRANSLATION] * 20.0, yaw
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_randomised_motion_has_the_character_it_is_named_after(seed):
+    lateral, _ = _camera_motion(8, seed)
+    assert np.abs(lateral[:, 1]).mean() > 2 * np.abs(lateral[:, 0]).mean()  # camera y is the body's side
+    backwards, _ = _camera_motion(9, seed)
+    assert backwards[:, 0].mean() < -0.1 and np.abs(backwards[:, 0]).mean() > 2 * np.abs(backwards[:, 1]).mean()
+    hovering, yaw = _camera_motion(10, seed)
+    assert np.linalg.norm(hovering, axis=1).mean() < 0.15 and np.abs(yaw).mean() > 3.0
+    mixed, _ = _camera_motion(11, seed)
+    speed = np.linalg.norm(mixed, axis=1)
+    assert speed.max() > 0.3 and speed.max() < 0.9
+    heading = np.degrees(np.arctan2(mixed[speed > 0.1, 1], mixed[speed > 0.1, 0]))
+    assert np.histogram(heading, bins=4, range=(-180, 180))[0].min() > 0  # forward, sideways and backwards
+
+
+def test_survey_and_randomised_presets_by_number():
+    assert get_preset(1).character == "survey" and get_preset(7).character == "survey"
+    assert [get_preset(n).character for n in (8, 9, 10, 11, 42)] == ["lateral", "backwards", "hovering", "mixed", "mixed"]
+    with pytest.raises(ValueError, match="1-99"):
+        get_preset(100)
 
 
 def test_integrated_noisy_imu_with_biases_removed_reproduces_groundtruth_motion(tiny_dataset):

@@ -2,7 +2,6 @@
 
 import json
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -10,15 +9,15 @@ import pytest
 from omegaconf import OmegaConf
 
 from duvio.config import DataConfig
-from duvio.evaluate import evaluate
+from duvio.evaluation.trajectories import evaluate
+from duvio.evaluation.tum import read_tum
 from duvio.tasks.pose import PoseTask
-from duvio.tum import read_tum
+from tests.conftest import BIN, run_cli
 
-BIN = Path(sys.executable).parent
 METRIC_KEYS = {
     "trans_rmse_m", "rot_rmse_deg", "ate_rmse_m", "rpe_trans_m", "rpe_rot_deg", "gt_rpe_trans_m", "gt_rpe_rot_deg", "drift_pct"
 }
-METHODS = {"model", "zero_motion", "imu_only", "vision_only", "inertial_only"}
+METHODS = {"model", "zero_motion", "mean_motion", "imu_only", "vision_only", "inertial_only"}
 
 
 def _tiny_overrides(root: Path, cache: Path) -> list[str]:
@@ -29,10 +28,6 @@ def _tiny_overrides(root: Path, cache: Path) -> list[str]:
     ]
 
 
-def _run(*args: str, cwd: Path) -> subprocess.CompletedProcess:
-    result = subprocess.run([str(BIN / args[0]), *args[1:]], cwd=cwd, capture_output=True, text=True, timeout=600)
-    assert result.returncode == 0, result.stdout[-2000:] + result.stderr[-4000:]
-    return result
 
 
 @pytest.fixture(scope="module")
@@ -40,7 +35,7 @@ def trained(tiny_dataset, tmp_path_factory) -> Path:
     """A quickstart run, one epoch on the tiny dataset."""
     root, _ = tiny_dataset
     run = tmp_path_factory.mktemp("train")
-    _run("duvio-train", "experiment=quickstart", "trainer.max_epochs=1", *_tiny_overrides(root, run / "cache"),
+    run_cli("duvio-train", "experiment=quickstart", "trainer.max_epochs=1", *_tiny_overrides(root, run / "cache"),
          f"hydra.run.dir={run}", cwd=run)
     return run
 
@@ -53,7 +48,7 @@ def test_train_leaves_checkpoints_logs_and_the_resolved_config(trained):
 
 
 def test_training_resumes_from_last_checkpoint(trained, tiny_dataset):
-    result = _run("duvio-train", "experiment=quickstart", "trainer.max_epochs=2",
+    result = run_cli("duvio-train", "experiment=quickstart", "trainer.max_epochs=2",
                   *_tiny_overrides(tiny_dataset[0], trained / "cache"), f"hydra.run.dir={trained}", cwd=trained)
     assert "resuming from" in result.stdout
 
@@ -61,7 +56,7 @@ def test_training_resumes_from_last_checkpoint(trained, tiny_dataset):
 def test_eval_writes_metrics_and_trajectories(trained, tiny_dataset, tmp_path):
     root, _ = tiny_dataset
     out = tmp_path / "eval"
-    result = _run("duvio-eval", f"ckpt_path={trained / 'checkpoints' / 'last.ckpt'}", f"data.root={root}",
+    result = run_cli("duvio-eval", f"ckpt_path={trained / 'checkpoints' / 'last.ckpt'}", f"data.root={root}",
                   f"data.cache_dir={tmp_path / 'cache'}", "data.test_sequences=[1,7]", "scenarios=[original,turbid]",
                   "progress=false", f"hydra.run.dir={out}", cwd=tmp_path)
     assert "zero_motion" in result.stdout

@@ -9,7 +9,7 @@ model:
 
 data:
   image_size: [128, 64]
-  cache_size: [128, 64]
+  cache_size: ${data.image_size}
   stride: 2
   batch_size: 8
   num_workers: 1

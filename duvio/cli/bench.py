@@ -14,13 +14,13 @@ import torch
 from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
+from duvio.cli import user_errors
 from duvio.config import CONF_DIR, DataConfig, ScenarioConfig
-from duvio.data.aqualoc import SITES, DataFormatError, get_site
+from duvio.data.aqualoc import SITES, get_site
 from duvio.data.cache import FrameCache
 from duvio.data.datamodule import PoseDataModule
 from duvio.data.sync import load_sequence
 from duvio.tasks.pose import PoseTask
-
 
 
 def model_preset(name: str, size: tuple[int, int]) -> dict:
@@ -99,6 +99,7 @@ def bench_pipeline(
         "frames": torch.rand(batch_size, seq_len, 1, size[1], size[0]),
         "imu": torch.randn(batch_size, seq_len - 1, 11, 6),
         "target": torch.zeros(batch_size, seq_len - 1, 6),
+        "gyro_rotation": torch.zeros(batch_size, seq_len - 1, 3),
     }
 
     def training_step() -> None:
@@ -142,7 +143,7 @@ def main(argv: list[str] | None = None) -> int:
     pipe.add_argument("--workers", type=int, default=2)
     pipe.add_argument("--batches", type=int, default=8)
     args = parser.parse_args(argv)
-    try:
+    with user_errors("duvio-bench"):
         if args.command == "data":
             result = bench_data(args.root, args.sequence, args.site, tuple(args.size) if args.size else None)
         else:
@@ -150,9 +151,6 @@ def main(argv: list[str] | None = None) -> int:
             result = bench_pipeline(
                 args.root, tuple(args.size), cache_size, args.model, args.batch_size, args.workers, args.batches, args.scenario
             )
-    except DataFormatError as err:
-        print(f"duvio-bench: error: {err}", file=sys.stderr)
-        return 1
     print(json.dumps(result, indent=2))
     return 0
 

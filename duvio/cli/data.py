@@ -11,14 +11,17 @@ import numpy as np
 import torch
 from torchvision.utils import save_image
 
+from duvio.cli import user_errors
 from duvio.data import aqualoc
-from duvio.data.aqualoc import SITES, DataFormatError
+from duvio.data.aqualoc import SITES
 from duvio.data.cache import decode_frame
-from duvio.data.datamodule import to_network_input
 from duvio.data.export import export_degraded
 from duvio.data.summary import format_table, summarize
 from duvio.data.sync import load_sequence
-from duvio.scenarios import SCENARIOS, scenario_grid
+from duvio.data.transforms import to_network_input
+from duvio.errors import DataFormatError
+from duvio.scenarios import SCENARIOS
+from duvio.visualization import scenario_grid
 
 
 def _info(args: argparse.Namespace) -> None:
@@ -80,11 +83,8 @@ def main(argv: list[str] | None = None) -> int:
         command.add_argument("--site", default="harbor", choices=sorted(SITES))
 
     args = parser.parse_args(argv)
-    try:
+    with user_errors("duvio-data"):
         args.run(args)
-    except (DataFormatError, KeyError, ValueError) as err:
-        print(f"duvio-data: error: {err}", file=sys.stderr)
-        return 1
     return 0
 
 

@@ -6,15 +6,14 @@ import argparse
 from pathlib import Path
 
 import hydra
-import torch
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import OmegaConf
 from torch.utils.tensorboard import SummaryWriter
 
-from duvio.cli import user_errors
+from duvio.cli import recorded_frames, resolve_device, user_errors
 from duvio.config import CONF_DIR, EvalConfig, absolute
-from duvio.evaluate import evaluate, format_metrics
-from duvio.report import compare
+from duvio.evaluation.report import compare, format_metrics
+from duvio.evaluation.trajectories import evaluate
 from duvio.scenarios import build_scenario
 from duvio.tasks.pose import PoseTask
 
@@ -26,8 +25,9 @@ def run(cfg: EvalConfig, out_dir: Path) -> dict:
     if not ckpt.is_file():
         raise FileNotFoundError(f"{ckpt}: checkpoint not found")
     task = PoseTask.load_from_checkpoint(ckpt, map_location="cpu")
-    data = OmegaConf.merge(cfg.data, {"image_size": list(task.hparams.model["image_size"])})
-    device = torch.device("cuda" if cfg.device == "auto" and torch.cuda.is_available() else ("cpu" if cfg.device == "auto" else cfg.device))
+    frames = task.hparams.get("frames") or {"image_size": list(task.hparams.model["image_size"])}
+    data = OmegaConf.merge(cfg.data, recorded_frames(frames, None, cfg.ckpt_path))
+    device = resolve_device(cfg.device)
     writer = SummaryWriter(str(out_dir / "tensorboard"))
     try:
         results = evaluate(task, data, list(cfg.scenarios), out_dir, cfg.severity, cfg.seed, device, cfg.bf16, writer, cfg.progress)

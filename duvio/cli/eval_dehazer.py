@@ -5,12 +5,13 @@ from __future__ import annotations
 from pathlib import Path
 
 import hydra
-import torch
 from hydra.core.hydra_config import HydraConfig
+from omegaconf import OmegaConf
 
-from duvio.cli import user_errors
-from duvio.config import DEHAZE_CONF_DIR, DehazeEvalConfig, absolute
-from duvio.dehaze_eval import evaluate_dehazer, format_dehazer_metrics
+from duvio.cli import recorded_frames, resolve_device, user_errors
+from duvio.config import CONF_DIR, DehazeEvalConfig, absolute
+from duvio.evaluation.images import evaluate_dehazer
+from duvio.evaluation.report import format_dehazer_metrics
 from duvio.models.dehazer import load_dehazer
 from duvio.scenarios import build_scenario
 
@@ -18,18 +19,18 @@ from duvio.scenarios import build_scenario
 def run(cfg: DehazeEvalConfig, out_dir: Path) -> dict:
     for name in cfg.scenarios:
         build_scenario(name, cfg.severity)
-    _, generator = load_dehazer(absolute(cfg.ckpt_path))
-    cuda = cfg.device == "cuda" or (cfg.device == "auto" and torch.cuda.is_available())
+    spec, generator = load_dehazer(absolute(cfg.ckpt_path))
+    data = OmegaConf.merge(cfg.data, recorded_frames(spec.get("frames"), cfg.image_size, cfg.ckpt_path))
     results = evaluate_dehazer(
-        generator, cfg.data, list(cfg.scenarios), out_dir, cfg.severity, cfg.seed, cfg.test_every,
-        torch.device("cuda" if cuda else "cpu"),
+        generator, data, list(cfg.scenarios), out_dir, cfg.severity, cfg.seed, cfg.test_every,
+        resolve_device(cfg.device),
     )
     print(format_dehazer_metrics(results))
     print(f"wrote {out_dir / 'metrics.json'}")
     return results
 
 
-@hydra.main(version_base="1.3", config_path=DEHAZE_CONF_DIR, config_name="eval_dehazer")
+@hydra.main(version_base="1.3", config_path=CONF_DIR, config_name="eval_dehazer")
 def main(cfg: DehazeEvalConfig) -> None:
     with user_errors("duvio-eval-dehazer"):
         run(cfg, Path(HydraConfig.get().runtime.output_dir))

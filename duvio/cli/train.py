@@ -9,13 +9,13 @@ import lightning as L
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import OmegaConf
 
-from duvio.callbacks import ScenarioGrid
 from duvio.cli import user_errors
 from duvio.config import CONF_DIR, TrainConfig, absolute
 from duvio.data.datamodule import PoseDataModule
-from duvio.fit import best_score, fit
+from duvio.data.transforms import frame_sizes
 from duvio.models.dehazer import load_dehazer
 from duvio.tasks.pose import PoseTask
+from duvio.training.fit import best_score, fit, info
 
 
 def build_task(cfg: TrainConfig) -> PoseTask:
@@ -32,6 +32,7 @@ def build_task(cfg: TrainConfig) -> PoseTask:
         dehazer=spec,
         schedule=cfg.optim.schedule,
         final_lr_ratio=cfg.optim.final_lr_ratio,
+        frames=frame_sizes(cfg.data),
     )
     if dehazer is not None:
         task.dehazer.load_state_dict(dehazer.state_dict())
@@ -45,10 +46,9 @@ def train(cfg: TrainConfig, run_dir: Path) -> float:
     L.seed_everything(cfg.seed, workers=True)
     module = PoseDataModule(cfg.data, cfg.scenario)
     task = build_task(cfg)
-    callbacks = [ScenarioGrid(cfg.scenario.severity, cfg.scenario.seed)] if cfg.scenario_grid else []
-    checkpoints = fit(task, module, cfg, run_dir, "val/loss", callbacks, absolute(cfg.ckpt_path) if cfg.ckpt_path else None)
+    checkpoints = fit(task, module, cfg, run_dir, "val/loss", absolute(cfg.ckpt_path) if cfg.ckpt_path else None)
     best = best_score(checkpoints)
-    print(f"checkpoints in {run_dir / 'checkpoints'} (best val/loss {best:.6f})")
+    info(f"checkpoints in {run_dir / 'checkpoints'} (best val/loss {best:.6f})")
     return best
 
 

@@ -8,14 +8,14 @@ import hydra
 import lightning as L
 from hydra.core.hydra_config import HydraConfig
 
-from duvio.callbacks import ScenarioGrid
 from duvio.cli import user_errors
-from duvio.config import DEHAZE_CONF_DIR, DehazeTrainConfig
+from duvio.config import CONF_DIR, DehazeTrainConfig
 from duvio.data.datamodule import DehazeDataModule
-from duvio.fit import best_score, fit
+from duvio.data.transforms import frame_sizes
 from duvio.models.dehazer import read_dehazer, save_dehazer
 from duvio.scenarios import build_scenario
 from duvio.tasks.dehaze import DehazeGAN
+from duvio.training.fit import best_score, fit, info
 
 DEHAZER_FILE = "dehazer.pt"
 
@@ -32,6 +32,7 @@ def build_gan(cfg: DehazeTrainConfig) -> DehazeGAN:
     }
     return DehazeGAN(
         generator=generator,
+        frames=frame_sizes(cfg.data),
         conditional=d.conditional,
         disc_width=d.disc_width,
         l1_weight=d.l1_weight,
@@ -50,17 +51,20 @@ def train_dehazer(cfg: DehazeTrainConfig, run_dir: Path) -> float:
     L.seed_everything(cfg.seed, workers=True)
     module = DehazeDataModule(cfg.data, list(cfg.scenarios), cfg.severity, cfg.seed, cfg.train_fraction, cfg.gap_frames)
     gan = build_gan(cfg)
-    checkpoints = fit(gan, module, cfg, run_dir, "val/l1", [ScenarioGrid(cfg.severity, cfg.seed)])
+    checkpoints = fit(gan, module, cfg, run_dir, "val/l1")
     best = checkpoints.best_model_path or checkpoints.last_model_path
+    if not best:
+        info(f"no checkpoint was written (trainer.fast_dev_run?), so no {DEHAZER_FILE}")
+        return best_score(checkpoints)
     spec, state = read_dehazer(best)
     generator = gan.generator
     generator.load_state_dict(state)
     save_dehazer(run_dir / DEHAZER_FILE, spec, generator)
-    print(f"wrote {run_dir / DEHAZER_FILE} (from {best}); use it with duvio-train dehazer.checkpoint={run_dir / DEHAZER_FILE}")
+    info(f"wrote {run_dir / DEHAZER_FILE} (from {best}); use it with duvio-train dehazer.checkpoint={run_dir / DEHAZER_FILE}")
     return best_score(checkpoints)
 
 
-@hydra.main(version_base="1.3", config_path=DEHAZE_CONF_DIR, config_name="train_dehazer")
+@hydra.main(version_base="1.3", config_path=CONF_DIR, config_name="train_dehazer")
 def main(cfg: DehazeTrainConfig) -> float:
     with user_errors("duvio-train-dehazer"):
         return train_dehazer(cfg, Path(HydraConfig.get().runtime.output_dir))

@@ -17,7 +17,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from duvio.atomic import write_text_atomic
+from duvio.errors import DataFormatError, write_text_atomic
+from duvio.geometry import make_pose
 
 IMAGE_CSV_HEADER = "#timestamp [ns], frame_id"
 IMU_CSV_HEADER = (
@@ -31,10 +32,6 @@ FRAME_NAME = re.compile(r"^frame(\d+)\.png$")
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 MAX_IMU_GAP_SAMPLES = 5.0
 """An IMU gap longer than this many nominal sample periods is an error."""
-
-
-class DataFormatError(ValueError):
-    """A dataset file is missing or malformed; the message names the file and the place."""
 
 
 @dataclass(frozen=True)
@@ -109,7 +106,7 @@ SITES = {site.name: site for site in (HARBOR, ARCHAEO)}
 def get_site(name: str) -> Site:
     """Looks a site up by name; unknown names fail with the known ones."""
     if name not in SITES:
-        raise KeyError(f"unknown AQUALOC site {name!r}; known: {sorted(SITES)}")
+        raise ValueError(f"unknown AQUALOC site {name!r}; known: {sorted(SITES)}")
     return SITES[name]
 
 
@@ -177,6 +174,26 @@ class ImuNoise:
     gyroscope_noise_density: float
     gyroscope_random_walk: float
     update_rate: float
+
+
+HARBOR_CALIBRATION = Calibration(
+    resolution=(640, 512),
+    intrinsics=np.array([413.326, 413.702, 305.951, 259.444]),
+    distortion_model="equidistant",
+    distortion_coeffs=np.array([-0.061256, -0.003797, 0.027327, -0.030296]),
+    T_cam_imu=make_pose(np.array([[-1.0, 0, 0], [0, 0, 1.0], [0, 1.0, 0]]), np.array([-0.019, 0.021, -0.149])),
+    timeshift_cam_imu=-0.0404,
+)
+"""The harbor camera's Kalibr calibration as published (SPEC §3)."""
+
+HARBOR_IMU_NOISE = ImuNoise(
+    accelerometer_noise_density=0.02,
+    accelerometer_random_walk=0.001,
+    gyroscope_noise_density=0.001,
+    gyroscope_random_walk=5e-5,
+    update_rate=200.0,
+)
+"""Noise densities that public AQUALOC configs use (SPEC §3), at 200 Hz."""
 
 
 @dataclass(frozen=True)

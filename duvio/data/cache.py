@@ -18,8 +18,8 @@ import cv2
 import numpy as np
 from tqdm import tqdm
 
-from duvio.atomic import atomic_path
-from duvio.data.aqualoc import DataFormatError, ImageIndex
+from duvio.data.aqualoc import ImageIndex
+from duvio.errors import DataFormatError, atomic_path
 
 
 def _fingerprint(images: ImageIndex, size: tuple[int, int] | None) -> str:

@@ -8,43 +8,27 @@ window (per frame for the dehazer), so every evaluation of the same data sees th
 
 from __future__ import annotations
 
-import zlib
 from pathlib import Path
 
 import lightning as L
 import numpy as np
 import torch
-import torch.nn.functional as F
 from lightning.pytorch.trainer.states import RunningStage
-from torch import Tensor
 from torch.utils.data import DataLoader, Dataset
 
 from duvio.config import DataConfig, ScenarioConfig, absolute
 from duvio.data import aqualoc
 from duvio.data.cache import FrameCache
 from duvio.data.sync import SyncedSequence, load_sequence
+from duvio.data.transforms import degradation_seed, seeded, to_network_input
 from duvio.data.windows import Frames, PoseWindows
-from duvio.scenarios import build_scenario, seeded
+from duvio.errors import DataFormatError
+from duvio.scenarios import build_scenario
 from duvio.synth.generator import generate_dataset
 
 SPLITS = ("train", "val", "test")
 STAGE_SPLITS = {"fit": ("train", "val"), "validate": ("val",), "test": ("test",), "predict": ("test",), None: SPLITS}
 """The splits each Lightning stage needs."""
-
-
-def to_network_input(frames: Tensor, size: tuple[int, int]) -> Tensor:
-    """uint8 frames (..., 1, H, W) -> float in [0, 1] at ``size`` = (W, H) (antialiased bilinear)."""
-    x = frames.float().div_(255.0)
-    if tuple(x.shape[-2:]) == (size[1], size[0]):
-        return x
-    flat = x.reshape(-1, *x.shape[-3:])
-    resized = F.interpolate(flat, size=(size[1], size[0]), mode="bilinear", antialias=True, align_corners=False)
-    return resized.reshape(*x.shape[:-2], size[1], size[0]).clamp_(0.0, 1.0)
-
-
-def degradation_seed(seed: int, sequence: str, index: int) -> int:
-    """A stable seed for one window (or frame) of one sequence."""
-    return zlib.crc32(f"{seed}/{sequence}/{index}".encode())
 
 
 class SequenceStore:
@@ -69,7 +53,7 @@ class SequenceStore:
         if not missing:
             return
         if not self.data.synthesize_if_missing:
-            raise aqualoc.DataFormatError(
+            raise DataFormatError(
                 f"{self.root}: sequences {missing} not found (set data.root to the AQUALOC folder)"
             )
         generate_dataset(self.root, sorted(set(numbers)), seed=self.data.seed, progress=self.progress, reuse=True)
@@ -166,7 +150,7 @@ class PoseDataModule(_DeviceTransformDataModule):
         paths = [self.store.cache_path(s) for s in sequences]
         seq_len = self.data.seq_len
         if split == "train":
-            return PoseWindows(sequences, paths, seq_len, self.data.stride)
+            return PoseWindows(sequences, paths, seq_len, self.data.stride, time_reversal=self.data.time_reversal)
         return PoseWindows(sequences, paths, seq_len, seq_len - 1, include_tail=True)
 
     def train_dataloader(self) -> DataLoader:
@@ -182,13 +166,14 @@ class PoseDataModule(_DeviceTransformDataModule):
         """Converts, resizes and degrades a batch that is already on its device."""
         frames = to_network_input(batch["frames"], self.image_size)
         scenario = self.scenarios[split]
+        scenario_name, seed = getattr(self.scenario_config, split), self.scenario_config.seed
         if split == "train":
             frames = scenario(frames)
         else:
             names = self.datasets[split].names
             frames = torch.cat(
                 [
-                    seeded(scenario, frames[b : b + 1], degradation_seed(self.scenario_config.seed, names[int(s)], int(start)))
+                    seeded(scenario, frames[b : b + 1], degradation_seed(seed, scenario_name, names[int(s)], int(start)))
                     for b, (s, start) in enumerate(zip(batch["sequence"], batch["start"]))
                 ]
             )
@@ -295,7 +280,7 @@ class DehazeDataModule(_DeviceTransformDataModule):
             else:
                 names = self.datasets[split].names
                 for m in members.tolist():
-                    key = f"{names[int(batch['sequence'][m])]}/{self.scenario_names[k]}"
-                    seed = degradation_seed(self.seed, key, int(batch["row"][m]))
+                    name = names[int(batch["sequence"][m])]
+                    seed = degradation_seed(self.seed, self.scenario_names[k], name, int(batch["row"][m]))
                     degraded[m] = seeded(scenario, clean[m, None, None], seed)[0, 0]
         return {**batch, "clean": clean, "degraded": degraded, "scenario": choice}

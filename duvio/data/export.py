@@ -11,11 +11,11 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from duvio.atomic import write_bytes_atomic
 from duvio.data import aqualoc
 from duvio.data.cache import decode_frame
-from duvio.data.datamodule import degradation_seed
-from duvio.scenarios import build_scenario, seeded
+from duvio.data.transforms import degradation_seed, seeded
+from duvio.errors import write_bytes_atomic
+from duvio.scenarios import build_scenario
 
 
 def export_degraded(
@@ -60,7 +60,7 @@ def export_degraded(
     for start in tqdm(starts, desc=f"degrade {files.name} ({scenario})", disable=not progress):
         chunk = np.stack([decode_frame(p, None) for p in paths[start : start + window]])
         frames = torch.from_numpy(chunk).float().div(255.0)[None, :, None]
-        degraded = seeded(module, frames, degradation_seed(seed, f"{files.name}/{scenario}", start))
+        degraded = seeded(module, frames, degradation_seed(seed, scenario, files.name, start))
         pixels = (degraded[0, :, 0] * 255.0).round().to(torch.uint8).numpy()
         for offset, image in enumerate(pixels):
             _, png = cv2.imencode(".png", image, [cv2.IMWRITE_PNG_COMPRESSION, 3])

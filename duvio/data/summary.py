@@ -6,6 +6,7 @@ import os
 
 from duvio.data import aqualoc
 from duvio.data.sync import load_sequence
+from duvio.errors import DataFormatError
 
 COLUMNS = (
     ("sequence", "sequence", "{}"),
@@ -25,7 +26,8 @@ def summarize(root: str | os.PathLike, site: str = "harbor") -> list[dict]:
     layout = aqualoc.get_site(site)
     numbers = aqualoc.available_sequences(root, layout)
     if not numbers:
-        raise aqualoc.DataFormatError(f"{root}: no {layout.image_csv(1).replace('01', 'XX')} found")
+        pattern = layout.image_csv(1).replace(f"_{layout.tag(1)}.", f"_{'N' * layout.number_width}.")
+        raise DataFormatError(f"{root}: no {pattern} found")
     rows = []
     for number in numbers:
         sequence = load_sequence(root, number, layout)

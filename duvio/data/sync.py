@@ -16,7 +16,8 @@ from numpy.lib.stride_tricks import sliding_window_view
 
 from duvio import geometry, inertial
 from duvio.data import aqualoc
-from duvio.data.aqualoc import Calibration, DataFormatError, GroundTruth, ImageIndex, ImuData, Site
+from duvio.data.aqualoc import Calibration, GroundTruth, ImageIndex, ImuData, Site
+from duvio.errors import DataFormatError
 
 IMU_INTERVALS_PER_FRAME = 10
 IMU_WINDOW_SAMPLES = IMU_INTERVALS_PER_FRAME + 1

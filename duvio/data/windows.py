@@ -13,7 +13,11 @@ import numpy as np
 import torch
 from torch.utils.data import Dataset
 
+from duvio import geometry
 from duvio.data.sync import SyncedSequence
+
+GYRO = slice(0, 3)
+"""The gyro's channels in an IMU window (then the specific force)."""
 
 
 class _CachedFrames:
@@ -30,6 +34,39 @@ class _CachedFrames:
 
     def __getstate__(self) -> dict:
         return {"cache_paths": self.cache_paths, "_arrays": None}
+
+
+def inverse_motion(motion: np.ndarray) -> np.ndarray:
+    """(N, 6) relative poses -> the (N, 6) relative poses of the reverse motions (``T^-1``)."""
+    return geometry.pose_to_vector(geometry.invert_pose(geometry.vector_to_pose(motion.astype(np.float64))))
+
+
+def reverse_in_time(frames: np.ndarray, imu: np.ndarray, target: np.ndarray, gyro_rotation: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The same window played backwards, with geometry and IMU kept consistent.
+
+    Frames and pairs run in reverse order; each target becomes its inverse motion; the gyro is
+    negated (the attitude runs backwards), the specific force is kept (the acceleration of a path run
+    backwards in time is the same at every instant, and so is gravity in the IMU frame); each IMU
+    window runs backwards, so neighbours still share their end samples.
+
+    Args:
+        frames: (T, ...) frames.
+        imu: (T-1, 11, 6) IMU windows, gyro first.
+        target: (T-1, 6) relative poses.
+        gyro_rotation: (T-1, 3) gyro-integrated rotations (the rotation part of a pose vector).
+
+    Returns:
+        frames, imu, target and gyro_rotation of the reversed window.
+    """
+    reversed_imu = imu[::-1, ::-1].copy()
+    reversed_imu[..., GYRO] *= -1.0
+    rotations = np.concatenate([np.zeros_like(gyro_rotation), gyro_rotation], axis=1)
+    return (
+        frames[::-1].copy(),
+        reversed_imu,
+        inverse_motion(target)[::-1].astype(target.dtype),
+        inverse_motion(rotations)[::-1, geometry.ROTATION].astype(gyro_rotation.dtype),
+    )
 
 
 def window_starts(num_frames: int, seq_len: int, stride: int, include_tail: bool = False) -> list[tuple[int, int]]:
@@ -63,6 +100,8 @@ class PoseWindows(Dataset):
         seq_len: frames per window (paper: 11).
         stride: frames between window starts.
         include_tail: add a last, shorter window per sequence (evaluation over whole sequences).
+        time_reversal: probability that an item is played backwards (:func:`reverse_in_time`; training
+            augmentation, drawn from torch's generator, which Lightning seeds per worker).
     """
 
     def __init__(
@@ -72,7 +111,11 @@ class PoseWindows(Dataset):
         seq_len: int,
         stride: int,
         include_tail: bool = False,
+        time_reversal: float = 0.0,
     ) -> None:
+        if not 0.0 <= time_reversal <= 1.0:
+            raise ValueError(f"time_reversal is a probability in [0, 1], got {time_reversal}")
+        self.time_reversal = time_reversal
         self.names = [s.name for s in sequences]
         self.frame_rows = [s.frame_rows for s in sequences]
         self.imu = [np.ascontiguousarray(s.imu_windows(), dtype=np.float32) for s in sequences]
@@ -91,13 +134,15 @@ class PoseWindows(Dataset):
     def __getitem__(self, item: int) -> dict:
         s, start, length = self.index[item]
         rows = self.frame_rows[s][start : start + length]
-        frames = np.asarray(self.frames[s][rows])
         pairs = slice(start, start + length - 1)
+        window = np.asarray(self.frames[s][rows]), self.imu[s][pairs], self.targets[s][pairs], self.gyro_rotations[s][pairs]
+        reverse = self.time_reversal > 0 and float(torch.rand(())) < self.time_reversal
+        frames, imu, target, gyro_rotation = reverse_in_time(*window) if reverse else window
         return {
-            "frames": torch.from_numpy(frames)[:, None],
-            "imu": torch.from_numpy(self.imu[s][pairs]),
-            "target": torch.from_numpy(self.targets[s][pairs]),
-            "gyro_rotation": torch.from_numpy(self.gyro_rotations[s][pairs]),
+            "frames": torch.from_numpy(np.ascontiguousarray(frames))[:, None],
+            "imu": torch.from_numpy(np.ascontiguousarray(imu)),
+            "target": torch.from_numpy(np.ascontiguousarray(target)),
+            "gyro_rotation": torch.from_numpy(np.ascontiguousarray(gyro_rotation)),
             "sequence": s,
             "start": start,
             "window": item,

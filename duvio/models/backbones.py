@@ -21,8 +21,8 @@ import torch.nn.functional as F
 import torchvision.models as tvm
 from torch import Tensor, nn
 
-IMAGENET_GRAY_MEAN = 0.449
-IMAGENET_GRAY_STD = 0.226
+IMAGENET_MEAN = (0.485, 0.456, 0.406)
+IMAGENET_STD = (0.229, 0.224, 0.225)
 STRIDES = (2, 4, 8, 16, 32)
 
 
@@ -40,10 +40,15 @@ class Backbone(nn.Module):
         self.stages = nn.ModuleList(stages)
         self.channels = channels
         self.in_channels = in_channels
+        mean, std = torch.tensor(IMAGENET_MEAN), torch.tensor(IMAGENET_STD)
+        if in_channels != 3:  # grayscale: the mean of the colour statistics, for every channel
+            mean, std = mean.mean().repeat(in_channels), std.mean().repeat(in_channels)
+        self.register_buffer("mean", mean.view(1, -1, 1, 1), persistent=False)
+        self.register_buffer("std", std.view(1, -1, 1, 1), persistent=False)
 
     def forward(self, images: Tensor) -> list[Tensor]:
         """(B, C, H, W) in [0, 1] -> five maps at strides 2, 4, 8, 16, 32."""
-        x = (images - IMAGENET_GRAY_MEAN) / IMAGENET_GRAY_STD
+        x = (images - self.mean) / self.std
         features = []
         for stage in self.stages:
             x = stage(x)
@@ -135,7 +140,7 @@ BUILDERS: dict[str, tuple[Callable[..., nn.Module], object, Callable | None]] = 
 BACKBONES = tuple(BUILDERS)
 
 
-def adapt_first_conv(model: nn.Module, in_channels: int) -> None:
+def replace_first_conv(model: nn.Module, in_channels: int) -> None:
     """Replaces the first Conv2d by one taking ``in_channels``, its RGB filters summed (or repeated)."""
     for parent in model.modules():
         for name, child in parent.named_children():
@@ -165,7 +170,7 @@ def _load_weights(model: nn.Module, name: str, weights, pretrained: bool, weight
         try:
             model.load_state_dict(weights.get_state_dict(progress=False))
         except Exception as err:  # noqa: BLE001 - any download failure gets the same advice
-            raise RuntimeError(
+            raise ValueError(
                 f"cannot download the ImageNet weights of {name} ({err}). On a machine with network access, "
                 f"fetch {weights.url}, copy it here and pass weights_path=/path/to/{Path(weights.url).name} "
                 "(or put it in torch's hub cache, ~/.cache/torch/hub/checkpoints/)"
@@ -188,11 +193,11 @@ def create_backbone(
         their channel counts.
     """
     if name not in BUILDERS:
-        raise KeyError(f"unknown backbone {name!r}; known: {list(BACKBONES)}")
+        raise ValueError(f"unknown backbone {name!r}; known: {list(BACKBONES)}")
     build, weights, split = BUILDERS[name]
     model = build(weights=None)
     _load_weights(model, name, weights, pretrained, weights_path)
-    adapt_first_conv(model, in_channels)
+    replace_first_conv(model, in_channels)
     if split is None:
         pyramid = ViTPyramid(model)
         return _VitBackbone(pyramid, in_channels)
@@ -208,4 +213,4 @@ class _VitBackbone(Backbone):
         super().__init__([pyramid], [64, 128, 256, width, width], in_channels)
 
     def forward(self, images: Tensor) -> list[Tensor]:
-        return self.stages[0]((images - IMAGENET_GRAY_MEAN) / IMAGENET_GRAY_STD)
+        return self.stages[0]((images - self.mean) / self.std)

@@ -14,7 +14,7 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
-from duvio.atomic import atomic_path
+from duvio.errors import atomic_path
 from duvio.models.backbones import create_backbone
 
 DEHAZER_FORMAT = "duvio-dehazer-1"
@@ -116,11 +116,15 @@ DEHAZERS: dict[str, Callable[..., nn.Module]] = {"identity": IdentityDehazer, "g
 
 
 def build_dehazer(spec: dict) -> nn.Module:
-    """Builds a dehazer from ``{"name": ..., **kwargs}``; unknown names fail with the known ones."""
+    """Builds a dehazer from ``{"name": ..., **kwargs}``; unknown names fail with the known ones.
+
+    A ``frames`` entry (the image and cache sizes it was trained at) is ignored here.
+    """
     kwargs = dict(spec)
+    kwargs.pop("frames", None)  # what it was trained on, not how it is built
     name = kwargs.pop("name", None)
     if name not in DEHAZERS:
-        raise KeyError(f"unknown dehazer {name!r}; known: {sorted(DEHAZERS)}")
+        raise ValueError(f"unknown dehazer {name!r}; known: {sorted(DEHAZERS)}")
     return DEHAZERS[name](**kwargs)
 
 
@@ -145,7 +149,8 @@ def read_dehazer(path: str | os.PathLike) -> tuple[dict, dict]:
         )
     prefix = "generator."
     state = {k[len(prefix):]: v for k, v in content["state_dict"].items() if k.startswith(prefix)}
-    return {"name": "generator", **generator}, state
+    frames = content["hyper_parameters"].get("frames")
+    return {"name": "generator", **generator, **({"frames": frames} if frames else {})}, state
 
 
 def frozen(module: nn.Module) -> nn.Module:

@@ -9,6 +9,7 @@ import torch
 from torch import Tensor, nn
 
 from duvio.config import ModelConfig
+from duvio.data.sync import IMU_WINDOW_SAMPLES
 from duvio.geometry import ROTATION
 
 FLOWNETS_LAYERS = (
@@ -118,7 +119,7 @@ class DUVIONet(nn.Module):
         self.visual = FlowNetSEncoder(
             tuple(config.image_size), list(config.encoder_channels), list(config.encoder_dropout), config.visual_dim
         )
-        self.inertial = InertialEncoder(config.imu_window, list(config.inertial_channels), config.inertial_dim)
+        self.inertial = InertialEncoder(IMU_WINDOW_SAMPLES, list(config.inertial_channels), config.inertial_dim)
         self.lstm = nn.LSTM(
             config.visual_dim + config.inertial_dim,
             config.lstm_hidden,
@@ -172,18 +173,31 @@ class DUVIONet(nn.Module):
         pairs = torch.cat([frames[:, :-1], frames[:, 1:]], dim=2).flatten(0, 1) - PIXEL_OFFSET
         visual = self.visual(pairs.contiguous(memory_format=torch.channels_last)).view(b, t - 1, -1)
         inertial = self.inertial(imu.flatten(0, 1).to(visual.dtype)).view(b, t - 1, -1)
-        if modality == "vision":
-            inertial = torch.zeros_like(inertial)
-        elif modality == "inertial":
-            visual = torch.zeros_like(visual)
+        keep_visual, keep_inertial = self._modality_masks(b, modality, visual)
+        visual, inertial = visual * keep_visual, inertial * keep_inertial
         features, state = self.lstm(torch.cat([visual, inertial], dim=-1), state)
         motion = self.head(features)
-        if self.config.gyro_prior and modality != "vision":
-            motion = motion + torch.cat([torch.zeros_like(gyro_rotation), gyro_rotation], dim=-1)
+        if self.config.gyro_prior:
+            motion = motion + torch.cat([torch.zeros_like(gyro_rotation), gyro_rotation], dim=-1) * keep_inertial
         return motion, state
 
+    def _modality_masks(self, batch: int, modality: str, like: Tensor) -> tuple[Tensor, Tensor]:
+        """(B, 1, 1) keep-masks of the visual and inertial features (the gyro prior goes with the inertial).
 
-def adapt_first_conv(weight: Tensor, in_channels: int) -> Tensor:
+        ``modality`` switches one off for the whole batch; in training, ``config.modality_dropout``
+        switches one off, chosen at random, for that share of the windows.
+        """
+        keep_visual = torch.full((batch, 1, 1), float(modality != "inertial"), dtype=like.dtype, device=like.device)
+        keep_inertial = torch.full_like(keep_visual, float(modality != "vision"))
+        if self.training and self.config.modality_dropout > 0:
+            dropped = torch.rand(batch, 1, 1, device=like.device) < self.config.modality_dropout
+            drop_visual = torch.rand(batch, 1, 1, device=like.device) < 0.5
+            keep_visual = keep_visual * ~(dropped & drop_visual)
+            keep_inertial = keep_inertial * ~(dropped & ~drop_visual)
+        return keep_visual, keep_inertial
+
+
+def rgb_pair_conv1_to_gray(weight: Tensor, in_channels: int) -> Tensor:
     """Maps FlowNetS's conv1 weight (out, 6, k, k) for two RGB frames to ``in_channels`` grayscale frames.
 
     A grayscale frame replicated over R, G and B meets the sum of the three colour filters, so each
@@ -222,7 +236,7 @@ def load_flownets_checkpoint(encoder: FlowNetSEncoder, path: str | os.PathLike) 
         if key.split(".")[0] not in layer_names or key not in target:
             continue
         if key == "conv1.0.weight":
-            value = adapt_first_conv(value, target[key].shape[1])
+            value = rgb_pair_conv1_to_gray(value, target[key].shape[1])
         if value.shape != target[key].shape:
             raise ValueError(f"{path}: {key} has shape {tuple(value.shape)}, the encoder expects {tuple(target[key].shape)}")
         loaded[key] = value

@@ -14,14 +14,19 @@ import numpy as np
 from tqdm import tqdm
 
 from duvio import geometry
-from duvio.atomic import write_bytes_atomic, write_text_atomic
 from duvio.data import aqualoc
-from duvio.data.aqualoc import HARBOR, Calibration, DataFormatError
-from duvio.synth.imu import HARBOR_IMU_NOISE, ImuSamples, simulate_imu
+from duvio.data.aqualoc import HARBOR, HARBOR_CALIBRATION, HARBOR_IMU_NOISE, Calibration
+from duvio.errors import DataFormatError, write_bytes_atomic, write_text_atomic
+from duvio.evaluation.tum import read_tum
+from duvio.synth.imu import ImuSamples, simulate_imu
 from duvio.synth.render import FisheyeCamera, exposure_for_altitude, render_frame
 from duvio.synth.seabed import make_seabed
-from duvio.synth.trajectory import MotionPreset, SplineTrajectory, get_preset, preset_trajectory
-from duvio.tum import read_tum
+from duvio.synth.trajectory import (
+    MotionPreset,
+    SplineTrajectory,
+    get_preset,
+    motion_trajectory,
+)
 
 CAMERA_RATE_HZ = 20.0
 IMU_RATE_HZ = 200.0
@@ -41,17 +46,6 @@ TRUTH_FOLDER = "synthetic_truth"
 TRUTH_HEADER = "#timestamp [ns],b_w_x,b_w_y,b_w_z,b_a_x,b_a_y,b_a_z"
 GENERATOR_VERSION = 1
 """Bump when the generator's output changes, so that reused datasets are rebuilt."""
-
-HARBOR_CALIBRATION = Calibration(
-    resolution=(640, 512),
-    intrinsics=np.array([413.326, 413.702, 305.951, 259.444]),
-    distortion_model="equidistant",
-    distortion_coeffs=np.array([-0.061256, -0.003797, 0.027327, -0.030296]),
-    T_cam_imu=geometry.make_pose(np.array([[-1.0, 0, 0], [0, 0, 1.0], [0, 1.0, 0]]), np.array([-0.019, 0.021, -0.149])),
-    timeshift_cam_imu=-0.0404,
-)
-"""The harbor camera's Kalibr calibration as published (SPEC §3)."""
-
 
 @dataclass(frozen=True)
 class GeneratedSequence:
@@ -152,7 +146,7 @@ def generate_sequence(
     if external is None:
         count = num_frames or preset.frames
         span = (count - 1) / CAMERA_RATE_HZ + 2 * MARGIN_S
-        trajectory = preset_trajectory(preset, span, _rng(seed, number, 1))
+        trajectory = motion_trajectory(preset, span, _rng(seed, number, 1))
         t0 = 0.0
     else:
         times, poses = external
@@ -245,7 +239,8 @@ def generate_dataset(
 
     Args:
         out_dir: parent of the site folder.
-        sequences: sequence numbers (1-7); each has a motion preset of its own difficulty.
+        sequences: sequence numbers: 1-7 surveys of increasing difficulty, 8-99 randomised motion
+            (:func:`duvio.synth.trajectory.get_preset`).
         seed: fixes every random draw: the same seed gives the same bytes.
         num_frames: frames per sequence (default: the preset's, or all a trajectory file allows).
         trajectory_file: TUM trajectory (camera-to-world, world z up, seabed z = 0) that drives the

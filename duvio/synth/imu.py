@@ -6,18 +6,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from duvio.data.aqualoc import ImuNoise
+from duvio.data.aqualoc import HARBOR_IMU_NOISE, ImuNoise
 from duvio.geometry import GRAVITY_WORLD
 from duvio.synth.trajectory import SplineTrajectory
-
-HARBOR_IMU_NOISE = ImuNoise(
-    accelerometer_noise_density=0.02,
-    accelerometer_random_walk=0.001,
-    gyroscope_noise_density=0.001,
-    gyroscope_random_walk=5e-5,
-    update_rate=200.0,
-)
-"""Noise densities that public AQUALOC configs use (SPEC §3), at 200 Hz."""
 
 INITIAL_GYRO_BIAS_STD = 0.002  # rad/s
 INITIAL_ACCEL_BIAS_STD = 0.03  # m/s^2

@@ -1,4 +1,9 @@
-"""Continuous camera trajectories: quintic splines with exact derivatives, presets h01-h07, TUM input.
+"""Continuous camera trajectories: quintic splines with exact derivatives, presets, TUM input.
+
+Sequences h01-h07 are surveys (forward along the heading, harder and faster from h01 to h07);
+sequences 8 and up move as a remotely operated vehicle does (:data:`MOTION_CHARACTERS`): in any
+direction relative to the heading, with starts, stops, hovering, turns on the spot, altitude
+changes, wobble and jolts.
 
 The camera hangs under a vehicle body looking down: body x forward, y left, z up; camera x forward,
 y right, z (optical axis) down (:data:`R_BODY_CAMERA`). The body's attitude is parametrised by
@@ -9,8 +14,10 @@ looking at the horizon, and that is refused anyway.
 from __future__ import annotations
 
 from dataclasses import dataclass
+
 import numpy as np
 from scipy.interpolate import make_interp_spline
+from scipy.ndimage import gaussian_filter1d
 from scipy.spatial.transform import Rotation
 
 from duvio import geometry
@@ -108,6 +115,7 @@ class MotionPreset:
         jolt_deg: rotation of one jolt.
         exposure_jumps_per_min: sudden auto-exposure changes.
         gt_missing: ground-truth poses missing in one gap (the real h02, h04, h07 miss some).
+        character: ``survey`` (forward along the heading) or one of :data:`MOTION_CHARACTERS`.
     """
 
     frames: int
@@ -120,6 +128,7 @@ class MotionPreset:
     jolt_deg: float
     exposure_jumps_per_min: float
     gt_missing: int
+    character: str = "survey"
 
 
 PRESETS: dict[int, MotionPreset] = {
@@ -134,10 +143,31 @@ PRESETS: dict[int, MotionPreset] = {
 """Sequences h01-h07 in increasing difficulty: speed, turn rate, abrupt motion, exposure changes."""
 
 
+MOTION_CHARACTERS = ("lateral", "backwards", "hovering", "mixed")
+"""How the randomised-motion sequences move: mostly sideways, mostly backwards, hovering with turns
+on the spot, or a mix of every direction, speed and turn."""
+FIXED_CHARACTERS = {8: "lateral", 9: "backwards", 10: "hovering"}
+"""Sequences 8-10 have one character each (held-out tests of different motion); 11 and up are ``mixed``."""
+LAST_SEQUENCE = 99
+"""Two-digit sequence numbers, as in the AQUALOC file names."""
+
+
+def random_motion_preset(character: str) -> MotionPreset:
+    """The preset of a randomised-motion sequence: up to 0.7 m/s and 25 deg/s, 1.2-2.8 m altitude
+    (1.7-2.1 m when hovering)."""
+    if character not in MOTION_CHARACTERS:
+        raise ValueError(f"unknown motion character {character!r}; known: {MOTION_CHARACTERS}")
+    altitude = (1.7, 2.1) if character == "hovering" else (1.2, 2.8)
+    return MotionPreset(600, 0.7, 25.0, altitude, 4.0, 2.0, 0.04, 3.0, 1.0, 0, character)
+
+
 def get_preset(number: int) -> MotionPreset:
-    if number not in PRESETS:
-        raise KeyError(f"no synthetic preset for sequence {number}; known: {sorted(PRESETS)}")
-    return PRESETS[number]
+    """h01-h07: the survey presets; 8-99: randomised motion (8 lateral, 9 backwards, 10 hovering, then mixed)."""
+    if number in PRESETS:
+        return PRESETS[number]
+    if max(PRESETS) < number <= LAST_SEQUENCE:
+        return random_motion_preset(FIXED_CHARACTERS.get(number, "mixed"))
+    raise ValueError(f"no synthetic preset for sequence {number}; known: 1-{LAST_SEQUENCE}")
 
 
 def smooth_noise(times_s: np.ndarray, rng: np.random.Generator, cutoff_hz: float, components: int = 5) -> np.ndarray:
@@ -174,3 +204,60 @@ def preset_trajectory(preset: MotionPreset, duration_s: float, rng: np.random.Ge
     attitude = np.column_stack([heading, tilt * smooth_noise(t, rng, 0.2), tilt * smooth_noise(t, rng, 0.2)])
     attitude += _jolts(t, rng, preset.jolts_per_min, np.radians(preset.jolt_deg), 3)
     return SplineTrajectory(t, positions, attitude)
+
+
+def _segments(times_s: np.ndarray, rng: np.random.Generator, shortest_s: float, longest_s: float) -> np.ndarray:
+    """(N,) segment index of each time: consecutive segments of random length."""
+    edges = [times_s[0]]
+    while edges[-1] < times_s[-1]:
+        edges.append(edges[-1] + rng.uniform(shortest_s, longest_s))
+    return np.searchsorted(np.array(edges[1:]), times_s, side="right")
+
+
+def _segment_commands(character: str, count: int, preset: MotionPreset, rng: np.random.Generator) -> tuple[np.ndarray, ...]:
+    """Per segment: direction (rad, body frame, 0 = forward), speed (m/s) and yaw rate (rad/s)."""
+    top_speed, top_turn = preset.speed_mps, np.radians(preset.turn_rate_dps)
+    moving = rng.random(count) > (0.7 if character == "hovering" else 0.2)
+    speed = np.where(moving, rng.uniform(0.05, top_speed if character != "hovering" else 0.15, count), 0.0)
+    if character == "lateral":
+        direction = rng.choice([-0.5, 0.5], count) * np.pi + rng.normal(0.0, np.radians(15.0), count)
+    elif character == "backwards":
+        direction = np.pi + rng.normal(0.0, np.radians(20.0), count)
+    else:
+        direction = rng.uniform(-np.pi, np.pi, count)
+    turning = rng.random(count) < {"hovering": 0.8, "mixed": 0.5}.get(character, 0.2)
+    yaw_rate = np.where(turning, rng.uniform(-top_turn, top_turn, count), rng.normal(0.0, 0.1 * top_turn, count))
+    return direction, speed, yaw_rate
+
+
+def random_motion_trajectory(preset: MotionPreset, duration_s: float, rng: np.random.Generator) -> SplineTrajectory:
+    """A random ROV-like trajectory over ``[0, duration_s]``: segments of 1.5-5 s, each with its own
+    direction relative to the heading, speed (0 = hovering) and yaw rate, blended smoothly (starts
+    and stops take about a second); altitude changes, roll/pitch wobble and jolts on top."""
+    dt = 1.0 / KNOT_RATE_HZ
+    t = np.arange(0.0, duration_s + dt, dt)
+    segment = _segments(t, rng, 1.5, 5.0)
+    direction, speed, yaw_rate = (c[segment] for c in _segment_commands(preset.character, segment.max() + 1, preset, rng))
+    smooth = 0.35 * KNOT_RATE_HZ  # Gaussian blend of the commands, in knots
+    body_velocity = gaussian_filter1d(speed[:, None] * np.column_stack([np.cos(direction), np.sin(direction)]), smooth, axis=0)
+    heading = rng.uniform(-np.pi, np.pi) + np.cumsum(gaussian_filter1d(yaw_rate, smooth)) * dt
+    cos, sin = np.cos(heading), np.sin(heading)
+    world_velocity = np.column_stack(
+        [cos * body_velocity[:, 0] - sin * body_velocity[:, 1], sin * body_velocity[:, 0] + cos * body_velocity[:, 1]]
+    )
+    low, high = preset.altitude_m
+    altitude = low + (high - low) * 0.5 * (1.0 + np.tanh(smooth_noise(t, rng, 0.05)))
+    positions = np.column_stack([np.cumsum(world_velocity, axis=0) * dt, altitude])
+    positions += _jolts(t, rng, preset.jolts_per_min, preset.jolt_m, 3)
+    positions[:, 2] = np.clip(positions[:, 2], 0.8 * low, None)
+    tilt = np.radians(preset.tilt_deg)
+    attitude = np.column_stack([heading, tilt * smooth_noise(t, rng, 0.3), tilt * smooth_noise(t, rng, 0.3)])
+    attitude += _jolts(t, rng, preset.jolts_per_min, np.radians(preset.jolt_deg), 3)
+    return SplineTrajectory(t, positions, attitude)
+
+
+def motion_trajectory(preset: MotionPreset, duration_s: float, rng: np.random.Generator) -> SplineTrajectory:
+    """The trajectory of a preset: a survey (h01-h07) or randomised motion."""
+    if preset.character == "survey":
+        return preset_trajectory(preset, duration_s, rng)
+    return random_motion_trajectory(preset, duration_s, rng)

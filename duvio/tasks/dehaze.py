@@ -10,42 +10,25 @@ from __future__ import annotations
 import lightning as L
 import torch
 import torch.nn.functional as F
-import torchvision
 from lightning.pytorch.loggers import TensorBoardLogger
 from torch import Tensor, nn
-from torchmetrics import MeanSquaredError, MetricCollection
-from torchmetrics.image import PeakSignalNoiseRatio, StructuralSimilarityIndexMeasure
 
+from duvio.evaluation.images import PIXEL_RANGE, image_metrics
 from duvio.models.backbones import create_backbone
 from duvio.models.dehazer import DehazeGenerator, PatchDiscriminator
-
-PIXEL_RANGE = 255.0
-"""Metrics are computed on the 0-255 scale (as the paper's MSE of 150-260 implies)."""
-
-
-def image_metrics() -> MetricCollection:
-    """PSNR, SSIM, MSE and RMSE of images on the 0-255 scale."""
-    return MetricCollection(
-        {
-            "psnr": PeakSignalNoiseRatio(data_range=PIXEL_RANGE),
-            "ssim": StructuralSimilarityIndexMeasure(data_range=PIXEL_RANGE),
-            "mse": MeanSquaredError(),
-            "rmse": MeanSquaredError(squared=False),
-        }
-    )
+from duvio.visualization import restoration_grid
 
 
 class PerceptualLoss(nn.Module):
-    """L1 between VGG-16 features (strides 2 to 8) of two grayscale images; meaningful with ImageNet weights.
+    """L1 between VGG-16 features (strides 2 to 8) of two grayscale images, with ImageNet weights.
 
     Args:
-        pretrained: torchvision ImageNet weights.
-        weights_path: a local VGG-16 state dict.
+        weights_path: a local torchvision VGG-16 state dict (the term means nothing with random weights).
     """
 
-    def __init__(self, pretrained: bool = False, weights_path: str | None = None) -> None:
+    def __init__(self, weights_path: str) -> None:
         super().__init__()
-        self.features = create_backbone("vgg16", 1, pretrained, weights_path)
+        self.features = create_backbone("vgg16", 1, weights_path=weights_path)
         self.features.stages = self.features.stages[:3]
         for parameter in self.parameters():
             parameter.requires_grad_(False)
@@ -71,6 +54,7 @@ class DehazeGAN(L.LightningModule):
         lr: Adam learning rate of both networks.
         betas: Adam betas.
         scenarios: names of the scenarios in the batches' ``scenario`` index (for per-scenario metrics).
+        frames: ``{"image_size", "cache_size"}`` of the training data, recorded in the dehazer file.
     """
 
     def __init__(
@@ -84,18 +68,20 @@ class DehazeGAN(L.LightningModule):
         lr: float = 2e-4,
         betas: tuple[float, float] = (0.5, 0.999),
         scenarios: tuple[str, ...] = ("distortion", "turbid"),
+        frames: dict | None = None,
     ) -> None:
         super().__init__()
         self.save_hyperparameters()
         self.automatic_optimization = False
         self.generator = DehazeGenerator(**generator)
         self.discriminator = PatchDiscriminator(generator.get("in_channels", 1), conditional, disc_width)
-        self.perceptual = (
-            PerceptualLoss(pretrained=False, weights_path=perceptual_weights_path) if perceptual_weight > 0 else None
-        )
-        self.metrics = nn.ModuleDict(
-            {split: nn.ModuleDict({name: image_metrics() for name in scenarios}) for split in ("val", "test")}
-        )
+        if perceptual_weight > 0 and not perceptual_weights_path:
+            raise ValueError(
+                "dehazer.perceptual_weight > 0 needs dehazer.perceptual_weights_path (a local torchvision VGG-16 "
+                "state dict, vgg16-397923af.pth): with random weights the perceptual term means nothing"
+            )
+        self.perceptual = PerceptualLoss(weights_path=perceptual_weights_path) if perceptual_weight > 0 else None
+        self.metrics = nn.ModuleDict({name: image_metrics() for name in scenarios})
 
     def forward(self, degraded: Tensor) -> Tensor:
         return self.generator(degraded)
@@ -135,41 +121,24 @@ class DehazeGAN(L.LightningModule):
             prog_bar=True, batch_size=size,
         )
 
-    def _evaluate(self, batch: dict, split: str, batch_idx: int) -> None:
+    def validation_step(self, batch: dict, batch_idx: int) -> None:
         restored = self.generator(batch["degraded"])
-        self.log(f"{split}/l1", F.l1_loss(restored, batch["clean"]), batch_size=len(restored), prog_bar=True, sync_dist=True)
+        self.log("val/l1", F.l1_loss(restored, batch["clean"]), batch_size=len(restored), prog_bar=True, sync_dist=True)
         for index, name in enumerate(self.hparams.scenarios):
             members = batch["scenario"] == index
             if members.any():
-                self.metrics[split][name].update(restored[members] * PIXEL_RANGE, batch["clean"][members] * PIXEL_RANGE)
-        if split == "val" and batch_idx == 0:
-            self._log_grid(batch["degraded"], restored, batch["clean"])
-
-    def _log_grid(self, degraded: Tensor, restored: Tensor, clean: Tensor, shown: int = 4) -> None:
-        """TensorBoard grid: rows of degraded | dehazed | clean."""
-        rows = torch.cat([degraded[:shown], restored[:shown], clean[:shown]], dim=3)
-        grid = torchvision.utils.make_grid(rows.float().cpu(), nrow=1, padding=2)
-        for logger in self.loggers:
-            if isinstance(logger, TensorBoardLogger):
-                logger.experiment.add_image("dehazer/degraded_dehazed_clean", grid, self.global_step)
-
-    def _log_metrics(self, split: str) -> None:
-        for name, collection in self.metrics[split].items():
-            if collection["psnr"].update_count:
-                self.log_dict({f"{split}/{name}/{k}": v for k, v in collection.compute().items()}, sync_dist=True)
-            collection.reset()
-
-    def validation_step(self, batch: dict, batch_idx: int) -> None:
-        self._evaluate(batch, "val", batch_idx)
+                self.metrics[name].update(restored[members] * PIXEL_RANGE, batch["clean"][members] * PIXEL_RANGE)
+        if batch_idx == 0:
+            grid = restoration_grid(batch["degraded"], restored, batch["clean"])
+            for logger in self.loggers:
+                if isinstance(logger, TensorBoardLogger):
+                    logger.experiment.add_image("dehazer/degraded_dehazed_clean", grid, self.global_step)
 
     def on_validation_epoch_end(self) -> None:
-        self._log_metrics("val")
-
-    def test_step(self, batch: dict, batch_idx: int) -> None:
-        self._evaluate(batch, "test", batch_idx)
-
-    def on_test_epoch_end(self) -> None:
-        self._log_metrics("test")
+        for name, collection in self.metrics.items():
+            if collection["psnr"].update_count:
+                self.log_dict({f"val/{name}/{k}": v for k, v in collection.compute().items()}, sync_dist=True)
+            collection.reset()
 
     def configure_optimizers(self):
         betas = tuple(self.hparams.betas)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import lightning as L
+import numpy as np
 import torch
 from torch import Tensor
 
@@ -44,6 +45,8 @@ class PoseTask(L.LightningModule):
         final_lr_ratio: end of the cosine schedule, relative to ``lr``.
         dehazer: spec of a frozen dehazer in front of the encoder (``None``: U-VIO); its weights
             come with the checkpoint, or from :func:`duvio.models.dehazer.load_dehazer` for a new run.
+        frames: ``{"image_size", "cache_size"}`` of the training data (:func:`duvio.data.transforms.frame_sizes`),
+            so that evaluation prepares frames alike.
     """
 
     def __init__(
@@ -56,6 +59,7 @@ class PoseTask(L.LightningModule):
         dehazer: dict | None = None,
         schedule: str = "constant",
         final_lr_ratio: float = 0.01,
+        frames: dict | None = None,
     ) -> None:
         super().__init__()
         if schedule not in SCHEDULES:
@@ -63,6 +67,14 @@ class PoseTask(L.LightningModule):
         self.save_hyperparameters()
         self.net = DUVIONet(ModelConfig(**model))
         self.dehazer = frozen(build_dehazer(dehazer)) if dehazer else None
+        self.register_buffer("train_mean_translation", torch.zeros(3))
+
+    def on_fit_start(self) -> None:
+        """Records the training split's mean translation per frame pair (the ``mean_motion`` baseline)."""
+        train = getattr(self.trainer.datamodule, "datasets", {}).get("train")
+        if train is not None and hasattr(train, "targets"):
+            targets = torch.from_numpy(np.concatenate([t[:, TRANSLATION] for t in train.targets]))
+            self.train_mean_translation.copy_(targets.double().mean(0).to(self.train_mean_translation))
 
     def train(self, mode: bool = True) -> PoseTask:
         super().train(mode)

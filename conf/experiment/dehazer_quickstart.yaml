@@ -1,12 +1,13 @@
 # @package _global_
-# The dehazer in minutes on 2 CPU cores: MobileNet-v2 encoder (pick another with dehazer/backbone=NAME),
-# a slim decoder, 128 x 64 frames, bf16 autocast, two epochs at a higher learning rate.
+# The dehazer in minutes on 2 CPU cores (duvio-train-dehazer experiment=dehazer_quickstart): MobileNet-v2
+# encoder (pick another with dehazer/backbone=NAME), a slim decoder, 128 x 64 frames, bf16 autocast,
+# two epochs at a higher learning rate.
 defaults:
   - override /dehazer/backbone: mobilenet_v2
 
 data:
   image_size: [128, 64]
-  cache_size: [128, 64]
+  cache_size: ${data.image_size}
   batch_size: 16
   num_workers: 1
 dehazer:

@@ -1,4 +1,4 @@
-"""Atomic file writes: a reader sees the old file or the complete new one, never a torn one."""
+"""The project's error types and atomic file writes (a reader sees the old file or the complete new one)."""
 
 from __future__ import annotations
 
@@ -6,6 +6,10 @@ import os
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
+
+
+class DataFormatError(ValueError):
+    """A dataset file is missing or malformed; the message names the file and the place."""
 
 
 @contextmanager

@@ -8,13 +8,30 @@ from pathlib import Path
 
 import torch
 from torch import nn
+from torchmetrics import MeanSquaredError, MetricCollection
+from torchmetrics.image import PeakSignalNoiseRatio, StructuralSimilarityIndexMeasure
 from tqdm import tqdm
 
-from duvio.atomic import write_text_atomic
 from duvio.config import DataConfig
 from duvio.data.datamodule import DehazeDataModule
-from duvio.dehaze_baselines import BASELINES
-from duvio.tasks.dehaze import PIXEL_RANGE, image_metrics
+from duvio.errors import write_text_atomic
+from duvio.evaluation.classical_dehazers import BASELINES
+
+PIXEL_RANGE = 255.0
+"""Metrics are computed on the 0-255 scale (as the paper's MSE of 150-260 implies)."""
+
+
+def image_metrics() -> MetricCollection:
+    """PSNR, SSIM, MSE and RMSE of images on the 0-255 scale."""
+    return MetricCollection(
+        {
+            "psnr": PeakSignalNoiseRatio(data_range=PIXEL_RANGE),
+            "ssim": StructuralSimilarityIndexMeasure(data_range=PIXEL_RANGE),
+            "mse": MeanSquaredError(),
+            "rmse": MeanSquaredError(squared=False),
+        }
+    )
+
 
 
 def _sync(device: torch.device) -> None:
@@ -37,7 +54,7 @@ def evaluate_dehazer(
     """PSNR, SSIM, MSE, RMSE (0-255) and latency per frame of every method under every scenario.
 
     Every ``test_every``-th frame of ``data.test_sequences`` is degraded by each scenario (seeded per
-    frame) and restored by the model and by each of :data:`duvio.dehaze_baselines.BASELINES`.
+    frame) and restored by the model and by each of :data:`duvio.evaluation.classical_dehazers.BASELINES`.
 
     Returns:
         ``{scenario: {method: {"psnr", "ssim", "mse", "rmse", "latency_ms"}}}``, also in ``metrics.json``.
@@ -72,15 +89,3 @@ def evaluate_dehazer(
         }
     write_text_atomic(out_dir / "metrics.json", json.dumps(results, indent=2))
     return results
-
-
-def format_dehazer_metrics(results: dict) -> str:
-    """A text table of the dehazer ``metrics.json``."""
-    lines = [f"{'scenario':10} {'method':20} {'PSNR (dB)':>9} {'SSIM':>6} {'MSE':>8} {'RMSE':>6} {'ms/frame':>9}"]
-    lines.append("-" * len(lines[0]))
-    for scenario, by_method in results.items():
-        for name, m in by_method.items():
-            lines.append(
-                f"{scenario:10} {name:20} {m['psnr']:9.2f} {m['ssim']:6.3f} {m['mse']:8.1f} {m['rmse']:6.2f} {m['latency_ms']:9.2f}"
-            )
-    return "\n".join(lines)

@@ -1,16 +1,26 @@
-"""One way to run a Lightning fit in a Hydra run dir: checkpoints, TensorBoard, resume."""
+"""One way to run a Lightning fit in a Hydra run dir: loggers and callbacks from config, checkpoints, resume."""
 
 from __future__ import annotations
 
+import logging
 from pathlib import Path
 
 import lightning as L
+from hydra.utils import instantiate
 from lightning.pytorch.callbacks import ModelCheckpoint
-from lightning.pytorch.loggers import TensorBoardLogger
+from lightning.pytorch.utilities import rank_zero_only
 from omegaconf import OmegaConf
 
-from duvio.atomic import write_text_atomic
 from duvio.config import TrainerConfig
+from duvio.errors import write_text_atomic
+
+log = logging.getLogger(__name__)
+
+
+@rank_zero_only
+def info(message: str) -> None:
+    """Logs ``message`` once, on the main process only (quiet on the other DDP ranks)."""
+    log.info(message)
 
 
 def trainer_kwargs(config: TrainerConfig) -> dict:
@@ -27,16 +37,25 @@ def best_score(checkpoints: ModelCheckpoint) -> float:
     return float(score) if score is not None else float("nan")
 
 
+def build_loggers(configs: dict, run_dir: Path) -> list:
+    """The ``logger`` group's loggers, each writing under ``run_dir``."""
+    return [instantiate(c, save_dir=str(run_dir)) for c in configs.values()]
+
+
+def build_callbacks(configs: dict) -> list[L.Callback]:
+    """The ``callbacks`` group's callbacks."""
+    return [instantiate(c) for c in configs.values()]
+
+
 def fit(
     task: L.LightningModule,
     module: L.LightningDataModule,
     cfg,
     run_dir: Path,
     monitor: str,
-    callbacks: list[L.Callback],
     resume_from: Path | None = None,
 ) -> ModelCheckpoint:
-    """Fits ``task`` with ``cfg.trainer``; writes ``config.yaml``, ``checkpoints/`` and ``tensorboard/``.
+    """Fits ``task`` with ``cfg.trainer``, ``cfg.logger`` and ``cfg.callbacks``; writes ``config.yaml`` and ``checkpoints/``.
 
     Resumes from ``resume_from`` if given, else from ``checkpoints/last.ckpt`` when ``cfg.resume``.
 
@@ -51,13 +70,15 @@ def fit(
         save_last=True,
         auto_insert_metric_name=False,
     )
-    logger = TensorBoardLogger(save_dir=str(run_dir), name="tensorboard", version="")
     trainer = L.Trainer(
-        **trainer_kwargs(cfg.trainer), logger=logger, callbacks=[checkpoints, *callbacks], default_root_dir=str(run_dir)
+        **trainer_kwargs(cfg.trainer),
+        logger=build_loggers(cfg.logger, run_dir) or False,
+        callbacks=[checkpoints, *build_callbacks(cfg.callbacks)],
+        default_root_dir=str(run_dir),
     )
     last = run_dir / "checkpoints" / "last.ckpt"
     resume = resume_from or (last if cfg.resume and last.is_file() else None)
     if resume is not None:
-        print(f"resuming from {resume}")
+        info(f"resuming from {resume}")
     trainer.fit(task, datamodule=module, ckpt_path=str(resume) if resume else None)
     return checkpoints

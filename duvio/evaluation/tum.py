@@ -7,8 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from duvio import geometry
-from duvio.atomic import write_text_atomic
-from duvio.data.aqualoc import DataFormatError
+from duvio.errors import DataFormatError, write_text_atomic
 
 MIN_POSES = 2
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 import lightning as L
 from lightning.pytorch.loggers import TensorBoardLogger
 
-from duvio.data.datamodule import to_network_input
-from duvio.scenarios import scenario_grid
+from duvio.data.transforms import to_network_input
+from duvio.visualization import scenario_grid
 
 
 class ScenarioGrid(L.Callback):
