@@ -157,6 +157,9 @@ class OptimConfig:
 
     Attributes:
         schedule: ``constant`` or ``cosine`` (decay to ``lr * final_lr_ratio`` over the run).
+        target: ``per_frame`` (the reference on every frame, interpolated between AQUALOC's measured
+            poses) or ``measured`` (the chained prediction against the measured motion between
+            consecutive ground-truth frames of a window).
     """
 
     lr: float = 1e-6
@@ -165,6 +168,7 @@ class OptimConfig:
     alpha: float = 100.0
     schedule: str = "constant"
     final_lr_ratio: float = 0.01
+    target: str = "per_frame"
 
 
 @dataclass
@@ -203,7 +207,9 @@ class TrainConfig:
     Attributes:
         seed: fixes data order, degradations and initialisation.
         resume: continue from the run dir's ``checkpoints/last.ckpt`` when it exists.
-        ckpt_path: explicit checkpoint to resume from.
+        ckpt_path: explicit checkpoint to resume from (weights, optimiser, schedule, epoch).
+        init_from: a PoseTask checkpoint whose weights start this run; its optimiser, schedule and
+            epoch are not taken (fine-tuning, e.g. on AQUALOC after synthetic pretraining).
         require_dehazer: refuse to start without ``dehazer.checkpoint`` (DU-VIO presets).
         logger: Lightning loggers by name, each built by ``hydra.utils.instantiate`` with
             ``save_dir=<run dir>`` (group ``logger/``).
@@ -219,6 +225,7 @@ class TrainConfig:
     seed: int = 0
     resume: bool = True
     ckpt_path: str | None = None
+    init_from: str | None = None
     require_dehazer: bool = False
     logger: dict[str, Any] = field(default_factory=dict)
     callbacks: dict[str, Any] = field(default_factory=dict)

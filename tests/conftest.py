@@ -7,9 +7,11 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
-from duvio.data.aqualoc import HARBOR
+from duvio.data.aqualoc import HARBOR, HARBOR_CALIBRATION
+from duvio.inertial import InertialState
 from duvio.synth.generator import GeneratedSequence, generate_dataset
 
 TINY_FRAMES = 36
@@ -58,3 +60,17 @@ def run_cli(*args: str, cwd: Path, ok: bool = True, timeout: int = 600) -> subpr
     if ok:
         assert result.returncode == 0, result.stdout[-2000:] + result.stderr[-4000:]
     return result
+
+
+T_CI = HARBOR_CALIBRATION.T_cam_imu
+
+
+def imu_state(trajectory, t: float) -> InertialState:
+    """The true IMU state (rotation, velocity, position in the world) of a generated trajectory at ``t``."""
+    kin = trajectory.kinematics(np.array([t]))
+    r_ci, t_ci = T_CI[:3, :3], T_CI[:3, 3]
+    return InertialState(
+        rotation=kin.rotation[0] @ r_ci,
+        velocity=kin.velocity[0] + kin.rotation_dot[0] @ t_ci,
+        position=kin.position[0] + kin.rotation[0] @ t_ci,
+    )

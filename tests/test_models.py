@@ -103,3 +103,20 @@ def test_flownets_checkpoint_is_mapped_with_a_grayscale_conv1(tmp_path):
     torch.testing.assert_close(net.visual.conv5_1[1].running_mean, state["conv5_1.1.running_mean"])
     with pytest.raises(FileNotFoundError, match="model.flownets_checkpoint"):
         load_flownets_checkpoint(net.visual, tmp_path / "missing.pth.tar")
+
+
+def test_modality_dropout_trains_on_single_modality_inputs():
+    torch.manual_seed(4)
+    net = DUVIONet(ModelConfig(**SMALL, gyro_prior=True, modality_dropout=1.0)).train()
+    frames, imu, gyro = torch.rand(16, 3, 1, 32, 64), torch.randn(16, 2, 11, 6), 0.01 * torch.randn(16, 2, 3)
+    with torch.no_grad():
+        dropped = net(frames, imu, gyro_rotation=gyro)[0]
+        vision = net(frames, imu, modality="vision", gyro_rotation=gyro)[0]
+        inertial = net(frames, imu, modality="inertial", gyro_rotation=gyro)[0]
+    is_vision = torch.isclose(dropped, vision, atol=1e-6).flatten(1).all(1)
+    is_inertial = torch.isclose(dropped, inertial, atol=1e-6).flatten(1).all(1)
+    assert bool((is_vision ^ is_inertial).all()) and 0 < int(is_vision.sum()) < 16  # each window lost one, both kinds
+    net.eval()  # never at inference
+    with torch.no_grad():
+        torch.testing.assert_close(net(frames, imu, gyro_rotation=gyro)[0], net(frames, imu, modality="both", gyro_rotation=gyro)[0])
+        assert not torch.allclose(net(frames, imu, gyro_rotation=gyro)[0], net(frames, imu, modality="vision", gyro_rotation=gyro)[0])

@@ -1,8 +1,10 @@
 """PoseTask: the loss, a training step, the frozen dehazer interface."""
 
+import numpy as np
 import pytest
 import torch
 
+from duvio import geometry
 from duvio.models.dehazer import (
     DEHAZERS,
     IdentityDehazer,
@@ -10,7 +12,7 @@ from duvio.models.dehazer import (
     read_dehazer,
     save_dehazer,
 )
-from duvio.tasks.pose import PoseTask, pose_loss
+from duvio.tasks.pose import PoseTask, measured_pose_loss, pose_loss, vector_to_matrix
 from tests.test_models import SMALL
 
 
@@ -73,3 +75,48 @@ def test_identity_dehazer_and_bad_files(tmp_path):
         read_dehazer(tmp_path / "other.pt")
     with pytest.raises(FileNotFoundError):
         read_dehazer(tmp_path / "missing.pt")
+
+
+def test_vector_to_matrix_follows_the_geometry_convention():
+    vectors = np.random.default_rng(0).normal(0.0, 0.5, (7, 6))
+    np.testing.assert_allclose(vector_to_matrix(torch.from_numpy(vectors)).numpy(), geometry.vector_to_pose(vectors), atol=1e-12)
+
+
+def test_measured_loss_sees_only_the_motion_between_measured_frames():
+    rng = np.random.default_rng(1)
+    target = torch.from_numpy(rng.normal(0.0, 0.05, (1, 10, 6)))
+    measured = torch.zeros(1, 11, dtype=torch.bool)
+    measured[0, [2, 7]] = True
+    assert float(measured_pose_loss(target, target, measured)[0]) == pytest.approx(0.0, abs=1e-20)
+    # moving motion from pair 3 to pair 4 keeps the chain 2 -> 7 (for translations only, which commute)
+    shifted = target.clone()
+    shifted[..., 3:] = 0.0
+    plain = shifted.clone()
+    shifted[0, 3, :3] += 0.01
+    shifted[0, 4, :3] -= 0.01
+    assert float(measured_pose_loss(shifted, plain, measured)[0]) == pytest.approx(0.0, abs=1e-20)
+    assert float(pose_loss(shifted, plain)[0]) > 0.0  # which the per-frame loss punishes
+    off = plain.clone()
+    off[0, 8, :3] += 0.5  # after the last measured frame: not seen
+    assert float(measured_pose_loss(off, plain, measured)[0]) == pytest.approx(0.0, abs=1e-20)
+    off[0, 5, 0] += 0.1
+    loss, translation, _ = measured_pose_loss(off, plain, measured)
+    assert float(translation) == pytest.approx(0.01) and float(loss) == pytest.approx(0.01)
+    nothing = measured_pose_loss(off, plain, torch.zeros_like(measured))[0]
+    assert float(nothing) == 0.0 and nothing.requires_grad is off.requires_grad
+
+
+def test_init_from_takes_the_weights_but_not_the_optimiser(tmp_path, tiny_dataset):
+    from duvio.cli.train import load_weights
+
+    model = {**SMALL}
+    source = PoseTask(model=model)
+    torch.save({"state_dict": source.state_dict(), "optimizer_states": [{"junk": 1}]}, tmp_path / "source.ckpt")
+    task = PoseTask(model=model)
+    load_weights(task, tmp_path / "source.ckpt")
+    for key, value in source.net.state_dict().items():
+        torch.testing.assert_close(task.net.state_dict()[key], value)
+    with pytest.raises(ValueError, match="does not match"):
+        load_weights(PoseTask(model={**SMALL, "visual_dim": 8}), tmp_path / "source.ckpt")
+    with pytest.raises(FileNotFoundError, match="init_from"):
+        load_weights(task, tmp_path / "missing.ckpt")

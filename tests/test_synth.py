@@ -12,23 +12,12 @@ from duvio.data.aqualoc import HARBOR, HARBOR_CALIBRATION, read_sensor_csv
 from duvio.data.sync import IMU_INTERVALS_PER_FRAME, load_sequence
 from duvio.errors import DataFormatError
 from duvio.evaluation.tum import write_tum
-from duvio.inertial import InertialState, strapdown
+from duvio.inertial import strapdown
 from duvio.synth.generator import TRUTH_FOLDER, generate_dataset
 from duvio.synth.render import FisheyeCamera, render_frame
 from duvio.synth.seabed import Seabed
 from duvio.synth.trajectory import R_BODY_CAMERA, get_preset, motion_trajectory
-
-T_CI = HARBOR_CALIBRATION.T_cam_imu
-
-
-def _imu_state(trajectory, t: float) -> InertialState:
-    kin = trajectory.kinematics(np.array([t]))
-    r_ci, t_ci = T_CI[:3, :3], T_CI[:3, 3]
-    return InertialState(
-        rotation=kin.rotation[0] @ r_ci,
-        velocity=kin.velocity[0] + kin.rotation_dot[0] @ t_ci,
-        position=kin.position[0] + kin.rotation[0] @ t_ci,
-    )
+from tests.conftest import T_CI, imu_state
 
 
 def _integration_errors(root: Path, generated, number: int, remove_biases: bool) -> tuple[float, float]:
@@ -46,7 +35,7 @@ def _integration_errors(root: Path, generated, number: int, remove_biases: bool)
     worst_t, worst_r = 0.0, 0.0
     for i, j in pairs:
         samples = slice(IMU_INTERVALS_PER_FRAME * i, IMU_INTERVALS_PER_FRAME * j + 1)
-        states = strapdown(grid_s[samples], imu[samples, :3], imu[samples, 3:], _imu_state(truth.trajectory, grid_s[samples][0]))
+        states = strapdown(grid_s[samples], imu[samples, :3], imu[samples, 3:], imu_state(truth.trajectory, grid_s[samples][0]))
         end_imu = geometry.make_pose(states.rotation[-1], states.position[-1])
         end_camera = end_imu @ geometry.invert_pose(T_CI)
         estimated = geometry.relative_pose(sequence.poses[i], end_camera)

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import hydra
 import lightning as L
+import torch
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import OmegaConf
 
@@ -33,10 +34,26 @@ def build_task(cfg: TrainConfig) -> PoseTask:
         schedule=cfg.optim.schedule,
         final_lr_ratio=cfg.optim.final_lr_ratio,
         frames=frame_sizes(cfg.data),
+        target=cfg.optim.target,
     )
     if dehazer is not None:
         task.dehazer.load_state_dict(dehazer.state_dict())
+    if cfg.init_from:
+        load_weights(task, absolute(cfg.init_from))
     return task
+
+
+def load_weights(task: PoseTask, path: Path) -> None:
+    """Starts ``task`` from the network weights of another run's checkpoint (nothing else of it)."""
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: init_from checkpoint not found")
+    state = torch.load(path, map_location="cpu", weights_only=True)["state_dict"]
+    weights = {k: v for k, v in state.items() if k.startswith("net.")}
+    mismatched = [k for k, v in weights.items() if k not in task.state_dict() or task.state_dict()[k].shape != v.shape]
+    if mismatched or not weights:
+        raise ValueError(f"{path}: its network does not match this config's model (first mismatch: {(mismatched or ['no net.* weights'])[0]})")
+    task.load_state_dict(weights, strict=False)
+    info(f"started from the weights of {path} (optimiser and schedule start afresh)")
 
 
 def train(cfg: TrainConfig, run_dir: Path) -> float:

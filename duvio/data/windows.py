@@ -91,7 +91,8 @@ class PoseWindows(Dataset):
     Each item is a dict: ``frames`` (T, 1, H, W) uint8, ``imu`` (T-1, 11, 6) float32 (channels
     :data:`duvio.data.sync.IMU_CHANNELS`), ``target`` (T-1, 6) float32 relative poses
     (:data:`duvio.geometry.POSE_VECTOR_NAMES`), ``gyro_rotation`` (T-1, 3) float32 camera rotations
-    integrated from the gyro alone (for ``model.gyro_prior``), ``sequence`` and ``start`` (indices) and ``window``
+    integrated from the gyro alone (for ``model.gyro_prior``), ``measured`` (T,) bool (frames with a
+    measured ground-truth pose), ``sequence`` and ``start`` (indices) and ``window``
     (the item's index, a stable id for seeding the evaluation scenarios).
 
     Args:
@@ -121,6 +122,7 @@ class PoseWindows(Dataset):
         self.imu = [np.ascontiguousarray(s.imu_windows(), dtype=np.float32) for s in sequences]
         self.targets = [s.relative_poses().astype(np.float32) for s in sequences]
         self.gyro_rotations = [s.gyro_rotations().astype(np.float32) for s in sequences]
+        self.measured = [s.has_groundtruth for s in sequences]
         self.frames = _CachedFrames(cache_paths)
         self.index = [
             (s, start, length)
@@ -138,11 +140,13 @@ class PoseWindows(Dataset):
         window = np.asarray(self.frames[s][rows]), self.imu[s][pairs], self.targets[s][pairs], self.gyro_rotations[s][pairs]
         reverse = self.time_reversal > 0 and float(torch.rand(())) < self.time_reversal
         frames, imu, target, gyro_rotation = reverse_in_time(*window) if reverse else window
+        measured = self.measured[s][start : start + length]
         return {
             "frames": torch.from_numpy(np.ascontiguousarray(frames))[:, None],
             "imu": torch.from_numpy(np.ascontiguousarray(imu)),
             "target": torch.from_numpy(np.ascontiguousarray(target)),
             "gyro_rotation": torch.from_numpy(np.ascontiguousarray(gyro_rotation)),
+            "measured": torch.from_numpy(np.ascontiguousarray(measured[::-1] if reverse else measured)),
             "sequence": s,
             "start": start,
             "window": item,

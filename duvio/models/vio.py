@@ -184,12 +184,12 @@ class DUVIONet(nn.Module):
     def _modality_masks(self, batch: int, modality: str, like: Tensor) -> tuple[Tensor, Tensor]:
         """(B, 1, 1) keep-masks of the visual and inertial features (the gyro prior goes with the inertial).
 
-        ``modality`` switches one off for the whole batch; in training, ``config.modality_dropout``
+        ``modality`` switches one off for the whole batch; otherwise, in training, ``config.modality_dropout``
         switches one off, chosen at random, for that share of the windows.
         """
         keep_visual = torch.full((batch, 1, 1), float(modality != "inertial"), dtype=like.dtype, device=like.device)
         keep_inertial = torch.full_like(keep_visual, float(modality != "vision"))
-        if self.training and self.config.modality_dropout > 0:
+        if self.training and self.config.modality_dropout > 0 and modality == "both":
             dropped = torch.rand(batch, 1, 1, device=like.device) < self.config.modality_dropout
             drop_visual = torch.rand(batch, 1, 1, device=like.device) < 0.5
             keep_visual = keep_visual * ~(dropped & drop_visual)

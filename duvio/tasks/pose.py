@@ -14,6 +14,9 @@ from duvio.models.vio import DUVIONet
 
 DEFAULT_ROTATION_WEIGHT = 100.0
 SCHEDULES = ("constant", "cosine")
+TARGETS = ("per_frame", "measured")
+"""What the loss compares with: the per-frame reference (interpolated between AQUALOC's measured
+poses), or the measured motions between consecutive ground-truth frames."""
 
 
 def pose_loss(prediction: Tensor, target: Tensor, alpha: float = DEFAULT_ROTATION_WEIGHT) -> tuple[Tensor, Tensor, Tensor]:
@@ -32,6 +35,67 @@ def pose_loss(prediction: Tensor, target: Tensor, alpha: float = DEFAULT_ROTATIO
     return translation + alpha * rotation, translation, rotation
 
 
+def vector_to_matrix(vector: Tensor) -> Tensor:
+    """(..., 6) pose vectors -> (..., 4, 4) poses, the convention of :mod:`duvio.geometry` (differentiable)."""
+    rx, ry, rz = vector[..., 3], vector[..., 4], vector[..., 5]
+    cx, sx, cy, sy, cz, sz = rx.cos(), rx.sin(), ry.cos(), ry.sin(), rz.cos(), rz.sin()
+    rotation = torch.stack(
+        [
+            cz * cy, cz * sy * sx - sz * cx, cz * sy * cx + sz * sx,
+            sz * cy, sz * sy * sx + cz * cx, sz * sy * cx - cz * sx,
+            -sy, cy * sx, cy * cx,
+        ],
+        dim=-1,
+    ).unflatten(-1, (3, 3))
+    pose = torch.zeros(*vector.shape[:-1], 4, 4, dtype=vector.dtype, device=vector.device)
+    pose[..., :3, :3] = rotation
+    pose[..., :3, 3] = vector[..., TRANSLATION]
+    pose[..., 3, 3] = 1.0
+    return pose
+
+
+def _chain(steps: Tensor) -> Tensor:
+    """(K, 4, 4) consecutive relative poses -> their product."""
+    product = steps[0]
+    for step in steps[1:]:
+        product = product @ step
+    return product
+
+
+def measured_pose_loss(
+    prediction: Tensor, target: Tensor, measured: Tensor, alpha: float = DEFAULT_ROTATION_WEIGHT
+) -> tuple[Tensor, Tensor, Tensor]:
+    """The predictions chained between consecutive measured frames of each window, against the measured motion.
+
+    The per-frame targets chain exactly to the measured relative pose between two ground-truth frames
+    (the interpolated reference passes through the measured poses), so the in-between interpolation
+    never enters the loss. Rotation error: ``|R_hat - R|_F^2 / 2`` (the squared angle for small angles).
+
+    Args:
+        prediction: (B, T-1, 6) relative poses.
+        target: (B, T-1, 6) per-frame relative poses.
+        measured: (B, T) True on frames with a measured pose.
+        alpha: weight of the rotation term.
+
+    Returns:
+        The loss and its translation and rotation terms, means over the measured intervals (zero
+        when a batch has none).
+    """
+    estimate, reference = vector_to_matrix(prediction), vector_to_matrix(target)
+    translation, rotation = [], []
+    for b in range(prediction.shape[0]):
+        frames = measured[b].nonzero().flatten().tolist()
+        for i, j in zip(frames[:-1], frames[1:]):
+            est, ref = _chain(estimate[b, i:j]), _chain(reference[b, i:j])
+            translation.append(((est[:3, 3] - ref[:3, 3]) ** 2).sum())
+            rotation.append(((est[:3, :3] - ref[:3, :3]) ** 2).sum() / 2)
+    if not translation:
+        zero = prediction.sum() * 0.0
+        return zero, zero, zero
+    translation_term, rotation_term = torch.stack(translation).mean(), torch.stack(rotation).mean()
+    return translation_term + alpha * rotation_term, translation_term, rotation_term
+
+
 class PoseTask(L.LightningModule):
     """The pose network, its loss and optimiser.
 
@@ -47,6 +111,8 @@ class PoseTask(L.LightningModule):
             come with the checkpoint, or from :func:`duvio.models.dehazer.load_dehazer` for a new run.
         frames: ``{"image_size", "cache_size"}`` of the training data (:func:`duvio.data.transforms.frame_sizes`),
             so that evaluation prepares frames alike.
+        target: one of :data:`TARGETS` for training (validation always uses ``per_frame``, so that
+            runs with either target are compared on one loss).
     """
 
     def __init__(
@@ -60,10 +126,13 @@ class PoseTask(L.LightningModule):
         schedule: str = "constant",
         final_lr_ratio: float = 0.01,
         frames: dict | None = None,
+        target: str = "per_frame",
     ) -> None:
         super().__init__()
         if schedule not in SCHEDULES:
             raise ValueError(f"unknown schedule {schedule!r}; known: {SCHEDULES}")
+        if target not in TARGETS:
+            raise ValueError(f"unknown optim.target {target!r}; known: {TARGETS}")
         self.save_hyperparameters()
         self.net = DUVIONet(ModelConfig(**model))
         self.dehazer = frozen(build_dehazer(dehazer)) if dehazer else None
@@ -95,7 +164,10 @@ class PoseTask(L.LightningModule):
 
     def _step(self, batch: dict, split: str) -> Tensor:
         prediction, _ = self(batch["frames"], batch["imu"], gyro_rotation=batch.get("gyro_rotation"))
-        loss, translation, rotation = pose_loss(prediction.float(), batch["target"], self.hparams.alpha)
+        if split == "train" and self.hparams.target == "measured":
+            loss, translation, rotation = measured_pose_loss(prediction.float(), batch["target"], batch["measured"], self.hparams.alpha)
+        else:
+            loss, translation, rotation = pose_loss(prediction.float(), batch["target"], self.hparams.alpha)
         size = batch["frames"].shape[0]
         self.log(f"{split}/loss", loss, prog_bar=True, batch_size=size, sync_dist=split != "train")
         self.log(f"{split}/trans_mse", translation, batch_size=size, sync_dist=split != "train")
