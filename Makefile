@@ -4,7 +4,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup demo test test-all
+.PHONY: setup demo test
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -16,20 +16,19 @@ setup: $(STAMP)
 
 ## Main job: synthetic dataset -> U-VIO -> dehazer -> DU-VIO, evaluated under three scenarios.
 DEMO ?= outputs/demo
+RELEASED := experiments/motion_from_images/uvio_motion.ckpt
 demo: $(STAMP)
 	$(BIN)/duvio-synth hydra.run.dir=$(DEMO)/synth
 	$(BIN)/duvio-train experiment=quickstart hydra.run.dir=$(DEMO)/uvio
 	$(BIN)/duvio-eval ckpt_path=$(DEMO)/uvio/checkpoints/last.ckpt hydra.run.dir=$(DEMO)/uvio_eval
+	$(BIN)/duvio-eval ckpt_path=$(RELEASED) hydra.run.dir=$(DEMO)/released_eval
 	$(BIN)/duvio-train-dehazer experiment=dehazer_quickstart hydra.run.dir=$(DEMO)/dehazer
 	$(BIN)/duvio-eval-dehazer ckpt_path=$(DEMO)/dehazer/dehazer.pt hydra.run.dir=$(DEMO)/dehazer_eval
 	$(BIN)/duvio-train experiment=quickstart dehazer.checkpoint=$(DEMO)/dehazer/dehazer.pt hydra.run.dir=$(DEMO)/duvio
 	$(BIN)/duvio-eval ckpt_path=$(DEMO)/duvio/checkpoints/last.ckpt hydra.run.dir=$(DEMO)/duvio_eval
-	$(BIN)/duvio-compare $(DEMO)/uvio_eval/metrics.json $(DEMO)/duvio_eval/metrics.json --names U-VIO DU-VIO
+	$(BIN)/duvio-compare $(DEMO)/uvio_eval/metrics.json $(DEMO)/duvio_eval/metrics.json $(DEMO)/released_eval/metrics.json \
+	    --names U-VIO DU-VIO released
 
-## Fast test suite (slow tests deselected).
+## The test suite (tests marked gpu skip without CUDA).
 test: $(STAMP)
 	$(BIN)/python -m pytest
-
-## Everything, slow tests included.
-test-all: $(STAMP)
-	$(BIN)/python -m pytest -m ''

@@ -9,10 +9,21 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import torch
 
 from duvio.data.aqualoc import HARBOR, HARBOR_CALIBRATION
 from duvio.inertial import InertialState
 from duvio.synth.generator import GeneratedSequence, generate_dataset
+
+def pytest_collection_modifyitems(config, items) -> None:
+    """Tests marked ``gpu`` skip cleanly on a machine without CUDA (CI has none)."""
+    if torch.cuda.is_available():
+        return
+    skip = pytest.mark.skip(reason="needs a CUDA device")
+    for item in items:
+        if "gpu" in item.keywords:
+            item.add_marker(skip)
+
 
 TINY_FRAMES = 36
 TINY_TEXELS = 512

@@ -120,3 +120,16 @@ def test_modality_dropout_trains_on_single_modality_inputs():
     with torch.no_grad():
         torch.testing.assert_close(net(frames, imu, gyro_rotation=gyro)[0], net(frames, imu, modality="both", gyro_rotation=gyro)[0])
         assert not torch.allclose(net(frames, imu, gyro_rotation=gyro)[0], net(frames, imu, modality="vision", gyro_rotation=gyro)[0])
+
+
+@pytest.mark.gpu
+def test_the_network_runs_under_cuda_bf16_autocast_like_on_the_cpu():
+    torch.manual_seed(5)
+    net = DUVIONet(ModelConfig(**SMALL, gyro_prior=True)).eval()
+    frames, imu, gyro = torch.rand(2, 4, 1, 32, 64), torch.randn(2, 3, 11, 6), 0.01 * torch.randn(2, 3, 3)
+    with torch.no_grad():
+        reference = net(frames, imu, gyro_rotation=gyro)[0]
+        net.cuda()
+        with torch.autocast("cuda", dtype=torch.bfloat16):
+            on_gpu = net(frames.cuda(), imu.cuda(), gyro_rotation=gyro.cuda())[0]
+    torch.testing.assert_close(on_gpu.float().cpu(), reference, atol=2e-2, rtol=5e-2)

@@ -120,3 +120,20 @@ def test_init_from_takes_the_weights_but_not_the_optimiser(tmp_path, tiny_datase
         load_weights(PoseTask(model={**SMALL, "visual_dim": 8}), tmp_path / "source.ckpt")
     with pytest.raises(FileNotFoundError, match="init_from"):
         load_weights(task, tmp_path / "missing.ckpt")
+
+
+def test_a_released_checkpoint_keeps_weights_and_hyperparameters_only(tmp_path):
+    from duvio.training.release import release
+
+    task = PoseTask(model={**SMALL})
+    full = {"state_dict": task.state_dict(), "hyper_parameters": dict(task.hparams), "optimizer_states": [{"a": 1}],
+            "pytorch-lightning_version": "2.5.0", "epoch": 3, "global_step": 7}
+    torch.save(full, tmp_path / "full.ckpt")
+    release(tmp_path / "full.ckpt", tmp_path / "released.ckpt")
+    loaded = PoseTask.load_from_checkpoint(tmp_path / "released.ckpt", map_location="cpu")
+    for key, value in task.state_dict().items():
+        torch.testing.assert_close(loaded.state_dict()[key], value)
+    assert "optimizer_states" not in torch.load(tmp_path / "released.ckpt", weights_only=True)
+    with pytest.raises(ValueError, match="not a Lightning checkpoint"):
+        torch.save({"weights": 1}, tmp_path / "other.ckpt")
+        release(tmp_path / "other.ckpt", tmp_path / "x.ckpt")
