@@ -244,6 +244,8 @@ class EvalConfig:
         device: ``auto``, ``cpu`` or ``cuda``.
         bf16: bfloat16 autocast.
         progress: show progress bars.
+        carry_state: carry the LSTM state from window to window (VS-VIO, the paper); ``false`` starts
+            every window from a zero state, as training does.
     """
 
     ckpt_path: str = MISSING
@@ -254,6 +256,7 @@ class EvalConfig:
     device: str = "auto"
     bf16: bool = False
     progress: bool = True
+    carry_state: bool = True
 
 
 @dataclass

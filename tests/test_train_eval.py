@@ -81,6 +81,16 @@ def test_evaluating_the_same_checkpoint_twice_gives_the_same_numbers(trained, ti
     assert first == second
 
 
+def test_a_reset_state_per_window_differs_from_the_carried_state(trained, tiny_dataset, tmp_path):
+    task = PoseTask.load_from_checkpoint(trained / "checkpoints" / "last.ckpt", map_location="cpu")
+    data = OmegaConf.structured(DataConfig(root=str(tiny_dataset[0]), cache_dir=str(tmp_path / "cache"),
+                                           test_sequences=[7], image_size=[64, 32], num_workers=0, seq_len=5))
+    carried = evaluate(task, data, ["original"], tmp_path / "a", progress=False)["h07"]["original"]
+    reset = evaluate(task, data, ["original"], tmp_path / "b", progress=False, carry_state=False)["h07"]["original"]
+    assert reset["model"] != carried["model"]  # later windows start from a zero state
+    assert reset["zero_motion"] == carried["zero_motion"] and reset["mean_motion"] == carried["mean_motion"]
+
+
 def test_a_duvio_preset_without_a_dehazer_is_refused(tmp_path):
     result = subprocess.run([str(BIN / "duvio-train"), "experiment=paper_duvio", f"hydra.run.dir={tmp_path}"],
                             cwd=tmp_path, capture_output=True, text=True, timeout=300)

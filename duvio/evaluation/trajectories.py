@@ -36,8 +36,11 @@ BASELINES = ("zero_motion", "mean_motion", "imu_only", "vision_only", "inertial_
 
 
 @torch.no_grad()
-def predict(task: PoseTask, module: PoseDataModule, sequence: int, device: torch.device, bf16: bool) -> dict[str, np.ndarray]:
-    """Runs the network over one test sequence, window after window, carrying the LSTM state.
+def predict(
+    task: PoseTask, module: PoseDataModule, sequence: int, device: torch.device, bf16: bool, carry_state: bool = True
+) -> dict[str, np.ndarray]:
+    """Runs the network over one test sequence, window after window, carrying the LSTM state
+    (or starting every window afresh, as in training, without ``carry_state``).
 
     Returns:
         (N-1, 6) relative poses for each of :data:`NETWORK_RUNS`.
@@ -52,7 +55,8 @@ def predict(task: PoseTask, module: PoseDataModule, sequence: int, device: torch
         with autocast:
             frames = task.dehaze(batch["frames"])  # once for all runs
             for name, modality in NETWORK_RUNS.items():
-                prediction, states[name] = task.net(frames, batch["imu"], states[name], modality, batch["gyro_rotation"])
+                state = states[name] if carry_state else None
+                prediction, states[name] = task.net(frames, batch["imu"], state, modality, batch["gyro_rotation"])
                 outputs[name].append(prediction[0].float().cpu().numpy())
     return {name: np.concatenate(chunks).astype(np.float64) for name, chunks in outputs.items()}
 
@@ -68,6 +72,7 @@ def evaluate(
     bf16: bool = False,
     writer=None,
     progress: bool = True,
+    carry_state: bool = True,
 ) -> dict:
     """Evaluates ``task`` on ``data.test_sequences`` under each scenario; writes into ``out_dir``.
 
@@ -87,7 +92,7 @@ def evaluate(
         module.prepare_data()
         module.setup("test")
         for index, sequence in enumerate(module.store.load(list(data.test_sequences))):
-            relative = predict(task, module, index, device, bf16)
+            relative = predict(task, module, index, device, bf16, carry_state)
             relative["zero_motion"] = baselines.zero_motion(sequence)
             relative["mean_motion"] = baselines.mean_motion(sequence, mean_translation)
             relative["imu_only"] = baselines.imu_only(sequence)

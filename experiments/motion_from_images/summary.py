@@ -1,0 +1,39 @@
+"""The acceptance table of the motion study from duvio-eval runs: model vs the trivial answers.
+
+Usage: python experiments/motion_from_images/summary.py SCENARIO EVAL_DIR [EVAL_DIR ...]
+(one EVAL_DIR per seed). Prints, per sequence, ATE and translation RMSE per third of the model,
+``vision_only``, ``mean_motion`` and ``zero_motion``, the model's gain over ``mean_motion``, and the
+rotation between measured poses against ``imu_only`` (median over seeds, with the range).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+METHODS = ("model", "vision_only", "inertial_only", "mean_motion", "zero_motion")
+
+
+def main(scenario: str, runs: list[str]) -> None:
+    seeds = [json.loads((Path(r) / "metrics.json").read_text()) for r in runs]
+    print(f"| seq | method | ATE (m) | trans RMSE per third (m) | gain over mean_motion (mean of thirds) | GT-RPE rot (deg) |")
+    print("|---|---|---|---|---|---|")
+    for sequence in seeds[0]:
+        for method in (*METHODS, "imu_only"):
+            per_seed = [s[sequence][scenario][method] for s in seeds]
+            ate = [m["ate_rmse_m"] for m in per_seed]
+            thirds = np.array([m["trans_rmse_m"] for m in per_seed])
+            rot = [m["gt_rpe_rot_deg"] for m in per_seed]
+            base = np.array([s[sequence][scenario]["mean_motion"]["trans_rmse_m"] for s in seeds])
+            gain = (1 - thirds / base).mean(axis=1) * 100
+            spread = lambda v: f"{np.median(v):.3f}" + (f" ({min(v):.3f}-{max(v):.3f})" if len(v) > 1 else "")
+            cells = " / ".join(f"{np.median(thirds[:, k]):.4f}" for k in range(thirds.shape[1]))
+            gain_cell = spread(list(gain)).replace("(", "(").rstrip() + " %" if method in ("model", "vision_only", "inertial_only") else ""
+            print(f"| {sequence} | {method} | {spread(ate)} | {cells} | {gain_cell} | {spread(rot)} |")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1], sys.argv[2:])
