@@ -54,12 +54,12 @@ def vector_to_matrix(vector: Tensor) -> Tensor:
     return pose
 
 
-def _chain(steps: Tensor) -> Tensor:
-    """(K, 4, 4) consecutive relative poses -> their product."""
-    product = steps[0]
-    for step in steps[1:]:
-        product = product @ step
-    return product
+def _frame_poses(steps: Tensor) -> Tensor:
+    """(B, T-1, 4, 4) consecutive relative poses -> (B, T, 4, 4) poses of every frame in the first one's frame."""
+    poses = [torch.eye(4, dtype=steps.dtype, device=steps.device).expand(steps.shape[0], 4, 4)]
+    for k in range(steps.shape[1]):
+        poses.append(poses[-1] @ steps[:, k])
+    return torch.stack(poses, dim=1)
 
 
 def measured_pose_loss(
@@ -81,19 +81,21 @@ def measured_pose_loss(
         The loss and its translation and rotation terms, means over the measured intervals (zero
         when a batch has none).
     """
-    estimate, reference = vector_to_matrix(prediction), vector_to_matrix(target)
-    translation, rotation = [], []
+    pairs = []
     for b in range(prediction.shape[0]):
         frames = measured[b].nonzero().flatten().tolist()
-        for i, j in zip(frames[:-1], frames[1:]):
-            est, ref = _chain(estimate[b, i:j]), _chain(reference[b, i:j])
-            translation.append(((est[:3, 3] - ref[:3, 3]) ** 2).sum())
-            rotation.append(((est[:3, :3] - ref[:3, :3]) ** 2).sum() / 2)
-    if not translation:
+        pairs += [(b, i, j) for i, j in zip(frames[:-1], frames[1:])]
+    if not pairs:
         zero = prediction.sum() * 0.0
         return zero, zero, zero
-    translation_term, rotation_term = torch.stack(translation).mean(), torch.stack(rotation).mean()
-    return translation_term + alpha * rotation_term, translation_term, rotation_term
+    batch, start, end = (torch.tensor(column, device=prediction.device) for column in zip(*pairs))
+    motions = []
+    for poses in (_frame_poses(vector_to_matrix(prediction)), _frame_poses(vector_to_matrix(target))):
+        motions.append(torch.linalg.inv(poses[batch, start]) @ poses[batch, end])  # frame i -> frame j
+    estimate, reference = motions
+    translation = ((estimate[:, :3, 3] - reference[:, :3, 3]) ** 2).sum(-1).mean()
+    rotation = ((estimate[:, :3, :3] - reference[:, :3, :3]) ** 2).sum((-2, -1)).mean() / 2
+    return translation + alpha * rotation, translation, rotation
 
 
 class PoseTask(L.LightningModule):
