@@ -15,6 +15,7 @@ from duvio.data.aqualoc import HARBOR, HARBOR_CALIBRATION
 from duvio.inertial import InertialState
 from duvio.synth.generator import GeneratedSequence, generate_dataset
 
+
 def pytest_collection_modifyitems(config, items) -> None:
     """Tests marked ``gpu`` skip cleanly on a machine without CUDA (CI has none)."""
     if torch.cuda.is_available():

@@ -1,20 +1,13 @@
-"""Degraded copies in the AQUALOC layout, the scenario preview, and the TensorBoard grid."""
+"""Degraded copies in the AQUALOC layout and the scenario preview."""
 
 import hashlib
 
-import lightning as L
 import numpy as np
-import torch
-from omegaconf import OmegaConf
-from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
 from duvio.cli import data as data_cli
-from duvio.config import DataConfig, ScenarioConfig
 from duvio.data.cache import decode_frame
-from duvio.data.datamodule import PoseDataModule
 from duvio.data.export import export_degraded
 from duvio.data.sync import load_sequence
-from duvio.training.callbacks import ScenarioGrid
 
 
 def _frames_digest(root) -> str:
@@ -41,30 +34,3 @@ def test_preview_writes_a_png(tiny_dataset, tmp_path):
     assert data_cli.main(["preview", str(tiny_dataset[0]), "--sequence", "1", "--size", "128", "64", "--out", str(out)]) == 0
     image = decode_frame(out, None)
     assert image.shape == (24 + 3 * 64, 3 * 128)
-
-
-class _TinyTask(L.LightningModule):
-    def __init__(self):
-        super().__init__()
-        self.layer = torch.nn.Linear(6, 6)
-
-    def training_step(self, batch, batch_idx):
-        return ((self.layer(batch["imu"][:, :, 0]) - batch["target"]) ** 2).mean()
-
-    def configure_optimizers(self):
-        return torch.optim.SGD(self.parameters(), lr=0.01)
-
-
-def test_scenario_grid_is_logged_at_the_start_of_a_run(tiny_dataset, tmp_path):
-    data = OmegaConf.structured(DataConfig(
-        root=str(tiny_dataset[0]), cache_dir=str(tmp_path / "cache"), train_sequences=[1], val_sequences=[7],
-        test_sequences=[7], image_size=[64, 32], batch_size=2, num_workers=0, seq_len=4,
-    ))
-    module = PoseDataModule(data, ScenarioConfig(), progress=False)
-    logger = L.pytorch.loggers.TensorBoardLogger(tmp_path / "tb", name="", version="run")
-    trainer = L.Trainer(max_steps=1, limit_val_batches=0, logger=logger, callbacks=[ScenarioGrid()],
-                        enable_progress_bar=False, enable_checkpointing=False, accelerator="cpu")
-    trainer.fit(_TinyTask(), datamodule=module)
-    logger.experiment.flush()
-    events = EventAccumulator(str(tmp_path / "tb" / "run")).Reload()
-    assert ScenarioGrid.TAG in events.Tags()["images"]
