@@ -49,7 +49,8 @@ def load_weights(task: PoseTask, path: Path) -> None:
         raise FileNotFoundError(f"{path}: init_from checkpoint not found")
     state = torch.load(path, map_location="cpu", weights_only=True)["state_dict"]
     weights = {k: v for k, v in state.items() if k.startswith("net.")}
-    mismatched = [k for k, v in weights.items() if k not in task.state_dict() or task.state_dict()[k].shape != v.shape]
+    own = task.state_dict()
+    mismatched = [k for k, v in weights.items() if k not in own or own[k].shape != v.shape]
     if mismatched or not weights:
         raise ValueError(f"{path}: its network does not match this config's model (first mismatch: {(mismatched or ['no net.* weights'])[0]})")
     task.load_state_dict(weights, strict=False)
