@@ -69,6 +69,8 @@ class DataConfig:
         stride: frames between the starts of training windows.
         time_reversal: probability that a training window is played backwards (frames reversed,
             targets inverted, gyro negated: :func:`duvio.data.windows.reverse_in_time`).
+        appearance: strength in [0, 1] of the training windows' random gamma, gain and offset
+            (:func:`duvio.data.transforms.appearance_jitter`; 0 is off).
         image_size: (W, H) the network sees, resized on the device (paper: 512 x 256).
         cache_size: (W, H) of the frame cache; ``None`` caches the native frames.
         batch_size: windows (pose) or frames (dehazer) per batch.
@@ -87,6 +89,7 @@ class DataConfig:
     seq_len: int = 11
     stride: int = 1
     time_reversal: float = 0.0
+    appearance: float = 0.0
     image_size: list[int] = field(default_factory=lambda: [512, 256])
     cache_size: list[int] | None = None
     batch_size: int = 16
@@ -131,6 +134,9 @@ class ModelConfig:
         flownets_checkpoint: optional local FlowNetS ``.pth.tar`` to start the encoder from.
         gyro_prior: regress the rotation as a correction to the gyro-integrated rotation of each
             frame pair (not in the paper; off in its presets).
+        gyro_correction: with ``gyro_prior``, learn that correction; ``False`` takes the gyro's
+            rotation as it is whenever the IMU is in, and learns the rotation only for windows
+            without it (modality dropout, ``vision_only``).
         modality_dropout: probability, per training window, that one modality (chosen at random) is
             switched off, so that ``vision_only`` and ``inertial_only`` are inputs the network trained on.
     """
@@ -148,6 +154,7 @@ class ModelConfig:
     head_dropout: float = 0.2
     flownets_checkpoint: str | None = None
     gyro_prior: bool = False
+    gyro_correction: bool = True
     modality_dropout: float = 0.0
 
 

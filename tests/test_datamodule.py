@@ -8,7 +8,7 @@ from omegaconf import OmegaConf
 from duvio.config import DataConfig, ScenarioConfig
 from duvio.data.datamodule import DehazeDataModule, PoseDataModule
 from duvio.data.sync import IMU_WINDOW_SAMPLES, load_sequence
-from duvio.data.transforms import to_network_input
+from duvio.data.transforms import appearance_jitter, to_network_input
 from duvio.data.windows import window_starts
 from duvio.errors import DataFormatError
 
@@ -70,6 +70,26 @@ def test_each_split_has_its_own_scenario_and_evaluation_repeats(tiny_dataset, tm
     clean = to_network_input(raw["frames"], SIZE)
     assert (first - clean).abs().mean() > 0.01
     assert torch.equal(module.prepare_batch(raw, "train")["frames"], clean)
+
+
+def test_appearance_jitter_is_one_draw_per_window_and_only_in_training(tiny_dataset, tmp_path):
+    torch.manual_seed(0)
+    still = torch.rand(1, 1, 1, 8, 8).expand(4, 3, 1, 8, 8)  # four windows of three identical frames
+    jittered = appearance_jitter(1.0)(still)
+    assert torch.equal(jittered[:, 0], jittered[:, 1]) and torch.equal(jittered[:, 0], jittered[:, 2])
+    means = jittered.mean((1, 2, 3, 4))
+    assert float(means.max() - means.min()) > 0.02  # each window its own draw
+    assert 0.0 <= float(jittered.min()) and float(jittered.max()) <= 1.0
+    with pytest.raises(ValueError, match=r"data.appearance must be in \[0, 1\], got 1.5"):
+        appearance_jitter(1.5)
+    data = _data(tiny_dataset[0], tmp_path, appearance=1.0)
+    module = PoseDataModule(data, OmegaConf.structured(ScenarioConfig()), progress=False)
+    module.prepare_data()
+    module.setup()
+    raw = next(iter(module.train_dataloader()))
+    clean = to_network_input(raw["frames"], SIZE)
+    assert (module.prepare_batch(raw, "train")["frames"] - clean).abs().mean() > 0.01
+    assert torch.equal(module.prepare_batch(raw, "test")["frames"], clean)
 
 
 def test_fraction_shortens_every_split(tiny_dataset, tmp_path):

@@ -84,6 +84,23 @@ def test_gyro_prior_starts_from_the_gyro_rotation_and_is_required():
         net(frames, imu)
 
 
+def test_without_gyro_correction_the_rotation_is_the_gyros_wherever_the_imu_is_in():
+    torch.manual_seed(6)
+    net = DUVIONet(ModelConfig(**SMALL, gyro_prior=True, gyro_correction=False)).eval()
+    with torch.no_grad():
+        net.head[-1].bias.fill_(0.5)  # a trained head: its rotation outputs are not zero
+    frames, imu, gyro = torch.rand(1, 4, 1, 32, 64), torch.randn(1, 3, 11, 6), 0.01 * torch.randn(1, 3, 3)
+    with torch.no_grad():
+        both = net(frames, imu, gyro_rotation=gyro)[0]
+        vision = net(frames, imu, modality="vision", gyro_rotation=gyro)[0]
+    torch.testing.assert_close(both[..., 3:], gyro, atol=0, rtol=0)
+    assert bool((vision[..., 3:] - 0.5).abs().lt(0.5).all())  # without the IMU, the learned rotation
+    corrected = DUVIONet(ModelConfig(**SMALL, gyro_prior=True)).eval()
+    corrected.load_state_dict(net.state_dict())
+    with torch.no_grad():
+        assert not torch.allclose(corrected(frames, imu, gyro_rotation=gyro)[0][..., 3:], gyro)
+
+
 def test_flownets_checkpoint_is_mapped_with_a_grayscale_conv1(tmp_path):
     net = DUVIONet(ModelConfig(**SMALL))
     channels, previous, state = SMALL["encoder_channels"], 6, {}

@@ -20,7 +20,12 @@ from duvio.config import DataConfig, ScenarioConfig, absolute
 from duvio.data import aqualoc
 from duvio.data.cache import FrameCache
 from duvio.data.sync import SyncedSequence, load_sequence
-from duvio.data.transforms import degradation_seed, seeded, to_network_input
+from duvio.data.transforms import (
+    appearance_jitter,
+    degradation_seed,
+    seeded,
+    to_network_input,
+)
 from duvio.data.windows import Frames, PoseWindows
 from duvio.errors import DataFormatError
 from duvio.scenarios import build_scenario
@@ -109,8 +114,8 @@ class _DeviceTransformDataModule(L.LightningDataModule):
 class PoseDataModule(_DeviceTransformDataModule):
     """VIO windows split by sequence.
 
-    Batches on the device: ``frames`` (B, T, 1, H, W) float in [0, 1] at ``data.image_size``, degraded
-    by the split's scenario; ``imu`` (B, T-1, 11, 6); ``target`` (B, T-1, 6); ``gyro_rotation`` (B, T-1, 3);
+    Batches on the device: ``frames`` (B, T, 1, H, W) float in [0, 1] at ``data.image_size``
+    (training frames jittered in appearance first, ``data.appearance``), degraded by the split's scenario; ``imu`` (B, T-1, 11, 6); ``target`` (B, T-1, 6); ``gyro_rotation`` (B, T-1, 3);
     ``sequence``, ``start``, ``window``. Training windows start every ``data.stride`` frames and are shuffled; validation and
     test windows share their end frames (stride ``seq_len - 1``), in order, and cover each sequence.
 
@@ -131,6 +136,7 @@ class PoseDataModule(_DeviceTransformDataModule):
         self.splits = tuple(splits)
         self.scenario_config = scenario
         self.scenarios = {split: build_scenario(getattr(scenario, split), scenario.severity) for split in SPLITS}
+        self.appearance = appearance_jitter(data.appearance) if data.appearance else None
 
     def prepare_data(self) -> None:
         numbers = sorted({n for split in self.splits for n in getattr(self.data, f"{split}_sequences")})
@@ -168,6 +174,8 @@ class PoseDataModule(_DeviceTransformDataModule):
         scenario = self.scenarios[split]
         scenario_name, seed = getattr(self.scenario_config, split), self.scenario_config.seed
         if split == "train":
+            if self.appearance is not None:
+                frames = self.appearance(frames)
             frames = scenario(frames)
         else:
             names = self.datasets[split].names

@@ -1,9 +1,12 @@
-"""Batch helpers between the loader and the network: uint8 -> float input, and seeded degradations."""
+"""Batch helpers between the loader and the network: uint8 -> float input, appearance jitter, and
+seeded degradations."""
 
 from __future__ import annotations
 
+import math
 import zlib
 
+import kornia.augmentation as K
 import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
@@ -17,6 +20,30 @@ def to_network_input(frames: Tensor, size: tuple[int, int]) -> Tensor:
     flat = x.reshape(-1, *x.shape[-3:])
     resized = F.interpolate(flat, size=(size[1], size[0]), mode="bilinear", antialias=True, align_corners=False)
     return resized.reshape(*x.shape[:-2], size[1], size[0]).clamp_(0.0, 1.0)
+
+
+def appearance_jitter(strength: float) -> nn.Module:
+    """Random gamma, gain and brightness offset per window, the same on all of its frames.
+
+    A training augmentation that leaves the geometry (and so the targets and the IMU) untouched: it
+    shows the network seabeds brighter, darker, flatter or more contrasted than the generator draws.
+    At ``strength`` 1: gamma in [0.70, 1.42], gain in [0.74, 1.35], offset in [-0.08, 0.08].
+
+    Shape:
+        (B, T, 1, H, W) in [0, 1] -> the same, clamped to [0, 1].
+
+    Args:
+        strength: in [0, 1] (0 is the identity).
+    """
+    if not 0.0 <= strength <= 1.0:
+        raise ValueError(f"data.appearance must be in [0, 1], got {strength}")
+    gamma, gain, offset = math.exp(0.35 * strength), math.exp(0.3 * strength), 0.08 * strength
+    return K.VideoSequential(
+        K.RandomGamma(gamma=(1 / gamma, gamma), gain=(1 / gain, gain), p=1.0),
+        K.RandomBrightness(brightness=(1 - offset, 1 + offset), p=1.0),
+        data_format="BTCHW",
+        same_on_frame=True,
+    )
 
 
 def frame_sizes(data) -> dict:

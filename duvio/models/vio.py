@@ -10,7 +10,7 @@ from torch import Tensor, nn
 
 from duvio.config import ModelConfig
 from duvio.data.sync import IMU_WINDOW_SAMPLES
-from duvio.geometry import ROTATION
+from duvio.geometry import ROTATION, TRANSLATION
 
 FLOWNETS_LAYERS = (
     # name, kernel, stride
@@ -107,7 +107,8 @@ class DUVIONet(nn.Module):
 
     With ``config.gyro_prior`` the rotation outputs are a correction added to the gyro-integrated
     rotation of each pair; their weights start at zero, so an untrained network returns the gyro's
-    rotation.
+    rotation. Without ``config.gyro_correction`` the gyro's rotation is taken as it is wherever the
+    IMU is in, and the rotation outputs serve only the windows without it.
 
     Args:
         config: widths, resolution and dropout.
@@ -178,7 +179,8 @@ class DUVIONet(nn.Module):
         features, state = self.lstm(torch.cat([visual, inertial], dim=-1), state)
         motion = self.head(features)
         if self.config.gyro_prior:
-            motion = motion + torch.cat([torch.zeros_like(gyro_rotation), gyro_rotation], dim=-1) * keep_inertial
+            learned = motion[..., ROTATION] if self.config.gyro_correction else motion[..., ROTATION] * (1 - keep_inertial)
+            motion = torch.cat([motion[..., TRANSLATION], learned + gyro_rotation * keep_inertial], dim=-1)
         return motion, state
 
     def _modality_masks(self, batch: int, modality: str, like: Tensor) -> tuple[Tensor, Tensor]:
