@@ -1,11 +1,16 @@
-"""The project's error types and atomic file writes (a reader sees the old file or the complete new one)."""
+"""The project's error types, atomic file writes (a reader sees the old file or the complete new
+one) and the one way torch files are read (never running code from them)."""
 
 from __future__ import annotations
 
 import os
+import pickle
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
+
+import torch
 
 
 class DataFormatError(ValueError):
@@ -35,3 +40,29 @@ def write_bytes_atomic(path: str | os.PathLike, data: bytes) -> None:
     """Writes ``data`` to ``path`` atomically."""
     with atomic_path(path) as tmp:
         tmp.write_bytes(data)
+
+
+def read_torch_file(path: str | os.PathLike, what: str) -> Any:
+    """Loads a checkpoint or weights file with ``weights_only=True``, whatever the environment says.
+
+    Args:
+        path: the file.
+        what: what it should be (``checkpoint``, ``backbone weights``...), for the messages.
+
+    Raises:
+        FileNotFoundError: no such file.
+        DataFormatError: an empty, truncated or non-torch file, or one whose pickle holds code.
+    """
+    path = Path(path).expanduser()
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: {what} not found")
+    if path.stat().st_size == 0:
+        raise DataFormatError(f"{path}: empty file, not a {what}")
+    try:
+        return torch.load(path, map_location="cpu", weights_only=True)
+    except pickle.UnpicklingError as err:
+        reason = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+        raise DataFormatError(f"{path}: refused as a {what}: it is not plain tensors and containers ({reason})") from err
+    except Exception as err:  # noqa: BLE001 - whatever a foreign file makes torch raise, the file is the cause
+        reason = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+        raise DataFormatError(f"{path}: not a readable {what} (truncated, or not a torch file: {reason})") from err

@@ -146,6 +146,37 @@ def test_imu_gap(dataset_copy):
         load_sequence(dataset_copy, 1)
 
 
+def test_a_file_cut_in_the_middle_of_a_number_is_refused_naming_its_last_line(dataset_copy):
+    path = _raw(dataset_copy, 1) / HARBOR.imu_csv(1)
+    text = path.read_text()
+    cut = text.rfind("e-0", 0, len(text) // 2) + len("e-0")  # "...e-01" cut to "...e-0", which still parses
+    path.write_text(text[:cut])
+    line = text[:cut].count("\n") + 1
+    with pytest.raises(DataFormatError, match=rf"harbor_imu_sequence_01\.csv:{line}: the last line has no line end"):
+        load_sequence(dataset_copy, 1)
+
+
+def test_a_byte_order_mark_is_accepted(dataset_copy):
+    expected = load_sequence(dataset_copy, 1)
+    for path in (_raw(dataset_copy, 1) / HARBOR.image_csv(1), _raw(dataset_copy, 1) / HARBOR.imu_csv(1)):
+        path.write_bytes(b"\xef\xbb\xbf" + path.read_bytes())
+    again = load_sequence(dataset_copy, 1)
+    np.testing.assert_array_equal(again.timestamps_ns, expected.timestamps_ns)
+    np.testing.assert_array_equal(again.imu, expected.imu)
+
+
+def test_frames_outside_the_imu_span_are_reported(dataset_copy, caplog):
+    path = _raw(dataset_copy, 1) / HARBOR.imu_csv(1)
+    lines = path.read_text().splitlines()
+    path.write_text("\n".join(lines[: len(lines) // 2]) + "\n")  # the IMU ends half way
+    with caplog.at_level("WARNING", logger="duvio.data.sync"):
+        sequence = load_sequence(dataset_copy, 1)
+    frames = len(aqualoc.read_image_csv(_raw(dataset_copy, 1) / HARBOR.image_csv(1), None, check_files=False).timestamps_ns)
+    dropped = [r.getMessage() for r in caplog.records if "outside the IMU's time span" in r.getMessage()]
+    assert len(dropped) == 1 and f"of {frames} frames dropped" in dropped[0]
+    assert sequence.report.dropped_frames >= frames // 2 - 2
+
+
 def test_frame_missing_on_disk(dataset_copy):
     (_raw(dataset_copy, 1) / HARBOR.images_folder(1) / "frame000007.png").unlink()
     with pytest.raises(DataFormatError, match=r"frame000007\.png: frame listed at .*harbor_img_sequence_01\.csv:9 is missing"):

@@ -12,6 +12,7 @@ from torch.utils.tensorboard import SummaryWriter
 
 from duvio.cli import recorded_frames, resolve_device, user_errors
 from duvio.config import CONF_DIR, EvalConfig, absolute
+from duvio.errors import DataFormatError, read_torch_file
 from duvio.evaluation.report import compare, format_metrics
 from duvio.evaluation.trajectories import evaluate
 from duvio.scenarios import build_scenario
@@ -22,9 +23,10 @@ def run(cfg: EvalConfig, out_dir: Path) -> dict:
     for name in cfg.scenarios:
         build_scenario(name, cfg.severity)  # unknown names fail before any work
     ckpt = absolute(cfg.ckpt_path)
-    if not ckpt.is_file():
-        raise FileNotFoundError(f"{ckpt}: checkpoint not found")
-    task = PoseTask.load_from_checkpoint(ckpt, map_location="cpu")
+    checkpoint = read_torch_file(ckpt, "checkpoint")  # fails in one line on a bad file, runs no code
+    if not isinstance(checkpoint, dict) or "hyper_parameters" not in checkpoint:
+        raise DataFormatError(f"{ckpt}: not a duvio-train checkpoint (no hyper_parameters)")
+    task = PoseTask.load_from_checkpoint(ckpt, map_location="cpu", weights_only=True)
     frames = task.hparams.get("frames") or {"image_size": list(task.hparams.model["image_size"])}
     data = OmegaConf.merge(cfg.data, recorded_frames(frames, None, cfg.ckpt_path))
     device = resolve_device(cfg.device)

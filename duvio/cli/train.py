@@ -6,7 +6,6 @@ from pathlib import Path
 
 import hydra
 import lightning as L
-import torch
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import OmegaConf
 
@@ -14,6 +13,7 @@ from duvio.cli import user_errors
 from duvio.config import CONF_DIR, TrainConfig, absolute
 from duvio.data.datamodule import PoseDataModule
 from duvio.data.transforms import frame_sizes
+from duvio.errors import DataFormatError, read_torch_file
 from duvio.models.dehazer import load_dehazer
 from duvio.tasks.pose import PoseTask
 from duvio.training.fit import best_score, fit, info
@@ -45,9 +45,10 @@ def build_task(cfg: TrainConfig) -> PoseTask:
 
 def load_weights(task: PoseTask, path: Path) -> None:
     """Starts ``task`` from the network weights of another run's checkpoint (nothing else of it)."""
-    if not path.is_file():
-        raise FileNotFoundError(f"{path}: init_from checkpoint not found")
-    state = torch.load(path, map_location="cpu", weights_only=True)["state_dict"]
+    checkpoint = read_torch_file(path, "init_from checkpoint")
+    if not isinstance(checkpoint, dict) or not isinstance(checkpoint.get("state_dict"), dict):
+        raise DataFormatError(f"{path}: not a Lightning checkpoint (no state_dict)")
+    state = checkpoint["state_dict"]
     weights = {k: v for k, v in state.items() if k.startswith("net.")}
     own = task.state_dict()
     mismatched = [k for k, v in weights.items() if k not in own or own[k].shape != v.shape]

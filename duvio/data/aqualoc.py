@@ -311,12 +311,21 @@ def available_sequences(root: str | os.PathLike, site: Site = HARBOR) -> list[in
 
 
 def _lines(path: Path) -> list[str]:
+    """The file's lines; a byte-order mark is dropped, a last line without a line end refused (a file
+    cut short can end in a number that still parses: ``e-01`` cut to ``e-0``)."""
     if not path.is_file():
         raise DataFormatError(f"{path}: file not found")
     try:
-        return path.read_text().splitlines()
+        text = path.read_text(encoding="utf-8-sig")
     except (OSError, UnicodeDecodeError) as err:
         raise DataFormatError(f"{path}: cannot read as text ({err})") from err
+    lines = text.splitlines()
+    if text and not text.endswith(("\n", "\r")):
+        raise DataFormatError(
+            f"{path}:{len(lines)}: the last line has no line end, so the file may be cut short "
+            f"({lines[-1][-40:]!r}); if it is complete, add a line end"
+        )
+    return lines
 
 
 def _check_header(path: Path, lines: list[str], expected: str) -> None:

@@ -8,6 +8,7 @@ timestamp (after the camera-IMU time shift) and the window of frame pair ``k`` i
 
 from __future__ import annotations
 
+import logging
 import os
 from dataclasses import dataclass, replace
 
@@ -18,6 +19,8 @@ from duvio import geometry, inertial
 from duvio.data import aqualoc
 from duvio.data.aqualoc import Calibration, GroundTruth, ImageIndex, ImuData, Site
 from duvio.errors import DataFormatError
+
+log = logging.getLogger(__name__)
 
 IMU_INTERVALS_PER_FRAME = 10
 IMU_WINDOW_SAMPLES = IMU_INTERVALS_PER_FRAME + 1
@@ -115,6 +118,16 @@ def imu_grid(frame_times_ns: np.ndarray) -> np.ndarray:
     return np.append(grid.ravel(), frame_times_ns[-1])
 
 
+def _report_drops(name: str, rows: np.ndarray, keep: np.ndarray, frame_imu_ns: np.ndarray, imu: ImuData) -> None:
+    """Logs the frames dropped for lying outside the IMU's span (ground-truth gaps at the ends are usual)."""
+    no_imu = int(((frame_imu_ns < imu.timestamps_ns[0]) | (frame_imu_ns > imu.timestamps_ns[-1])).sum())
+    if no_imu:
+        log.warning(
+            f"{name}: {no_imu} of {len(rows)} frames dropped: outside the IMU's time span "
+            f"({imu.path}: {(imu.timestamps_ns[-1] - imu.timestamps_ns[0]) / 1e9:.1f} s); {int(keep.sum())} frames kept"
+        )
+
+
 def synchronize(
     name: str, images: ImageIndex, imu: ImuData, groundtruth: GroundTruth, calibration: Calibration
 ) -> SyncedSequence:
@@ -132,6 +145,7 @@ def synchronize(
     keep = (rows >= gt_rows[0]) & (rows <= gt_rows[-1])
     keep &= (frame_imu_ns >= imu.timestamps_ns[0]) & (frame_imu_ns <= imu.timestamps_ns[-1])
     kept = rows[keep]
+    _report_drops(name, rows, keep, frame_imu_ns, imu)
     if len(kept) < 2:
         raise DataFormatError(
             f"{images.csv_path}: fewer than two frames lie inside both the ground truth "

@@ -21,6 +21,8 @@ import torch.nn.functional as F
 import torchvision.models as tvm
 from torch import Tensor, nn
 
+from duvio.errors import read_torch_file
+
 IMAGENET_MEAN = (0.485, 0.456, 0.406)
 IMAGENET_STD = (0.229, 0.224, 0.225)
 STRIDES = (2, 4, 8, 16, 32)
@@ -161,10 +163,7 @@ def replace_first_conv(model: nn.Module, in_channels: int) -> None:
 
 def _load_weights(model: nn.Module, name: str, weights, pretrained: bool, weights_path: str | os.PathLike | None) -> None:
     if weights_path:
-        path = Path(weights_path).expanduser()
-        if not path.is_file():
-            raise FileNotFoundError(f"{path}: backbone weights not found")
-        state = torch.load(path, map_location="cpu", weights_only=True)
+        state = read_torch_file(weights_path, "backbone weights")
         model.load_state_dict(state.get("state_dict", state) if isinstance(state, dict) else state)
     elif pretrained:
         try:

@@ -14,7 +14,7 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
-from duvio.errors import atomic_path
+from duvio.errors import atomic_path, read_torch_file
 from duvio.models.backbones import create_backbone
 
 DEHAZER_FORMAT = "duvio-dehazer-1"
@@ -137,9 +137,7 @@ def save_dehazer(path: str | os.PathLike, spec: dict, module: nn.Module) -> None
 def read_dehazer(path: str | os.PathLike) -> tuple[dict, dict]:
     """Reads a dehazer file or a ``duvio-train-dehazer`` Lightning checkpoint -> (spec, state_dict)."""
     path = Path(path).expanduser()
-    if not path.is_file():
-        raise FileNotFoundError(f"{path}: dehazer checkpoint not found")
-    content = torch.load(path, map_location="cpu", weights_only=True)
+    content = read_torch_file(path, "dehazer checkpoint")
     if isinstance(content, dict) and content.get("format") == DEHAZER_FORMAT:
         return content["spec"], content["state_dict"]
     generator = content.get("hyper_parameters", {}).get("generator") if isinstance(content, dict) else None

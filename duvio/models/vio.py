@@ -10,6 +10,7 @@ from torch import Tensor, nn
 
 from duvio.config import ModelConfig
 from duvio.data.sync import IMU_WINDOW_SAMPLES
+from duvio.errors import read_torch_file
 from duvio.geometry import ROTATION, TRANSLATION
 
 FLOWNETS_LAYERS = (
@@ -227,7 +228,7 @@ def load_flownets_checkpoint(encoder: FlowNetSEncoder, path: str | os.PathLike) 
             f"{path}: FlowNetS checkpoint not found. Download flownets_bn_EPE2.459.pth.tar (FlowNetPytorch) "
             "on a machine with network access and pass its local path as model.flownets_checkpoint"
         )
-    checkpoint = torch.load(path, map_location="cpu", weights_only=True)
+    checkpoint = read_torch_file(path, "FlowNetS checkpoint")
     source = checkpoint.get("state_dict", checkpoint) if isinstance(checkpoint, dict) else None
     if not isinstance(source, dict):
         raise ValueError(f"{path}: expected a dict with a 'state_dict'")

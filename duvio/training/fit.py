@@ -12,7 +12,7 @@ from lightning.pytorch.utilities import rank_zero_only
 from omegaconf import OmegaConf
 
 from duvio.config import TrainerConfig
-from duvio.errors import write_text_atomic
+from duvio.errors import read_torch_file, write_text_atomic
 
 log = logging.getLogger(__name__)
 
@@ -79,6 +79,7 @@ def fit(
     last = run_dir / "checkpoints" / "last.ckpt"
     resume = resume_from or (last if cfg.resume and last.is_file() else None)
     if resume is not None:
+        read_torch_file(resume, "checkpoint to resume from")  # a truncated file fails here, in one line
         info(f"resuming from {resume}")
-    trainer.fit(task, datamodule=module, ckpt_path=str(resume) if resume else None)
+    trainer.fit(task, datamodule=module, ckpt_path=str(resume) if resume else None, weights_only=True)
     return checkpoints

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import torch
 
-from duvio.errors import atomic_path
+from duvio.errors import atomic_path, read_torch_file
 
 KEPT = ("state_dict", "hyper_parameters", "pytorch-lightning_version", "epoch", "global_step")
 """What a released checkpoint keeps (what ``LightningModule.load_from_checkpoint`` needs, and its age)."""
@@ -19,9 +19,7 @@ KEPT = ("state_dict", "hyper_parameters", "pytorch-lightning_version", "epoch", 
 
 def release(source: Path, target: Path) -> dict:
     """Writes the released copy of ``source`` to ``target`` and returns it."""
-    if not source.is_file():
-        raise FileNotFoundError(f"{source}: checkpoint not found")
-    checkpoint = torch.load(source, map_location="cpu", weights_only=True)
+    checkpoint = read_torch_file(source, "checkpoint")
     missing = [key for key in ("state_dict", "hyper_parameters") if key not in checkpoint]
     if missing:
         raise ValueError(f"{source}: not a Lightning checkpoint (no {', '.join(missing)})")
