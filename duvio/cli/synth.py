@@ -10,7 +10,7 @@ from duvio.cli import user_errors
 from duvio.config import CONF_DIR, SynthConfig, absolute
 from duvio.data.aqualoc import HARBOR
 from duvio.data.summary import format_table, summarize
-from duvio.synth.generator import generate_dataset
+from duvio.synth.generator import generate_dataset, site_folder
 
 
 def folder_size_mb(path) -> float:
@@ -35,7 +35,7 @@ def main(cfg: SynthConfig) -> None:
             progress=cfg.progress,
             reuse=cfg.reuse,
         )
-    root = out_dir / HARBOR.folder
+    root = site_folder(out_dir)
     written = {g.number for g in generated}
     reused = [HARBOR.sequence_name(n) for n in cfg.sequences if n not in written]
     print(format_table(summarize(root)))

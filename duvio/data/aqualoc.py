@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 import os
 import re
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -231,21 +231,28 @@ def dataset_root(path: str | os.PathLike, site: Site = HARBOR) -> Path:
     return path
 
 
-def _find(root: Path, name: str, max_depth: int, want_dir: bool = False) -> list[Path]:
-    """Finds entries called ``name`` under ``root`` without descending into image folders."""
-    found = []
+SEARCH_DEPTH = 4
+"""Folder levels searched below the site folder (links are followed, so the bound also stops loops)."""
+
+
+def _walk(root: Path, max_depth: int) -> Iterator[tuple[Path, list[str], list[str]]]:
+    """``os.walk`` to ``max_depth`` levels, not into image or hidden folders; symlinked folders are
+    followed like any other."""
     base_depth = len(root.parts)
-    for dirpath, dirnames, filenames in os.walk(root):
+    for dirpath, dirnames, filenames in os.walk(root, followlinks=True):
         here = Path(dirpath)
-        if name in (dirnames if want_dir else filenames):
-            found.append(here / name)
+        yield here, list(dirnames), filenames
         if len(here.parts) - base_depth >= max_depth:
             dirnames.clear()
         dirnames[:] = sorted(d for d in dirnames if "images_sequence" not in d and not d.startswith("."))
-    return found
 
 
-def _find_one(root: Path, name: str, required: bool, max_depth: int = 4) -> Path | None:
+def _find(root: Path, name: str, max_depth: int, want_dir: bool = False) -> list[Path]:
+    """Finds entries called ``name`` under ``root`` (see :func:`_walk`)."""
+    return [here / name for here, dirnames, filenames in _walk(root, max_depth) if name in (dirnames if want_dir else filenames)]
+
+
+def _find_one(root: Path, name: str, required: bool, max_depth: int = SEARCH_DEPTH) -> Path | None:
     matches = _find(root, name, max_depth)
     if len(matches) > 1:
         raise DataFormatError(f"{root}: {name} found more than once: {[str(m) for m in matches]}")
@@ -296,12 +303,10 @@ def locate_sequence(root: str | os.PathLike, number: int, site: Site = HARBOR) -
 
 
 def available_sequences(root: str | os.PathLike, site: Site = HARBOR) -> list[int]:
-    """Sequence numbers whose image CSV exists under ``root``."""
-    root = dataset_root(root, site)
+    """Sequence numbers whose image CSV exists under ``root`` (symlinked folders included)."""
     pattern = re.compile(rf"^{site.prefix}img_sequence_(\d+)\.csv$")
     numbers = set()
-    for dirpath, dirnames, filenames in os.walk(root):
-        dirnames[:] = [d for d in dirnames if "images_sequence" not in d and not d.startswith(".")]
+    for _, _, filenames in _walk(dataset_root(root, site), SEARCH_DEPTH):
         numbers.update(int(m.group(1)) for m in map(pattern.match, filenames) if m)
     return sorted(numbers)
 
@@ -587,8 +592,8 @@ def write_groundtruth(path: Path, frame_numbers: np.ndarray, positions: np.ndarr
     write_text_atomic(path, "\n".join(lines) + "\n")
 
 
-def write_calibration(folder: Path, site: Site, calib: Calibration, noise: ImuNoise) -> None:
-    """Writes the three Kalibr YAMLs of a site's calibration folder."""
+def calibration_files(site: Site, calib: Calibration, noise: ImuNoise) -> dict[str, str]:
+    """The three Kalibr YAMLs of a site's calibration folder: file name -> text."""
     camera = {
         "camera_model": "pinhole",
         "distortion_model": calib.distortion_model,
@@ -599,9 +604,11 @@ def write_calibration(folder: Path, site: Site, calib: Calibration, noise: ImuNo
     }
     imu_camera = {**camera, "T_cam_imu": calib.T_cam_imu.tolist(), "timeshift_cam_imu": calib.timeshift_cam_imu}
     noise_yaml = {**{k: float(v) for k, v in vars(noise).items()}, "rostopic": "/imu/data"}
-    for name, content in (
-        (site.camera_yaml, {"cam0": camera}),
-        (site.imu_camera_yaml, {"cam0": imu_camera}),
-        (site.imu_noise_yaml, noise_yaml),
-    ):
-        write_text_atomic(folder / name, yaml.safe_dump(content, sort_keys=True))
+    return {
+        name: yaml.safe_dump(content, sort_keys=True)
+        for name, content in (
+            (site.camera_yaml, {"cam0": camera}),
+            (site.imu_camera_yaml, {"cam0": imu_camera}),
+            (site.imu_noise_yaml, noise_yaml),
+        )
+    }
