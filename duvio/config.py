@@ -194,6 +194,7 @@ class TrainerConfig:
     val_check_interval: float = 1.0
     log_every_n_steps: int = 10
     gradient_clip_val: float | None = None
+    detect_anomaly: bool = False
     deterministic: bool = False
     enable_progress_bar: bool = True
     fast_dev_run: bool = False

@@ -128,3 +128,22 @@ def test_eval_on_an_empty_checkpoint_says_so_in_one_line(tmp_path):
     assert result.returncode == 1
     assert result.stderr.strip().splitlines()[-1] == f"duvio-eval: error: {tmp_path / 'empty.ckpt'}: empty file, not a checkpoint"
     assert "Traceback" not in result.stderr
+
+
+def test_a_diverging_run_stops_naming_the_step_and_the_batch_and_saves_nothing_non_finite(tiny_dataset, tmp_path):
+    run = tmp_path / "run"
+    result = run_cli(
+        "duvio-train", "experiment=quickstart", "trainer.max_epochs=3", "optim.lr=1e12", "trainer.precision=32-true",
+        f"data.root={tiny_dataset[0]}", f"data.cache_dir={tmp_path / 'cache'}", "data.train_sequences=[1]",
+        "data.val_sequences=[7]", "data.test_sequences=[7]", "data.image_size=[64,32]", "data.seq_len=5",
+        "data.num_workers=0", "data.batch_size=4", "trainer.enable_progress_bar=false", f"hydra.run.dir={run}",
+        cwd=tmp_path, ok=False,
+    )
+    assert result.returncode == 1, result.stderr[-2000:]
+    message = result.stderr.strip().splitlines()[-1]
+    assert message.startswith("duvio-train: error: training diverged at step") and "h01 rows" in message, message
+    assert "Traceback" not in result.stderr
+    for path in (run / "checkpoints").glob("*.ckpt"):
+        assert "nan" not in path.name and "inf" not in path.name
+        state = torch.load(path, map_location="cpu", weights_only=True)["state_dict"]
+        assert all(bool(torch.isfinite(v).all()) for v in state.values() if v.is_floating_point()), path

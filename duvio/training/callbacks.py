@@ -1,8 +1,11 @@
-"""Lightning callbacks: what a run shows in TensorBoard."""
+"""Lightning callbacks: what a run shows in TensorBoard, and the stop on divergence."""
 
 from __future__ import annotations
 
+import math
+
 import lightning as L
+import torch
 from lightning.pytorch.loggers import TensorBoardLogger
 
 from duvio.data.transforms import to_network_input
@@ -33,3 +36,68 @@ class ScenarioGrid(L.Callback):
         for logger in trainer.loggers:
             if isinstance(logger, TensorBoardLogger):
                 logger.experiment.add_image(self.TAG, grid, global_step=0)
+
+
+class TrainingDiverged(ValueError):
+    """A loss, gradient or validation metric became NaN or infinite."""
+
+
+def describe_batch(batch: dict, names: list[str] | None, items: int = 3) -> str:
+    """``h03 rows 120-130, h05 rows 40-50, ...``: where a batch's first items come from.
+
+    Args:
+        batch: a pose batch (``sequence``, ``start``, ``frames``) or a dehazer batch (``sequence``, ``row``).
+        names: sequence names by index (``None``: the indices).
+        items: how many items to name.
+    """
+    sequences = [int(s) for s in batch.get("sequence", [])]
+    starts = [int(s) for s in batch.get("start", batch.get("row", []))]
+    length = batch["frames"].shape[1] - 1 if "frames" in batch else 0
+    parts = [
+        f"{names[s] if names else s} rows {start}" + (f"-{start + length}" if length else "")
+        for s, start in zip(sequences[:items], starts[:items])
+    ]
+    return ", ".join(parts) + (f" and {len(sequences) - items} more" if len(sequences) > items else "")
+
+
+class DivergenceGuard(L.Callback):
+    """Stops training at the first non-finite loss, gradient or validation metric, before any later
+    checkpoint is written (the last good one stays), naming the step and the batch.
+
+    Args:
+        monitor: the validation metric checked at the end of each validation run.
+    """
+
+    def __init__(self, monitor: str) -> None:
+        self.monitor = monitor
+        self.batch: dict = {}
+
+    def on_train_batch_start(self, trainer: L.Trainer, pl_module: L.LightningModule, batch: dict, batch_idx: int) -> None:
+        self.batch = batch
+
+    def _stop(self, trainer: L.Trainer, what: str) -> None:
+        dataset = trainer.datamodule.datasets.get("train") if trainer.datamodule is not None else None
+        where = describe_batch(self.batch, getattr(dataset, "names", None))
+        raise TrainingDiverged(
+            f"training diverged at step {trainer.global_step} (epoch {trainer.current_epoch}): {what} on the batch of "
+            f"{where}; no checkpoint was written after it. Lower optim.lr or set trainer.gradient_clip_val "
+            "(trainer.detect_anomaly=true finds the operation)"
+        )
+
+    def on_before_optimizer_step(self, trainer: L.Trainer, pl_module: L.LightningModule, optimizer) -> None:
+        grads = [p.grad for group in optimizer.param_groups for p in group["params"] if p.grad is not None]
+        if grads and not torch.isfinite(torch.nn.utils.get_total_norm(grads)):
+            self._stop(trainer, "non-finite gradient")
+
+    def on_train_batch_end(self, trainer: L.Trainer, pl_module: L.LightningModule, outputs, batch: dict, batch_idx: int) -> None:
+        loss = outputs.get("loss") if isinstance(outputs, dict) else outputs
+        if isinstance(loss, torch.Tensor) and not bool(torch.isfinite(loss).all()):
+            self._stop(trainer, f"loss {float(loss)}")
+
+    def on_validation_epoch_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
+        value = trainer.callback_metrics.get(self.monitor)
+        if value is not None and not math.isfinite(float(value)):
+            raise TrainingDiverged(
+                f"validation diverged after step {trainer.global_step} (epoch {trainer.current_epoch}): "
+                f"{self.monitor} is {float(value)}; no checkpoint was written after it. Lower optim.lr"
+            )

@@ -13,6 +13,7 @@ from omegaconf import OmegaConf
 
 from duvio.config import TrainerConfig
 from duvio.errors import read_torch_file, write_text_atomic
+from duvio.training.callbacks import DivergenceGuard
 
 log = logging.getLogger(__name__)
 
@@ -73,7 +74,7 @@ def fit(
     trainer = L.Trainer(
         **trainer_kwargs(cfg.trainer),
         logger=build_loggers(cfg.logger, run_dir) or False,
-        callbacks=[checkpoints, *build_callbacks(cfg.callbacks)],
+        callbacks=[DivergenceGuard(monitor), checkpoints, *build_callbacks(cfg.callbacks)],
         default_root_dir=str(run_dir),
     )
     last = run_dir / "checkpoints" / "last.ckpt"
