@@ -362,6 +362,58 @@ class DehazeEvalConfig:
     device: str = "auto"
 
 
+def _require(ok: bool, key: str, value: Any, allowed: str) -> None:
+    if not ok:
+        raise ValueError(f"{key}={value!r} is out of range: allowed {allowed}")
+
+
+def _check_size(key: str, size: Any) -> None:
+    ok = size is not None and len(size) == 2 and all(isinstance(v, int) and v >= 32 and v % 32 == 0 for v in size)
+    _require(ok, key, None if size is None else list(size), "[W, H], each a multiple of 32 (the encoders halve the frames 5-6 times)")
+
+
+def check_data(data: DataConfig) -> None:
+    """Fails in one line naming the key when a data value is out of range, before any data is read."""
+    _require(data.seq_len >= 2, "data.seq_len", data.seq_len, "2 or more (a window needs one frame pair)")
+    _require(data.stride >= 1, "data.stride", data.stride, "1 or more")
+    _require(data.batch_size >= 1, "data.batch_size", data.batch_size, "1 or more")
+    _require(data.num_workers >= 0, "data.num_workers", data.num_workers, "0 or more")
+    _require(0.0 < data.fraction <= 1.0, "data.fraction", data.fraction, "in (0, 1]")
+    _require(0.0 <= data.time_reversal <= 1.0, "data.time_reversal", data.time_reversal, "in [0, 1]")
+    _require(0.0 <= data.appearance <= 1.0, "data.appearance", data.appearance, "in [0, 1]")
+    _check_size("data.image_size", data.image_size)
+    if data.cache_size is not None:
+        _check_size("data.cache_size", data.cache_size)
+    for split in ("train", "val", "test"):
+        numbers = list(getattr(data, f"{split}_sequences"))
+        _require(bool(numbers) and all(n >= 1 for n in numbers), f"data.{split}_sequences", numbers, "a non-empty list of sequence numbers (1 or more)")
+
+
+def check_optim(lr: float, betas: list[float], prefix: str, weight_decay: float = 0.0) -> None:
+    """Fails in one line naming the key when an optimiser value is out of range."""
+    _require(lr > 0, f"{prefix}.lr", lr, "above 0")
+    _require(len(betas) == 2 and all(0.0 <= b < 1.0 for b in betas), f"{prefix}.betas", list(betas), "two values in [0, 1)")
+    _require(weight_decay >= 0, f"{prefix}.weight_decay", weight_decay, "0 or more")
+
+
+def check_train(cfg: TrainConfig) -> None:
+    """Every value of a ``duvio-train`` config that can be checked without data."""
+    check_data(cfg.data)
+    check_optim(cfg.optim.lr, cfg.optim.betas, "optim", cfg.optim.weight_decay)
+    _require(cfg.optim.alpha >= 0, "optim.alpha", cfg.optim.alpha, "0 or more")
+    _require(0.0 <= cfg.optim.final_lr_ratio <= 1.0, "optim.final_lr_ratio", cfg.optim.final_lr_ratio, "in [0, 1]")
+    _require(list(cfg.model.image_size) == list(cfg.data.image_size), "model.image_size", list(cfg.model.image_size), f"data.image_size {list(cfg.data.image_size)}")
+    _require(0.0 <= cfg.model.modality_dropout <= 1.0, "model.modality_dropout", cfg.model.modality_dropout, "in [0, 1]")
+
+
+def check_train_dehazer(cfg: DehazeTrainConfig) -> None:
+    """Every value of a ``duvio-train-dehazer`` config that can be checked without data."""
+    check_data(cfg.data)
+    check_optim(cfg.dehazer.lr, cfg.dehazer.betas, "dehazer")
+    _require(0.0 < cfg.train_fraction < 1.0, "train_fraction", cfg.train_fraction, "in (0, 1)")
+    _require(cfg.gap_frames >= 0, "gap_frames", cfg.gap_frames, "0 or more")
+
+
 def absolute(path: str) -> Path:
     """A config path resolved against the launch directory (Hydra may have changed the cwd)."""
     return Path(to_absolute_path(str(Path(path).expanduser())))

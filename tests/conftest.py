@@ -10,7 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+from hydra import compose, initialize_config_dir
 
+from duvio.config import CONF_DIR
 from duvio.data.aqualoc import HARBOR, HARBOR_CALIBRATION
 from duvio.inertial import InertialState
 from duvio.synth.generator import GeneratedSequence, generate_dataset
@@ -60,6 +62,12 @@ def dataset_copy(tiny_dataset, tmp_path) -> Path:
     """A private copy of the tiny dataset's site folder, free to damage."""
     root, _ = tiny_dataset
     return Path(shutil.copytree(root, tmp_path / HARBOR.folder))
+
+
+def compose_config(command: str, overrides: list[str]):
+    """The config a console command would see with these overrides (composed by Hydra, not run)."""
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+        return compose(config_name=command, overrides=overrides)
 
 
 BIN = Path(sys.executable).parent

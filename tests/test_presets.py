@@ -5,13 +5,13 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
 from duvio.cli.train import train
 from duvio.cli.train_dehazer import train_dehazer
 from duvio.config import CONF_DIR
 from duvio.models.dehazer import IdentityDehazer, save_dehazer
+from tests.conftest import compose_config
 
 POSE_PRESETS = ["quickstart", "paper_uvio", "paper_duvio"]
 DEHAZER_PRESETS = ["dehazer_quickstart", "dehazer_paper"]
@@ -19,11 +19,6 @@ DEHAZER_PRESETS = ["dehazer_quickstart", "dehazer_paper"]
 
 def _experiments() -> set[str]:
     return {p.stem for p in (Path(CONF_DIR) / "experiment").glob("*.yaml")}
-
-
-def _compose(command: str, overrides: list[str]):
-    with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
-        return compose(config_name=command, overrides=overrides)
 
 
 def _tiny(root: Path, tmp_path: Path) -> list[str]:
@@ -45,7 +40,7 @@ def test_pose_preset_runs_a_fast_dev_run(preset, tiny_dataset, tmp_path):
     if preset == "paper_duvio":
         save_dehazer(tmp_path / "identity.pt", {"name": "identity"}, IdentityDehazer())
         overrides.append(f"dehazer.checkpoint={tmp_path / 'identity.pt'}")
-    cfg = _compose("train", overrides)
+    cfg = compose_config("train", overrides)
     assert cfg.trainer.fast_dev_run and not cfg.resume
     train(cfg, tmp_path / "run")  # one training and one validation batch through the preset's network
     written = OmegaConf.load(tmp_path / "run" / "config.yaml")
@@ -54,33 +49,33 @@ def test_pose_preset_runs_a_fast_dev_run(preset, tiny_dataset, tmp_path):
 
 @pytest.mark.parametrize("preset", DEHAZER_PRESETS)
 def test_dehazer_preset_runs_a_fast_dev_run(preset, tiny_dataset, tmp_path):
-    cfg = _compose("train_dehazer", [f"experiment={preset}", *_tiny(tiny_dataset[0], tmp_path), "gap_frames=2"])
+    cfg = compose_config("train_dehazer", [f"experiment={preset}", *_tiny(tiny_dataset[0], tmp_path), "gap_frames=2"])
     train_dehazer(cfg, tmp_path / "run")
     written = OmegaConf.load(tmp_path / "run" / "config.yaml")
     assert written.dehazer == OmegaConf.to_container(cfg.dehazer, resolve=True)
 
 
 def test_paper_presets_hold_the_papers_values():
-    uvio = _compose("train", ["experiment=paper_uvio"])
+    uvio = compose_config("train", ["experiment=paper_uvio"])
     assert list(uvio.data.image_size) == [512, 256] and list(uvio.model.image_size) == [512, 256]
     assert uvio.data.batch_size == 16 and uvio.optim.lr == pytest.approx(1e-6) and list(uvio.optim.betas) == [0.9, 0.999]
     assert uvio.trainer.max_epochs == 20 and uvio.optim.alpha == 100.0 and not uvio.model.gyro_prior
     assert list(uvio.model.encoder_channels) == [64, 128, 256, 256, 512, 512, 512, 512, 1024]
     assert uvio.model.lstm_hidden == 1024 and uvio.model.visual_dim == 512 and uvio.model.inertial_dim == 256
     assert [list(uvio.data[f"{s}_sequences"]) for s in ("train", "val", "test")] == [[2, 4, 6], [3, 5], [1, 7]]
-    assert _compose("train", ["experiment=paper_duvio"]).require_dehazer
-    dehazer = _compose("train_dehazer", ["experiment=dehazer_paper"])
+    assert compose_config("train", ["experiment=paper_duvio"]).require_dehazer
+    dehazer = compose_config("train_dehazer", ["experiment=dehazer_paper"])
     assert dehazer.trainer.max_epochs == 50 and dehazer.train_fraction == 0.8 and dehazer.dehazer.backbone.name == "densenet121"
 
 
 def test_derived_values_follow_their_source():
-    cfg = _compose("train", ["experiment=quickstart", "data.image_size=[96,48]"])
+    cfg = compose_config("train", ["experiment=quickstart", "data.image_size=[96,48]"])
     assert list(cfg.model.image_size) == [96, 48] and list(cfg.data.cache_size) == [96, 48]
 
 
 @pytest.mark.parametrize("name", ["synthetic", "aqualoc"])
 def test_data_presets_compose_with_the_schema(name):
-    data = _compose("train", [f"data={name}"]).data
+    data = compose_config("train", [f"data={name}"]).data
     assert [list(data[f"{s}_sequences"]) for s in ("train", "val", "test")] == [[2, 4, 6], [3, 5], [1, 7]]
     if name == "aqualoc":
         assert OmegaConf.is_missing(data, "root")  # the real download's path must be given
@@ -88,14 +83,14 @@ def test_data_presets_compose_with_the_schema(name):
     else:
         assert data.root.endswith("synthetic") and data.fraction == 1.0
     with pytest.raises(Exception, match="trian_sequences"):
-        _compose("train", [f"data={name}", "data.trian_sequences=[1]"])
+        compose_config("train", [f"data={name}", "data.trian_sequences=[1]"])
 
 
 @pytest.mark.parametrize(("logger", "names"), [("tensorboard", {"tensorboard"}), ("csv", {"csv"}), ("many", {"tensorboard", "csv"}), ("none", set())])
 def test_logger_presets(logger, names):
-    assert set(_compose("train", [f"logger={logger}"]).logger) == names
+    assert set(compose_config("train", [f"logger={logger}"]).logger) == names
 
 
 def test_ddp_preset():
-    trainer = _compose("train", ["trainer=ddp"]).trainer
+    trainer = compose_config("train", ["trainer=ddp"]).trainer
     assert trainer.strategy == "ddp" and trainer.accelerator == "gpu" and trainer.precision == "bf16-mixed"

@@ -10,7 +10,7 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import OmegaConf
 
 from duvio.cli import user_errors
-from duvio.config import CONF_DIR, TrainConfig, absolute
+from duvio.config import CONF_DIR, TrainConfig, absolute, check_train
 from duvio.data.datamodule import PoseDataModule
 from duvio.data.transforms import frame_sizes
 from duvio.errors import DataFormatError, read_torch_file
@@ -60,8 +60,7 @@ def load_weights(task: PoseTask, path: Path) -> None:
 
 def train(cfg: TrainConfig, run_dir: Path) -> float:
     """Trains and returns the best validation loss (the value a Hydra sweeper optimises)."""
-    if list(cfg.model.image_size) != list(cfg.data.image_size):
-        raise ValueError(f"model.image_size {list(cfg.model.image_size)} differs from data.image_size {list(cfg.data.image_size)}")
+    check_train(cfg)
     L.seed_everything(cfg.seed, workers=True)
     module = PoseDataModule(cfg.data, cfg.scenario)
     task = build_task(cfg)

@@ -9,7 +9,7 @@ import lightning as L
 from hydra.core.hydra_config import HydraConfig
 
 from duvio.cli import user_errors
-from duvio.config import CONF_DIR, DehazeTrainConfig
+from duvio.config import CONF_DIR, DehazeTrainConfig, check_train_dehazer
 from duvio.data.datamodule import DehazeDataModule
 from duvio.data.transforms import frame_sizes
 from duvio.models.dehazer import read_dehazer, save_dehazer
@@ -46,6 +46,7 @@ def build_gan(cfg: DehazeTrainConfig) -> DehazeGAN:
 
 def train_dehazer(cfg: DehazeTrainConfig, run_dir: Path) -> float:
     """Trains; writes ``dehazer.pt`` (the best generator) and returns its validation L1."""
+    check_train_dehazer(cfg)
     for name in cfg.scenarios:
         build_scenario(name, cfg.severity)
     L.seed_everything(cfg.seed, workers=True)

@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import lightning as L
 import torch
 from lightning.pytorch.loggers import TensorBoardLogger
+from lightning.pytorch.utilities import rank_zero_only
 
 from duvio.data.transforms import to_network_input
+from duvio.errors import write_text_atomic
 from duvio.visualization import scenario_grid
 
 
@@ -36,6 +39,24 @@ class ScenarioGrid(L.Callback):
         for logger in trainer.loggers:
             if isinstance(logger, TensorBoardLogger):
                 logger.experiment.add_image(self.TAG, grid, global_step=0)
+
+
+class RunConfigWriter(L.Callback):
+    """Writes the run's resolved config once its data is ready, so that a run that fails before
+    training (bad data, bad values) leaves an earlier run's ``config.yaml`` as it was.
+
+    Args:
+        path: where to write.
+        text: the resolved config as YAML.
+    """
+
+    def __init__(self, path: Path, text: str) -> None:
+        self.path = path
+        self.text = text
+
+    @rank_zero_only
+    def on_fit_start(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
+        write_text_atomic(self.path, self.text)
 
 
 class TrainingDiverged(ValueError):

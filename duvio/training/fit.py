@@ -12,8 +12,8 @@ from lightning.pytorch.utilities import rank_zero_only
 from omegaconf import OmegaConf
 
 from duvio.config import TrainerConfig
-from duvio.errors import read_torch_file, write_text_atomic
-from duvio.training.callbacks import DivergenceGuard
+from duvio.errors import read_torch_file
+from duvio.training.callbacks import DivergenceGuard, RunConfigWriter
 
 log = logging.getLogger(__name__)
 
@@ -63,7 +63,6 @@ def fit(
     Returns:
         The checkpoint callback (best path and score of ``monitor``, lower is better).
     """
-    write_text_atomic(run_dir / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True))
     checkpoints = ModelCheckpoint(
         dirpath=run_dir / "checkpoints",
         filename="epoch{epoch:03d}-" + monitor.replace("/", "_") + "{" + monitor + ":.5f}",
@@ -74,7 +73,12 @@ def fit(
     trainer = L.Trainer(
         **trainer_kwargs(cfg.trainer),
         logger=build_loggers(cfg.logger, run_dir) or False,
-        callbacks=[DivergenceGuard(monitor), checkpoints, *build_callbacks(cfg.callbacks)],
+        callbacks=[
+            RunConfigWriter(run_dir / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True)),
+            DivergenceGuard(monitor),
+            checkpoints,
+            *build_callbacks(cfg.callbacks),
+        ],
         default_root_dir=str(run_dir),
     )
     last = run_dir / "checkpoints" / "last.ckpt"
