@@ -17,11 +17,38 @@ class DataFormatError(ValueError):
     """A dataset file is missing or malformed; the message names the file and the place."""
 
 
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # someone else's process
+        return True
+    return True
+
+
+def remove_dead_temporaries(folder: Path, name_glob: str) -> list[Path]:
+    """Deletes the temporary files :func:`atomic_path` left for targets matching ``name_glob`` when
+    their writer was killed (its process is gone); returns them."""
+    removed = []
+    for tmp in folder.glob(f".{name_glob}.tmp-*"):
+        pid = tmp.name.rsplit("-", 1)[-1]
+        if pid.isdigit() and not _alive(int(pid)):
+            tmp.unlink(missing_ok=True)
+            removed.append(tmp)
+    return removed
+
+
 @contextmanager
 def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
-    """Yields a temporary path beside ``path``; moves it onto ``path`` only if the block succeeds."""
+    """Yields a temporary path beside ``path``; moves it onto ``path`` only if the block succeeds.
+
+    The temporary name carries the writer's process id, so what a killed writer left behind is
+    deleted by the next write of the same file.
+    """
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
+    remove_dead_temporaries(target.parent, target.name)
     tmp = target.with_name(f".{target.name}.tmp-{os.getpid()}")
     try:
         yield tmp

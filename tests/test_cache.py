@@ -1,6 +1,10 @@
 """The frame cache: equal to decoding, reused, rebuilt on change, never loaded half-written."""
 
 import os
+import signal
+import subprocess
+import sys
+import time
 
 import numpy as np
 import pytest
@@ -70,3 +74,40 @@ def test_undecodable_frame_names_the_file(dataset_copy, tmp_path):
     broken.write_bytes(broken.read_bytes()[:60])  # a PNG signature, then a truncated stream
     with pytest.raises(DataFormatError, match=r"frame000009\.png: cannot decode"):
         FrameCache(tmp_path / "cache").load(images, (64, 32), progress=False)
+
+
+_SLOW_BUILD = """
+import sys, time
+from duvio.data import cache
+from duvio.data.aqualoc import locate_sequence, read_image_csv
+real = cache.decode_frame
+cache.decode_frame = lambda path, size: (time.sleep(0.2), real(path, size))[1]
+files = locate_sequence(sys.argv[1], 1)
+cache.FrameCache(sys.argv[2], workers=1).load(read_image_csv(files.image_csv, files.image_dir), (64, 32), progress=False)
+"""
+
+
+def test_what_a_killed_build_left_is_removed_by_the_next(dataset_copy, tmp_path):
+    folder = tmp_path / "cache"
+    writer = subprocess.Popen([sys.executable, "-c", _SLOW_BUILD, str(dataset_copy), str(folder)])
+    deadline = time.monotonic() + 60
+    while not list(folder.glob(".*.tmp-*")) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    writer.send_signal(signal.SIGKILL)
+    writer.wait()
+    assert [p.name for p in folder.glob(".*.tmp-*")] == [f".{FrameCache(folder).path_for(_images(dataset_copy), (64, 32)).name}.tmp-{writer.pid}"]
+    frames = FrameCache(folder).load(_images(dataset_copy), (64, 32), progress=False)
+    assert frames.shape[0] == len(_images(dataset_copy).filenames)
+    assert [p.suffix for p in folder.iterdir()] == [".npy"]  # the leftover is gone
+
+
+def test_a_truncated_cache_is_rebuilt(dataset_copy, tmp_path, caplog):
+    cache = FrameCache(tmp_path / "cache")
+    images = _images(dataset_copy)
+    expected = np.array(cache.load(images, (64, 32), progress=False))
+    path = cache.path_for(images, (64, 32))
+    path.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
+    with caplog.at_level("WARNING", logger="duvio.data.cache"):
+        again = cache.load(images, (64, 32), progress=False)
+    np.testing.assert_array_equal(again, expected)
+    assert any("truncated or damaged frame cache, rebuilding it" in r.getMessage() for r in caplog.records)

@@ -10,6 +10,7 @@ Loaded caches are read-only memmaps, shared by worker processes through the page
 from __future__ import annotations
 
 import hashlib
+import logging
 import os
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -19,7 +20,9 @@ import numpy as np
 from tqdm import tqdm
 
 from duvio.data.aqualoc import ImageIndex
-from duvio.errors import DataFormatError, atomic_path
+from duvio.errors import DataFormatError, atomic_path, remove_dead_temporaries
+
+log = logging.getLogger(__name__)
 
 
 def _fingerprint(images: ImageIndex, size: tuple[int, int] | None) -> str:
@@ -38,6 +41,19 @@ def decode_frame(path: Path, size: tuple[int, int] | None) -> np.ndarray:
     if size is not None and (image.shape[1], image.shape[0]) != tuple(size):
         image = cv2.resize(image, tuple(size), interpolation=cv2.INTER_AREA)
     return image
+
+
+def _complete(path: Path, frames: int) -> bool:
+    """Whether a cache file has a valid header for ``frames`` frames and all of their bytes."""
+    try:
+        with open(path, "rb") as handle:
+            version = np.lib.format.read_magic(handle)
+            reader = np.lib.format.read_array_header_1_0 if version == (1, 0) else np.lib.format.read_array_header_2_0
+            shape, _, dtype = reader(handle)
+            offset = handle.tell()
+    except (ValueError, OSError, SyntaxError):
+        return False
+    return len(shape) == 3 and shape[0] == frames and dtype == np.uint8 and path.stat().st_size == offset + int(np.prod(shape))
 
 
 class FrameCache:
@@ -59,8 +75,11 @@ class FrameCache:
         return self.directory / f"{images.image_dir.name}-{folder}-{label}-{_fingerprint(images, size)}.npy"
 
     def ensure(self, images: ImageIndex, size: tuple[int, int] | None = None, progress: bool = True) -> Path:
-        """The cache file of ``images`` at ``size``, built first if it is missing or stale."""
+        """The cache file of ``images`` at ``size``, built first if it is missing, stale or truncated."""
         path = self.path_for(images, size)
+        if path.is_file() and not _complete(path, len(images.filenames)):
+            log.warning(f"{path}: truncated or damaged frame cache, rebuilding it")
+            path.unlink()
         if not path.is_file():
             self._build(images, size, path, progress)
         return path
@@ -90,3 +109,4 @@ class FrameCache:
         for stale in self.directory.glob(f"{prefix}-*.npy"):
             if stale != path:
                 stale.unlink(missing_ok=True)
+        remove_dead_temporaries(self.directory, f"{prefix}-*.npy")
