@@ -29,7 +29,8 @@ MAG_CSV_HEADER = "#timestamp [ns],m_x [uT],m_y [uT],m_z [uT]"
 DEPTH_CSV_HEADER = "#timestamp [ns],depth [m]"
 GROUND_TRUTH_HEADER = "# img_number tx ty tz qx qy qz qw"
 FRAME_NAME = re.compile(r"^frame(\d+)\.png$")
-PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n\x00\x00\x00\rIHDR"
+"""How every PNG starts: the signature, then the 13-byte IHDR chunk's length and type."""
 MAX_IMU_GAP_SAMPLES = 5.0
 """An IMU gap longer than this many nominal sample periods is an error."""
 
