@@ -3,6 +3,9 @@
 import hashlib
 import os
 import shutil
+import signal
+import subprocess
+import time
 from pathlib import Path
 
 import pytest
@@ -16,7 +19,7 @@ from duvio.data.datamodule import PoseDataModule
 from duvio.data.sync import load_sequence
 from duvio.errors import DataFormatError, read_torch_file
 from duvio.synth.generator import TRUTH_FOLDER, generate_dataset
-from tests.conftest import TINY_FRAMES, TINY_TEXELS, compose_config, run_cli
+from tests.conftest import BIN, TINY_FRAMES, TINY_TEXELS, compose_config, run_cli
 
 
 def _tree_digest(root: Path) -> dict[str, str]:
@@ -183,3 +186,40 @@ def test_a_failed_rerun_leaves_the_earlier_runs_config_alone(dataset_copy, tmp_p
         assert result.returncode == 1 and message in result.stderr.strip().splitlines()[-1], result.stderr[-1000:]
     assert (run / "config.yaml").read_text() == "earlier: run\n"
     assert not (tmp_path / "cache").exists()  # nothing decoded before the errors
+
+
+def _tiny_train(root: Path, cache: Path, run: Path, epochs: int) -> list[str]:
+    return [
+        "experiment=quickstart", f"trainer.max_epochs={epochs}", f"data.root={root}", f"data.cache_dir={cache}",
+        "data.train_sequences=[1]", "data.val_sequences=[7]", "data.test_sequences=[7]", "data.image_size=[64,32]",
+        "data.seq_len=5", "data.stride=1", "data.num_workers=1", "data.batch_size=4", "trainer.enable_progress_bar=false",
+        "trainer.precision=32-true", f"hydra.run.dir={run}",
+    ]
+
+
+def test_a_killed_run_resumed_by_the_same_command_ends_bit_identical(tiny_dataset, tmp_path):
+    cache = tmp_path / "cache"
+    run_cli("duvio-train", *_tiny_train(tiny_dataset[0], cache, tmp_path / "whole", 4), cwd=tmp_path)
+    killed = tmp_path / "killed"
+    args = _tiny_train(tiny_dataset[0], cache, killed, 4)
+    writer = subprocess.Popen([str(BIN / "duvio-train"), *args], cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    last = killed / "checkpoints" / "last.ckpt"
+    deadline = time.monotonic() + 300
+    while not last.is_file() and writer.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.01)
+    time.sleep(0.3)  # into the next epoch, past the checkpoint's write
+    assert writer.poll() is None, "the run ended before it could be killed"
+    writer.send_signal(signal.SIGKILL)
+    writer.wait()
+    assert torch.load(last, weights_only=True)["epoch"] < 3
+    result = run_cli("duvio-train", *args, cwd=tmp_path)
+    assert "resuming from" in result.stdout + result.stderr
+    whole = torch.load(tmp_path / "whole" / "checkpoints" / "last.ckpt", weights_only=True)
+    resumed = torch.load(last, weights_only=True)
+    assert (resumed["epoch"], resumed["global_step"]) == (whole["epoch"], whole["global_step"])
+    for name, value in whole["state_dict"].items():
+        assert torch.equal(resumed["state_dict"][name], value), name
+    for a, b in zip(whole["optimizer_states"][0]["state"].values(), resumed["optimizer_states"][0]["state"].values()):
+        assert all(torch.equal(a[k], b[k]) for k in a)
+    best = [c for k, c in whole["callbacks"].items() if "ModelCheckpoint" in k][0]["best_model_score"]
+    assert [c for k, c in resumed["callbacks"].items() if "ModelCheckpoint" in k][0]["best_model_score"] == best

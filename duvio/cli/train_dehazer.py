@@ -53,7 +53,7 @@ def train_dehazer(cfg: DehazeTrainConfig, run_dir: Path) -> float:
     module = DehazeDataModule(cfg.data, list(cfg.scenarios), cfg.severity, cfg.seed, cfg.train_fraction, cfg.gap_frames)
     gan = build_gan(cfg)
     checkpoints = fit(gan, module, cfg, run_dir, "val/l1")
-    best = checkpoints.best_model_path or checkpoints.last_model_path
+    best = checkpoints.best_model_path
     if not best:
         info(f"no checkpoint was written (trainer.fast_dev_run?), so no {DEHAZER_FILE}")
         return best_score(checkpoints)

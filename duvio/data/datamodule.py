@@ -27,7 +27,7 @@ from duvio.data.transforms import (
     seeded,
     to_network_input,
 )
-from duvio.data.windows import Frames, PoseWindows
+from duvio.data.windows import Frames, PoseWindows, TrainingOrder
 from duvio.errors import DataFormatError
 from duvio.scenarios import build_scenario
 from duvio.synth.generator import generate_dataset, made_by_duvio, site_folder
@@ -92,6 +92,9 @@ class _DeviceTransformDataModule(L.LightningDataModule):
         self.store = SequenceStore(data, progress)
         self.image_size = (int(data.image_size[0]), int(data.image_size[1]))
         self.datasets: dict[str, Dataset] = {}
+        self.order: TrainingOrder | None = None
+        self.next_epoch = 0
+        self.time_reversal = 0.0
 
     def current_split(self) -> str:
         """``train``, ``val`` or ``test``, from the attached trainer's stage."""
@@ -102,16 +105,34 @@ class _DeviceTransformDataModule(L.LightningDataModule):
             return "val"
         return "test"
 
+    def _replicas(self) -> dict:
+        """DDP world size and this process's rank (one process without a trainer)."""
+        trainer = self.trainer
+        return {"num_replicas": trainer.world_size if trainer else 1, "rank": trainer.global_rank if trainer else 0}
+
+    def training_order(self, dataset: Dataset) -> TrainingOrder:
+        """The training split's sampler: shuffled by ``(data.seed, epoch)``, so that resuming is exact."""
+        self.order = TrainingOrder(dataset, self.data.seed, self.time_reversal, self.next_epoch, **self._replicas())
+        return self.order
+
+    def state_dict(self) -> dict:
+        """What a checkpoint keeps: the epoch the training order serves next."""
+        return {"next_epoch": self.order.next_epoch if self.order is not None else self.next_epoch}
+
+    def load_state_dict(self, state_dict: dict) -> None:
+        self.next_epoch = int(state_dict["next_epoch"])
+
     def _loader(self, split: str, shuffle: bool, batch_size: int | None = None) -> DataLoader:
         workers = self.data.num_workers
+        dataset = self.datasets[split]
         return DataLoader(
-            self.datasets[split],
+            dataset,
             batch_size=batch_size or self.data.batch_size,
-            shuffle=shuffle,
+            sampler=self.training_order(dataset) if shuffle else None,
             num_workers=workers,
             persistent_workers=workers > 0,
             pin_memory=torch.cuda.is_available(),
-            generator=torch.Generator().manual_seed(self.data.seed) if shuffle else None,
+            generator=torch.Generator().manual_seed(self.data.seed),  # worker seeds, not drawn from the global generator
         )
 
     def on_after_batch_transfer(self, batch: dict, dataloader_idx: int) -> dict:
@@ -147,6 +168,7 @@ class PoseDataModule(_DeviceTransformDataModule):
         self.scenario_config = scenario
         self.scenarios = {split: build_scenario(getattr(scenario, split), scenario.severity) for split in SPLITS}
         self.appearance = appearance_jitter(data.appearance) if data.appearance else None
+        self.time_reversal = data.time_reversal
 
     def prepare_data(self) -> None:
         numbers = sorted({n for split in self.splits for n in getattr(self.data, f"{split}_sequences")})
@@ -166,7 +188,7 @@ class PoseDataModule(_DeviceTransformDataModule):
         paths = [self.store.cache_path(s) for s in sequences]
         seq_len = self.data.seq_len
         if split == "train":
-            return PoseWindows(sequences, paths, seq_len, self.data.stride, time_reversal=self.data.time_reversal)
+            return PoseWindows(sequences, paths, seq_len, self.data.stride)
         return PoseWindows(sequences, paths, seq_len, seq_len - 1, include_tail=True)
 
     def train_dataloader(self) -> DataLoader:

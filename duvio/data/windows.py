@@ -7,11 +7,12 @@ dataset pickles cheaply and every worker shares the page cache.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 import torch
-from torch.utils.data import Dataset
+from torch.utils.data import Dataset, DistributedSampler
 
 from duvio import geometry
 from duvio.data.sync import SyncedSequence
@@ -101,8 +102,9 @@ class PoseWindows(Dataset):
         seq_len: frames per window (paper: 11).
         stride: frames between window starts.
         include_tail: add a last, shorter window per sequence (evaluation over whole sequences).
-        time_reversal: probability that an item is played backwards (:func:`reverse_in_time`; training
-            augmentation, drawn from torch's generator, which Lightning seeds per worker).
+
+    An item is asked for by its index, or by ``(index, reverse)`` to play it backwards
+    (:func:`reverse_in_time`; :class:`TrainingOrder` draws which).
     """
 
     def __init__(
@@ -112,11 +114,7 @@ class PoseWindows(Dataset):
         seq_len: int,
         stride: int,
         include_tail: bool = False,
-        time_reversal: float = 0.0,
     ) -> None:
-        if not 0.0 <= time_reversal <= 1.0:
-            raise ValueError(f"time_reversal is a probability in [0, 1], got {time_reversal}")
-        self.time_reversal = time_reversal
         self.names = [s.name for s in sequences]
         self.frame_rows = [s.frame_rows for s in sequences]
         self.imu = [np.ascontiguousarray(s.imu_windows(), dtype=np.float32) for s in sequences]
@@ -133,12 +131,12 @@ class PoseWindows(Dataset):
     def __len__(self) -> int:
         return len(self.index)
 
-    def __getitem__(self, item: int) -> dict:
+    def __getitem__(self, key: int | tuple[int, bool]) -> dict:
+        item, reverse = key if isinstance(key, tuple) else (key, False)
         s, start, length = self.index[item]
         rows = self.frame_rows[s][start : start + length]
         pairs = slice(start, start + length - 1)
         window = np.asarray(self.frames[s][rows]), self.imu[s][pairs], self.targets[s][pairs], self.gyro_rotations[s][pairs]
-        reverse = self.time_reversal > 0 and float(torch.rand(())) < self.time_reversal
         frames, imu, target, gyro_rotation = reverse_in_time(*window) if reverse else window
         measured = self.measured[s][start : start + length]
         return {
@@ -174,3 +172,45 @@ class Frames(Dataset):
         s, row = self.index[item]
         frame = torch.from_numpy(np.array(self.frames[s][row]))[None]
         return {"frame": frame, "index": item, "sequence": s, "row": row}
+
+
+class TrainingOrder(DistributedSampler):
+    """The shuffled training items of each epoch, each pose window with its time-reversal draw.
+
+    Both are functions of ``(seed, epoch)`` alone, where the epoch is this sampler's own count of
+    iterations, starting at ``start_epoch`` (what a checkpoint recorded, see
+    :meth:`duvio.data.datamodule.PoseDataModule.state_dict`). Lightning's ``set_epoch`` is ignored:
+    Lightning iterates the training loader once before it restores a checkpoint, and serves the
+    first epoch from that iteration. So a resumed run sees exactly the items an uninterrupted run
+    would, whatever the workers; under DDP each rank takes its share.
+
+    Args:
+        dataset: the training items.
+        seed: the data seed.
+        time_reversal: probability that a window is played backwards; above 0 the sampler yields
+            ``(index, reverse)`` keys (:class:`PoseWindows`), else plain indices.
+        start_epoch: the epoch of the first iteration.
+        num_replicas: DDP world size.
+        rank: this process's rank.
+    """
+
+    def __init__(
+        self, dataset: Dataset, seed: int, time_reversal: float = 0.0, start_epoch: int = 0, num_replicas: int = 1, rank: int = 0
+    ) -> None:
+        if not 0.0 <= time_reversal <= 1.0:
+            raise ValueError(f"data.time_reversal is a probability in [0, 1], got {time_reversal}")
+        super().__init__(dataset, num_replicas=num_replicas, rank=rank, shuffle=True, seed=seed)
+        self.time_reversal = time_reversal
+        self.next_epoch = start_epoch
+
+    def set_epoch(self, epoch: int) -> None:
+        """Ignored: the epoch is this sampler's count of iterations (see above)."""
+
+    def __iter__(self) -> Iterator:
+        self.epoch, self.next_epoch = self.next_epoch, self.next_epoch + 1
+        indices = list(super().__iter__())
+        if not self.time_reversal:
+            return iter(indices)
+        draws = torch.Generator().manual_seed(int(np.random.SeedSequence([self.seed, self.epoch, self.rank]).generate_state(1)[0]))
+        reverse = (torch.rand(len(indices), generator=draws) < self.time_reversal).tolist()
+        return iter(list(zip(indices, reverse)))

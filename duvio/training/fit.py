@@ -13,7 +13,7 @@ from omegaconf import OmegaConf
 
 from duvio.config import TrainerConfig
 from duvio.errors import read_torch_file
-from duvio.training.callbacks import DivergenceGuard, RunConfigWriter
+from duvio.training.callbacks import DivergenceGuard, RandomState, RunConfigWriter
 
 log = logging.getLogger(__name__)
 
@@ -22,6 +22,10 @@ log = logging.getLogger(__name__)
 def info(message: str) -> None:
     """Logs ``message`` once, on the main process only (quiet on the other DDP ranks)."""
     log.info(message)
+
+
+LAST = "last"
+"""``checkpoints/last.ckpt``: the end of the latest epoch, what a rerun of the same command resumes from."""
 
 
 def trainer_kwargs(config: TrainerConfig) -> dict:
@@ -67,21 +71,24 @@ def fit(
         dirpath=run_dir / "checkpoints",
         filename="epoch{epoch:03d}-" + monitor.replace("/", "_") + "{" + monitor + ":.5f}",
         monitor=monitor,
-        save_last=True,
         auto_insert_metric_name=False,
     )
+    # Every epoch, improved or not (Lightning's save_last writes only when a best one is written).
+    latest = ModelCheckpoint(dirpath=run_dir / "checkpoints", filename=LAST, enable_version_counter=False)
     trainer = L.Trainer(
         **trainer_kwargs(cfg.trainer),
         logger=build_loggers(cfg.logger, run_dir) or False,
         callbacks=[
             RunConfigWriter(run_dir / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True)),
             DivergenceGuard(monitor),
+            RandomState(),
             checkpoints,
+            latest,
             *build_callbacks(cfg.callbacks),
         ],
         default_root_dir=str(run_dir),
     )
-    last = run_dir / "checkpoints" / "last.ckpt"
+    last = run_dir / "checkpoints" / f"{LAST}.ckpt"
     resume = resume_from or (last if cfg.resume and last.is_file() else None)
     if resume is not None:
         read_torch_file(resume, "checkpoint to resume from")  # a truncated file fails here, in one line
