@@ -188,21 +188,27 @@ def test_a_failed_rerun_leaves_the_earlier_runs_config_alone(dataset_copy, tmp_p
     assert not (tmp_path / "cache").exists()  # nothing decoded before the errors
 
 
-def _tiny_train(root: Path, cache: Path, run: Path, epochs: int) -> list[str]:
-    return [
-        "experiment=quickstart", f"trainer.max_epochs={epochs}", f"data.root={root}", f"data.cache_dir={cache}",
-        "data.train_sequences=[1]", "data.val_sequences=[7]", "data.test_sequences=[7]", "data.image_size=[64,32]",
-        "data.seq_len=5", "data.stride=1", "data.num_workers=1", "data.batch_size=4", "trainer.enable_progress_bar=false",
-        "trainer.precision=32-true", f"hydra.run.dir={run}",
-    ]
+TINY_DATA = [
+    "data.train_sequences=[1]", "data.val_sequences=[7]", "data.test_sequences=[7]", "data.image_size=[64,32]",
+    "data.num_workers=1", "trainer.enable_progress_bar=false", "trainer.precision=32-true",
+]
+RESUMABLE = {
+    "duvio-train": ["experiment=quickstart", "data.seq_len=5", "data.stride=1", "data.batch_size=4", *TINY_DATA],
+    "duvio-train-dehazer": [
+        "experiment=dehazer_quickstart", "dehazer/backbone=mobilenet_v2", "dehazer.decoder_channels=[32,16,16,8,8]",
+        "dehazer.disc_width=8", "gap_frames=2", "data.batch_size=4", *TINY_DATA,
+    ],
+}
 
 
-def test_a_killed_run_resumed_by_the_same_command_ends_bit_identical(tiny_dataset, tmp_path):
-    cache = tmp_path / "cache"
-    run_cli("duvio-train", *_tiny_train(tiny_dataset[0], cache, tmp_path / "whole", 4), cwd=tmp_path)
+@pytest.mark.parametrize("command", sorted(RESUMABLE))
+def test_a_killed_run_resumed_by_the_same_command_ends_bit_identical(command, tiny_dataset, tmp_path):
+    def args(run: Path) -> list[str]:
+        return [*RESUMABLE[command], "trainer.max_epochs=4", f"data.root={tiny_dataset[0]}", f"data.cache_dir={tmp_path / 'cache'}", f"hydra.run.dir={run}"]
+
+    run_cli(command, *args(tmp_path / "whole"), cwd=tmp_path)
     killed = tmp_path / "killed"
-    args = _tiny_train(tiny_dataset[0], cache, killed, 4)
-    writer = subprocess.Popen([str(BIN / "duvio-train"), *args], cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    writer = subprocess.Popen([str(BIN / command), *args(killed)], cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     last = killed / "checkpoints" / "last.ckpt"
     deadline = time.monotonic() + 300
     while not last.is_file() and writer.poll() is None and time.monotonic() < deadline:
@@ -212,14 +218,16 @@ def test_a_killed_run_resumed_by_the_same_command_ends_bit_identical(tiny_datase
     writer.send_signal(signal.SIGKILL)
     writer.wait()
     assert torch.load(last, weights_only=True)["epoch"] < 3
-    result = run_cli("duvio-train", *args, cwd=tmp_path)
+    result = run_cli(command, *args(killed), cwd=tmp_path)
     assert "resuming from" in result.stdout + result.stderr
     whole = torch.load(tmp_path / "whole" / "checkpoints" / "last.ckpt", weights_only=True)
     resumed = torch.load(last, weights_only=True)
     assert (resumed["epoch"], resumed["global_step"]) == (whole["epoch"], whole["global_step"])
     for name, value in whole["state_dict"].items():
         assert torch.equal(resumed["state_dict"][name], value), name
-    for a, b in zip(whole["optimizer_states"][0]["state"].values(), resumed["optimizer_states"][0]["state"].values()):
-        assert all(torch.equal(a[k], b[k]) for k in a)
-    best = [c for k, c in whole["callbacks"].items() if "ModelCheckpoint" in k][0]["best_model_score"]
-    assert [c for k, c in resumed["callbacks"].items() if "ModelCheckpoint" in k][0]["best_model_score"] == best
+    assert len(whole["optimizer_states"]) == (2 if command == "duvio-train-dehazer" else 1)
+    for mine, theirs in zip(whole["optimizer_states"], resumed["optimizer_states"]):
+        for a, b in zip(mine["state"].values(), theirs["state"].values()):
+            assert all(torch.equal(a[k], b[k]) for k in a)
+    best = [c for k, c in whole["callbacks"].items() if "'monitor': 'val" in k][0]["best_model_score"]
+    assert [c for k, c in resumed["callbacks"].items() if "'monitor': 'val" in k][0]["best_model_score"] == best
