@@ -3,7 +3,9 @@
 Usage: python experiments/motion_from_images/summary.py SCENARIO EVAL_DIR [EVAL_DIR ...]
 (one EVAL_DIR per seed). Prints, per sequence, ATE and translation RMSE per third of the model,
 ``vision_only``, ``mean_motion`` and ``zero_motion``, the model's gain over ``mean_motion``, and the
-rotation between measured poses against ``imu_only`` (median over seeds, with the range).
+rotation between measured poses against ``imu_only`` (median over seeds, with the range); then,
+per seed, the model's gain over ``mean_motion``, whether it beats both ``mean_motion`` and
+``zero_motion`` in every third and on ATE, and its rotation over ``imu_only``'s.
 """
 
 from __future__ import annotations
@@ -33,6 +35,24 @@ def main(scenario: str, runs: list[str]) -> None:
             cells = " / ".join(f"{np.median(thirds[:, k]):.4f}" for k in range(thirds.shape[1]))
             gain_cell = spread(list(gain)).replace("(", "(").rstrip() + " %" if method in ("model", "vision_only", "inertial_only") else ""
             print(f"| {sequence} | {method} | {spread(ate)} | {cells} | {gain_cell} | {spread(rot)} |")
+    print()
+    print("| sequence | " + " | ".join(f"seed {Path(r).name}" for r in runs) + " |")
+    print("|---|" + "---|" * len(runs))
+    for sequence in seeds[0]:
+        print(f"| {sequence} | " + " | ".join(_verdict(s[sequence][scenario]) for s in seeds) + " |")
+
+
+def _verdict(methods: dict) -> str:
+    """``gain %, all|no, rot ratio`` of one seed on one sequence."""
+    model = methods["model"]
+    thirds = np.array(model["trans_rmse_m"])
+    gain = (1 - thirds / np.array(methods["mean_motion"]["trans_rmse_m"])).mean() * 100
+    beats = all(
+        (thirds < np.array(methods[b]["trans_rmse_m"])).all() and model["ate_rmse_m"] < methods[b]["ate_rmse_m"]
+        for b in ("mean_motion", "zero_motion")
+    )
+    rotation = model["gt_rpe_rot_deg"] / methods["imu_only"]["gt_rpe_rot_deg"]
+    return f"{gain:.0f} %, {'all' if beats else 'no'}, rot {rotation:.2f}"
 
 
 if __name__ == "__main__":

@@ -17,6 +17,18 @@ data:
   - 20
   - 21
   - 22
+  - 23
+  - 24
+  - 25
+  - 26
+  - 27
+  - 28
+  - 29
+  - 30
+  - 31
+  - 32
+  - 33
+  - 34
   val_sequences:
   - 3
   - 5
@@ -30,6 +42,7 @@ data:
   seq_len: 11
   stride: 2
   time_reversal: 0.5
+  appearance: 0.5
   image_size:
   - 128
   - 64
@@ -81,6 +94,7 @@ model:
   head_dropout: 0.1
   flownets_checkpoint: null
   gyro_prior: true
+  gyro_correction: false
   modality_dropout: 0.2
 optim:
   lr: 0.0003
@@ -93,7 +107,7 @@ optim:
   final_lr_ratio: 0.01
   target: per_frame
 trainer:
-  max_epochs: 12
+  max_epochs: 8
   max_steps: -1
   accelerator: auto
   devices: auto
