@@ -5,6 +5,7 @@ from __future__ import annotations
 import shutil
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -13,7 +14,13 @@ import torch
 from hydra import compose, initialize_config_dir
 
 from duvio.config import CONF_DIR
-from duvio.data.aqualoc import HARBOR, HARBOR_CALIBRATION
+from duvio.data.aqualoc import (
+    HARBOR,
+    HARBOR_CALIBRATION,
+    GroundTruth,
+    ImageIndex,
+    ImuData,
+)
 from duvio.inertial import InertialState
 from duvio.synth.generator import GeneratedSequence, generate_dataset
 
@@ -94,3 +101,30 @@ def imu_state(trajectory, t: float) -> InertialState:
         velocity=kin.velocity[0] + kin.rotation_dot[0] @ t_ci,
         position=kin.position[0] + kin.rotation[0] @ t_ci,
     )
+
+
+FRAME_NS = 50_000_000  # 20 Hz
+IMU_NS = 5_000_000  # 200 Hz
+T0_NS = 1_500_000_000_000_000_000
+
+
+def hand_made_inputs(frames: int = 20, gt: range = range(0, 20, 5), imu_from: int = 0, imu_to: int | None = None, shift_s: float = 0.0):
+    """Inputs of :func:`duvio.data.sync.synchronize`, made by hand.
+
+    Frames 0..N-1 at 20 Hz; ground truth at the frames ``gt``, moving 1 m/s along x; IMU at 200 Hz
+    from frame ``imu_from`` to frame ``imu_to`` (camera clock) with a gyro that rises linearly in time,
+    so that its resampling has an exact answer.
+    """
+    stamps = T0_NS + np.arange(frames, dtype=np.int64) * FRAME_NS
+    images = ImageIndex(Path("cam0.csv"), Path("images"), stamps, tuple(f"frame{i:06d}.png" for i in range(frames)), np.arange(frames))
+    shift_ns = round(shift_s * 1e9)
+    end = frames - 1 if imu_to is None else imu_to
+    imu_ns = np.arange(stamps[imu_from] + shift_ns, stamps[end] + shift_ns + 1, IMU_NS, dtype=np.int64)
+    seconds = (imu_ns - T0_NS) / 1e9
+    gyro = np.column_stack([seconds, -2 * seconds, np.full_like(seconds, 0.1)])
+    imu = ImuData(Path("imu.csv"), imu_ns, gyro, np.tile([0.0, 0.0, 9.81], (len(imu_ns), 1)))
+    numbers = np.array(list(gt))
+    positions = np.column_stack([numbers * FRAME_NS / 1e9, np.zeros((len(numbers), 2))])
+    truth = GroundTruth(Path("gt.txt"), numbers, positions, np.tile([0.0, 0.0, 0.0, 1.0], (len(numbers), 1)))
+    calibration = replace(HARBOR_CALIBRATION, timeshift_cam_imu=shift_s)
+    return images, imu, truth, calibration

@@ -1,5 +1,7 @@
 """The DataModules: documented shapes, targets matching the reader, splits, device-side degradation."""
 
+import pickle
+
 import numpy as np
 import pytest
 import torch
@@ -102,8 +104,18 @@ def test_loader_workers_share_the_frame_cache(tiny_dataset, tmp_path):
     module = PoseDataModule(OmegaConf.merge(_data(tiny_dataset[0], tmp_path), {"num_workers": 2}), ScenarioConfig(), progress=False)
     module.prepare_data()
     module.setup("fit")
+    dataset = module.datasets["train"]
+    cache_file = dataset.frames.cache_paths[0]
+    assert len(pickle.dumps(dataset)) < cache_file.stat().st_size / 4, "workers get the cache's path, not its frames"
+    cache = np.load(cache_file)
     batches = list(module.train_dataloader())
-    assert sum(len(b["window"]) for b in batches) == len(module.datasets["train"])
+    seen = [int(w) for b in batches for w in b["window"]]
+    assert sorted(seen) == list(range(len(dataset)))
+    for batch in batches:
+        for frames, window in zip(batch["frames"], batch["window"]):
+            _, start, length = dataset.index[int(window)]
+            np.testing.assert_array_equal(frames[:, 0].numpy(), cache[dataset.frame_rows[0][start : start + length]])
+    assert isinstance(dataset.frames[0], np.memmap)
 
 
 def test_missing_sequences_fail_without_synthesis(tiny_dataset, tmp_path):

@@ -91,3 +91,59 @@ def test_tum_round_trip(tmp_path):
     np.testing.assert_allclose(poses, reference, atol=1e-8)
     first = (tmp_path / "a.tum").read_text().splitlines()[0].split()
     assert len(first) == 8
+
+
+def _straight(n: int, step: float = 0.1) -> np.ndarray:
+    """Poses along x without rotation: relative motions are plain differences of positions."""
+    return geometry.make_pose(np.repeat(np.eye(3)[None], n, axis=0), np.column_stack([np.arange(n) * step, np.zeros((n, 2))]))
+
+
+def test_ate_by_hand_when_alignment_cannot_remove_the_error():
+    # A square estimated 1.5 times too large: by symmetry the best rigid alignment is the identity,
+    # and every corner is off by 0.5 * sqrt(2).
+    corners = np.array([[1.0, 1.0, 0.0], [-1.0, 1.0, 0.0], [-1.0, -1.0, 0.0], [1.0, -1.0, 0.0]])
+    reference = geometry.make_pose(np.repeat(np.eye(3)[None], 4, axis=0), corners)
+    estimate = geometry.make_pose(np.repeat(np.eye(3)[None], 4, axis=0), 1.5 * corners)
+    assert ate_rmse(estimate, reference) == pytest.approx(0.5 * np.sqrt(2.0), rel=1e-9)
+    # Heights off the plane in a checkerboard, the centre exact: no rigid motion can remove them
+    # (uncorrelated with x, y and 1), and the RMSE (0.3 * sqrt(4/5)) is not the mean error (0.24).
+    points = np.vstack([corners, np.zeros(3)])
+    reference = geometry.make_pose(np.repeat(np.eye(3)[None], 5, axis=0), points)
+    lifted = reference.copy()
+    lifted[:, 2, 3] = [0.3, -0.3, 0.3, -0.3, 0.0]
+    assert ate_rmse(lifted, reference) == pytest.approx(0.3 * np.sqrt(4 / 5), rel=1e-9)
+
+
+def test_rpe_over_several_frames_is_the_rmse_of_the_motion_errors():
+    reference = _straight(8)
+    offsets = np.array([0.0, 0.1, 0.0, 0.3, 0.0, 0.0, 0.2, 0.0])  # position error of each frame along x
+    estimate = reference.copy()
+    estimate[:, 0, 3] += offsets
+    for delta in (1, 2, 3):
+        errors = offsets[delta:] - offsets[:-delta]
+        translation, rotation = rpe(estimate, reference, delta=delta)
+        assert translation == pytest.approx(np.sqrt(np.mean(errors**2)), rel=1e-9)
+        assert translation != pytest.approx(np.mean(np.abs(errors)), rel=1e-3)
+        assert rotation == pytest.approx(0.0, abs=1e-9)
+    turned = reference.copy()
+    angles = np.radians([0.0, 1.0, 0.0, 3.0, 0.0, 0.0, 0.0, 0.0])
+    turned[:, :3, :3] = Rotation.from_euler("z", angles[:, None]).as_matrix()
+    _, rotation = rpe(turned, _straight(8), delta=2)
+    expected = np.degrees(np.sqrt(np.mean((angles[2:] - angles[:-2]) ** 2)))
+    assert rotation == pytest.approx(expected, rel=1e-9)
+
+
+def test_trajectory_metrics_score_the_measured_frames_they_are_given():
+    reference = _straight(11)
+    steps = geometry.pose_to_vector(geometry.consecutive_relative_poses(reference))
+    steps[2, 0] += 0.05  # frame 2 -> 3 moves too far, 3 -> 4 too little: only frames 3 are off
+    steps[3, 0] -= 0.05
+    everything = trajectory_metrics(steps, reference)
+    measured = trajectory_metrics(steps, reference, groundtruth_frames=np.array([0, 5, 10]))
+    assert measured["gt_rpe_trans_m"] == pytest.approx(0.0, abs=1e-12)  # frame 3 is not measured
+    assert everything["gt_rpe_trans_m"] == pytest.approx(everything["rpe_trans_m"])
+    assert everything["rpe_trans_m"] == pytest.approx(np.sqrt(2 * 0.05**2 / 10), rel=1e-9)
+    assert measured["rpe_trans_m"] == everything["rpe_trans_m"]
+    np.testing.assert_allclose(everything["trans_rmse_m"], [0.05 * np.sqrt(2 / 4), 0.0, 0.0], atol=1e-12)  # steps 0-3, 4-6, 7-9
+    assert everything["ate_rmse_m"] > 0.0
+    assert everything["drift_pct"] == pytest.approx(0.0, abs=1e-9)

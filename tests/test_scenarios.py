@@ -1,17 +1,18 @@
 """The underwater scenarios: shapes, ranges, severity, temporal consistency and exact repeats."""
 
+import math
+
 import pytest
 import torch
 from kornia.filters import gaussian_blur2d
 
-from duvio.scenarios import (
-    DEFAULT_SEVERITY,
-    SCENARIOS,
-    build_scenario,
+from duvio.formation import (
+    NOMINAL_HALF_FIELD,
     gaussian_blur,
     medium_maps,
     turbid_medium,
 )
+from duvio.scenarios import DEFAULT_SEVERITY, SCENARIOS, build_scenario
 
 
 def _window(batch: int = 2, frames: int = 4, seed: int = 0) -> torch.Tensor:
@@ -94,6 +95,29 @@ def test_turbid_medium_follows_the_formation_model():
     centre_range = 2.0 / torch.cos(torch.tensor(0.05))  # near the optical axis
     expected = 0.5 * torch.exp(-2 * 0.5 * centre_range) + 0.6 * (1 - torch.exp(-0.5 * centre_range))
     assert float(murky[0, 0, 3:5, 3:5].mean()) == pytest.approx(float(expected), abs=0.03)
+
+
+def test_every_pixel_follows_the_formation_model_with_unequal_coefficients():
+    h, w, altitude, beta_d, beta_b, veil, k = 6, 10, 1.7, 0.3, 0.55, 0.7, 2.0
+    density = torch.linspace(0.6, 1.4, h * w, dtype=torch.float64).view(1, 1, h, w)
+    scalars = [torch.tensor([v], dtype=torch.float64) for v in (altitude, beta_d, beta_b, veil)]
+    transmission, backscatter = medium_maps(*scalars, density, beam_exponent=k)
+    # The closed form, pixel by pixel: angle off the axis from the half field of view at the borders.
+    ys = [(-1.0 + 2.0 * i / (h - 1)) * NOMINAL_HALF_FIELD[1] for i in range(h)]
+    xs = [(-1.0 + 2.0 * j / (w - 1)) * NOMINAL_HALF_FIELD[0] for j in range(w)]
+    for i in range(h):
+        for j in range(w):
+            theta = math.hypot(xs[j], ys[i])
+            depth = float(density[0, 0, i, j]) * altitude / math.cos(theta)
+            assert float(transmission[0, 0, i, j]) == pytest.approx(math.exp(-2 * beta_d * depth), rel=1e-5)
+            veil_ij = veil * (1 - math.exp(-beta_b * depth)) * math.cos(theta) ** k
+            assert float(backscatter[0, 0, i, j]) == pytest.approx(veil_ij, rel=1e-5)
+    image = torch.rand(1, 1, h, w, dtype=torch.float64, generator=torch.Generator().manual_seed(0))
+    turbid = turbid_medium(image, transmission, backscatter, torch.tensor([0.0], dtype=torch.float64))
+    torch.testing.assert_close(turbid, (image * transmission + backscatter).clamp(0, 1))
+    blurred = turbid_medium(image, transmission, backscatter, torch.tensor([1.0], dtype=torch.float64))
+    torch.testing.assert_close(blurred, (gaussian_blur(image, 1.0) * transmission + backscatter).clamp(0, 1))
+    assert not torch.allclose(blurred, turbid)
 
 
 def test_gaussian_blur_matches_kornia():

@@ -1,5 +1,7 @@
 """Synchronisation: the IMU grid, interpolated ground truth, dropped frames and fractions."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
@@ -10,7 +12,10 @@ from duvio.data.sync import (
     IMU_WINDOW_SAMPLES,
     imu_grid,
     load_sequence,
+    synchronize,
 )
+from duvio.errors import DataFormatError
+from tests.conftest import FRAME_NS, T0_NS, hand_made_inputs
 
 
 def test_grid_sample_10k_falls_on_frame_k_after_the_time_shift(tiny_dataset):
@@ -36,17 +41,49 @@ def test_grid_has_equal_intervals():
     np.testing.assert_array_equal(grid[:11], np.arange(0, 50_000_001, 5_000_000))
 
 
-def test_frames_outside_the_groundtruth_span_are_dropped_and_counted(tiny_dataset):
-    root, generated = tiny_dataset
-    sequence = load_sequence(root, 7)
+def test_frames_outside_the_groundtruth_span_are_dropped_and_counted():
+    # Ground truth from frame 3 to frame 15 of 20: 3 frames cut at the start, 4 at the end.
+    sequence = synchronize("h99", *hand_made_inputs(gt=range(3, 16, 4)))
+    np.testing.assert_array_equal(sequence.frame_rows, np.arange(3, 16))
+    np.testing.assert_array_equal(sequence.timestamps_ns, T0_NS + np.arange(3, 16) * FRAME_NS)
+    np.testing.assert_array_equal(np.flatnonzero(sequence.has_groundtruth), [0, 4, 8, 12])
+    np.testing.assert_allclose(sequence.poses[:, 0, 3], np.arange(3, 16) * 0.05, atol=1e-12)  # interpolated at 1 m/s
     report = sequence.report
-    # Ground truth every 5th frame of 36: the last pose is frame 35, so nothing is dropped at the
-    # end; h07's preset drops 2 poses in a gap, which are interpolated.
-    assert report.frames == 36
-    assert report.dropped_frames == report.frames - sequence.num_frames
-    assert report.interpolated_poses == int((~sequence.has_groundtruth).sum())
-    assert report.gt_poses == int(sequence.has_groundtruth.sum())
-    assert report.imu_rate_hz == pytest.approx(200.0, rel=1e-3)
+    assert (report.frames, report.dropped_frames, report.gt_poses, report.interpolated_poses) == (20, 7, 4, 9)
+    assert report.imu_rate_hz == pytest.approx(200.0)
+    assert report.duration_s == pytest.approx(19 * 0.05)
+
+
+def test_frames_outside_the_imu_span_are_dropped_with_a_warning(caplog):
+    with caplog.at_level("WARNING"):
+        sequence = synchronize("h99", *hand_made_inputs(gt=range(0, 20), imu_from=2, imu_to=17))
+    np.testing.assert_array_equal(sequence.frame_rows, np.arange(2, 18))
+    assert sequence.report.dropped_frames == 4
+    assert "h99: 4 of 20 frames dropped: outside the IMU's time span (imu.csv: 0.8 s); 16 frames kept" in caplog.text
+    caplog.clear()
+    with caplog.at_level("WARNING"):
+        synchronize("h99", *hand_made_inputs(gt=range(2, 18)))
+    assert caplog.text == "", "ground truth that starts late is usual and not warned about"
+
+
+@pytest.mark.parametrize("shift_s", [0.0, 0.012])
+def test_the_imu_is_resampled_on_the_shifted_frame_grid(shift_s):
+    sequence = synchronize("h99", *hand_made_inputs(gt=range(0, 20, 5), shift_s=shift_s))
+    frame_s = (sequence.timestamps_ns - T0_NS) / 1e9
+    np.testing.assert_allclose(sequence.imu[::IMU_INTERVALS_PER_FRAME, 0], frame_s + shift_s, atol=1e-9)  # the gyro is the clock
+    grid_s = (sequence.imu_timestamps_ns - T0_NS) / 1e9
+    np.testing.assert_allclose(sequence.imu[:, :3], np.column_stack([grid_s, -2 * grid_s, np.full_like(grid_s, 0.1)]), atol=1e-9)
+    np.testing.assert_allclose(sequence.imu[:, 3:], np.tile([0.0, 0.0, 9.81], (len(grid_s), 1)))
+    assert sequence.num_frames == 16 and len(sequence.imu) == IMU_INTERVALS_PER_FRAME * 15 + 1
+
+
+def test_groundtruth_of_unlisted_frames_and_too_few_frames_are_errors():
+    images, imu, truth, calibration = hand_made_inputs()
+    unlisted = replace(truth, frame_numbers=np.array([0, 5, 25, 30]))
+    with pytest.raises(DataFormatError, match=r"gt.txt: frame 25 is not listed in cam0.csv"):
+        synchronize("h99", images, imu, unlisted, calibration)
+    with pytest.raises(DataFormatError, match=r"cam0.csv: fewer than two frames lie inside both the ground truth \(gt.txt\) and the IMU \(imu.csv\)"):
+        synchronize("h99", *hand_made_inputs(gt=range(0, 20, 5), imu_from=14, imu_to=14))
 
 
 def test_reader_returns_the_generators_trajectory(tiny_dataset):

@@ -1,14 +1,17 @@
 """duvio-train and duvio-eval end to end on the tiny dataset (as a user runs them)."""
 
 import json
+import shutil
 import subprocess
 from pathlib import Path
 
 import numpy as np
 import pytest
+import torch
 from omegaconf import OmegaConf
 
 from duvio.config import DataConfig
+from duvio.evaluation.metrics import ate_rmse, rpe
 from duvio.evaluation.trajectories import evaluate
 from duvio.evaluation.tum import read_tum
 from duvio.tasks.pose import PoseTask
@@ -47,10 +50,19 @@ def test_train_leaves_checkpoints_logs_and_the_resolved_config(trained):
     assert config.model.image_size == [64, 32] and config.optim.schedule == "cosine"
 
 
-def test_training_resumes_from_last_checkpoint(trained, tiny_dataset):
+def test_training_resumes_from_last_checkpoint(trained, tiny_dataset, tmp_path):
+    run = Path(shutil.copytree(trained, tmp_path / "run"))  # the shared run stays as it is
+    before = torch.load(run / "checkpoints" / "last.ckpt", weights_only=True)
     result = run_cli("duvio-train", "experiment=quickstart", "trainer.max_epochs=2",
-                  *_tiny_overrides(tiny_dataset[0], trained / "cache"), f"hydra.run.dir={trained}", cwd=trained)
+                  *_tiny_overrides(tiny_dataset[0], trained / "cache"), f"hydra.run.dir={run}", cwd=run)
     assert "resuming from" in result.stdout
+    after = torch.load(run / "checkpoints" / "last.ckpt", weights_only=True)
+    assert (before["epoch"], after["epoch"]) == (0, 1)
+    assert after["global_step"] == 2 * before["global_step"] > 0
+    steps = [int(checkpoint["optimizer_states"][0]["state"][0]["step"]) for checkpoint in (before, after)]
+    assert steps == [before["global_step"], after["global_step"]], "Adam's moments carried on, not restarted"
+    assert any(not torch.equal(after["state_dict"][k], v) for k, v in before["state_dict"].items())
+    assert torch.load(trained / "checkpoints" / "last.ckpt", weights_only=True)["global_step"] == before["global_step"]
 
 
 def test_eval_writes_metrics_and_trajectories(trained, tiny_dataset, tmp_path):
@@ -70,6 +82,15 @@ def test_eval_writes_metrics_and_trajectories(trained, tiny_dataset, tmp_path):
     _, reference = read_tum(out / "trajectories" / "h01_turbid_gt.tum")
     np.testing.assert_allclose(estimate[0], reference[0], atol=1e-8)  # starts at the first ground-truth pose
     assert len(times) == len(reference) and (out / "plots" / "h01_turbid.png").is_file()
+    for sequence, scenario in (("h01", "turbid"), ("h07", "original")):
+        _, reference = read_tum(out / "trajectories" / f"{sequence}_{scenario}_gt.tum")
+        for method in METHODS:
+            suffix = "est" if method == "model" else method
+            _, estimate = read_tum(out / "trajectories" / f"{sequence}_{scenario}_{suffix}.tum")
+            written = metrics[sequence][scenario][method]
+            assert ate_rmse(estimate, reference) == pytest.approx(written["ate_rmse_m"], rel=1e-5, abs=1e-7), (sequence, method)
+            assert rpe(estimate, reference)[0] == pytest.approx(written["rpe_trans_m"], rel=1e-5, abs=1e-7), (sequence, method)
+        assert metrics[sequence][scenario]["zero_motion"]["ate_rmse_m"] > 0.01
 
 
 def test_evaluating_the_same_checkpoint_twice_gives_the_same_numbers(trained, tiny_dataset, tmp_path):

@@ -2,12 +2,20 @@
 
 import numpy as np
 import pytest
+import torch
 
 from duvio import geometry
-from duvio.data.sync import IMU_INTERVALS_PER_FRAME, load_sequence
-from duvio.data.windows import GYRO, inverse_motion, reverse_in_time
+from duvio.data.sync import IMU_INTERVALS_PER_FRAME, load_sequence, synchronize
+from duvio.data.windows import (
+    GYRO,
+    Frames,
+    PoseWindows,
+    TrainingOrder,
+    inverse_motion,
+    reverse_in_time,
+)
 from duvio.inertial import InertialState, strapdown
-from tests.conftest import T_CI, imu_state
+from tests.conftest import T_CI, hand_made_inputs, imu_state
 
 PAIRS = 4
 
@@ -58,3 +66,59 @@ def test_inverse_motion_undoes_a_motion():
     motion = np.array([[0.1, -0.02, 0.03, 0.01, -0.2, 0.3]])
     both = geometry.vector_to_pose(motion)[0] @ geometry.vector_to_pose(inverse_motion(motion))[0]
     np.testing.assert_allclose(both, np.eye(4), atol=1e-12)
+
+
+def _hand_made_windows(tmp_path, **kwargs) -> tuple[PoseWindows, object, np.ndarray]:
+    """Windows over a hand-made sequence whose ground truth starts at frame 3, so that cache rows
+    (image CSV rows) and sequence frames differ; cached frame ``r`` is filled with the value ``r``."""
+    sequence = synchronize("h99", *hand_made_inputs(frames=20, gt=range(3, 20, 2)))
+    cache = np.arange(20, dtype=np.uint8)[:, None, None] * np.ones((1, 4, 6), dtype=np.uint8)
+    np.save(tmp_path / "h99.npy", cache)
+    return PoseWindows([sequence], [tmp_path / "h99.npy"], **kwargs), sequence, cache
+
+
+def test_a_windows_frames_are_the_cached_frames_at_its_rows_in_time_order(tmp_path):
+    windows, sequence, cache = _hand_made_windows(tmp_path, seq_len=5, stride=3, include_tail=True)
+    assert [start for _, start, _ in windows.index] == [0, 3, 6, 9, 12]  # 17 frames: 3 to 19
+    for item, (_, start, length) in enumerate(windows.index):
+        got = windows[item]
+        rows = sequence.frame_rows[start : start + length]
+        assert got["frames"].shape == (length, 1, 4, 6) and got["frames"].dtype == torch.uint8
+        np.testing.assert_array_equal(got["frames"][:, 0].numpy(), cache[rows])
+        assert got["frames"][:, 0, 0, 0].tolist() == list(range(3 + start, 3 + start + length))
+        np.testing.assert_allclose(got["imu"].numpy(), sequence.imu_windows()[start : start + length - 1], rtol=1e-6)
+        np.testing.assert_allclose(got["target"].numpy(), sequence.relative_poses()[start : start + length - 1], atol=1e-7)
+        np.testing.assert_array_equal(got["measured"].numpy(), sequence.has_groundtruth[start : start + length])
+        assert (got["sequence"], got["start"], got["window"]) == (0, start, item)
+    backwards = windows[(1, True)]
+    assert backwards["frames"][:, 0, 0, 0].tolist() == [10, 9, 8, 7, 6]
+    np.testing.assert_array_equal(backwards["measured"].numpy(), sequence.has_groundtruth[3:8][::-1])
+    np.testing.assert_allclose(backwards["target"].numpy(), inverse_motion(sequence.relative_poses()[3:7])[::-1], atol=1e-7)
+
+
+def test_the_training_order_is_a_function_of_seed_and_epoch(tmp_path):
+    windows, _, _ = _hand_made_windows(tmp_path, seq_len=3, stride=1)
+    order = TrainingOrder(windows, seed=4, time_reversal=0.5)
+    first, second = list(order), list(order)
+    assert order.next_epoch == 2 and first != second
+    assert sorted(i for i, _ in first) == list(range(len(windows)))
+    order.set_epoch(0)  # ignored: Lightning's count is not the sampler's
+    resumed = TrainingOrder(windows, seed=4, time_reversal=0.5, start_epoch=1)
+    assert list(resumed) == second
+    flips = [r for epoch in range(20) for _, r in TrainingOrder(windows, seed=epoch, time_reversal=0.25)]
+    assert 0.15 < np.mean(flips) < 0.35
+    plain = list(TrainingOrder(windows, seed=4))
+    assert all(isinstance(i, int) for i in plain) and plain == [i for i, _ in first]
+    ranks = [list(TrainingOrder(windows, seed=4, num_replicas=2, rank=r)) for r in (0, 1)]
+    assert set(ranks[0]) | set(ranks[1]) == set(range(len(windows)))
+    with pytest.raises(ValueError, match="time_reversal"):
+        TrainingOrder(windows, seed=0, time_reversal=1.5)
+
+
+def test_single_frames_are_served_from_their_rows(tmp_path):
+    _, _, cache = _hand_made_windows(tmp_path, seq_len=3, stride=1)
+    frames = Frames(["h99"], [tmp_path / "h99.npy"], [np.array([2, 7, 11])])
+    assert len(frames) == 3
+    item = frames[1]
+    np.testing.assert_array_equal(item["frame"][0].numpy(), cache[7])
+    assert (item["index"], item["sequence"], item["row"]) == (1, 0, 7)
