@@ -3,9 +3,15 @@
 import numpy as np
 import pytest
 
+from duvio import geometry
 from duvio.data.aqualoc import HARBOR
 from duvio.data.sync import load_sequence
-from duvio.evaluation.baselines import mean_motion, mean_translation, zero_motion
+from duvio.evaluation.baselines import (
+    imu_only,
+    mean_motion,
+    mean_translation,
+    zero_motion,
+)
 from duvio.geometry import ROTATION, TRANSLATION
 
 
@@ -30,3 +36,15 @@ def test_mean_translation_pools_every_pair_of_every_sequence(noise_free_dataset)
     np.testing.assert_allclose(mean_translation([a, b]), pooled)
     with pytest.raises(ValueError, match="at least one"):
         mean_translation([])
+
+
+def test_imu_only_tracks_the_truth_to_millimetres_on_an_exact_imu(noise_free_dataset, tiny_dataset):
+    for number in (1, 7):
+        exact = load_sequence(noise_free_dataset[0], number, HARBOR)
+        estimate = geometry.chain(exact.poses[0], geometry.vector_to_pose(imu_only(exact)))
+        measured = exact.has_groundtruth  # between them the reference is an interpolation
+        error = np.linalg.norm(estimate[measured, :3, 3] - exact.poses[measured, :3, 3], axis=1).max()
+        assert exact.path_length_m() > 0.3 and error < 1e-5, f"h0{number}: {error:.6f} m"
+        noisy = load_sequence(tiny_dataset[0], number, HARBOR)
+        drifting = geometry.chain(noisy.poses[0], geometry.vector_to_pose(imu_only(noisy)))
+        assert np.linalg.norm(drifting[measured, :3, 3] - noisy.poses[measured, :3, 3], axis=1).max() > 1e-3

@@ -72,3 +72,16 @@ def test_a_bug_keeps_its_traceback_while_bad_input_is_one_line():
         with pytest.raises(type(bug)):
             with user_errors("prog"):
                 raise bug
+
+
+def test_bench_pipeline_measures_the_loader_and_the_training_step(tiny_dataset, capsys):
+    from duvio.cli import bench
+
+    argv = ["pipeline", str(tiny_dataset[0]), "--sequences", "1", "--size", "64", "32", "--model", "small",
+            "--batch-size", "2", "--workers", "0", "--batches", "3", "--scenario", "turbid"]
+    assert bench.main(argv) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert (report["size"], report["cache_size"], report["model"], report["batch_size"]) == ("64x32", "64x32", "small", 2)
+    assert report["pipeline_windows_per_s"] > 0 and report["training_windows_per_s"] > 0
+    ratio = report["pipeline_windows_per_s"] / report["training_windows_per_s"]
+    assert report["pipeline_over_training"] == pytest.approx(ratio, rel=0.05, abs=0.1)

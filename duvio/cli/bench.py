@@ -79,13 +79,13 @@ def _pipeline_rate(module: PoseDataModule, batch_size: int, batches: int) -> flo
 
 def bench_pipeline(
     root: str, size: tuple[int, int], cache_size: tuple[int, int] | None, model: str, batch_size: int, workers: int,
-    batches: int, scenario: str,
+    batches: int, scenario: str, sequences: list[int],
 ) -> dict:
     """Windows per second: the loader plus on-device scenarios, and one training step of the network."""
     data = OmegaConf.structured(
         DataConfig(root=root, cache_dir=tempfile.mkdtemp(prefix="duvio-bench-cache-"), image_size=list(size),
                    cache_size=list(cache_size) if cache_size else None, batch_size=batch_size, num_workers=workers,
-                   synthesize_if_missing=False)
+                   train_sequences=list(sequences), synthesize_if_missing=False)
     )
     module = PoseDataModule(data, ScenarioConfig(train=scenario), progress=False, splits=("train",))
     module.prepare_data()
@@ -142,6 +142,7 @@ def main(argv: list[str] | None = None) -> int:
     pipe.add_argument("--batch-size", type=int, default=16)
     pipe.add_argument("--workers", type=int, default=2)
     pipe.add_argument("--batches", type=int, default=8)
+    pipe.add_argument("--sequences", type=int, nargs="+", default=[2, 4, 6], help="training sequences to load")
     args = parser.parse_args(argv)
     with user_errors("duvio-bench"):
         if args.command == "data":
@@ -149,7 +150,8 @@ def main(argv: list[str] | None = None) -> int:
         else:
             cache_size = None if args.native_cache else tuple(args.cache_size or args.size)
             result = bench_pipeline(
-                args.root, tuple(args.size), cache_size, args.model, args.batch_size, args.workers, args.batches, args.scenario
+                args.root, tuple(args.size), cache_size, args.model, args.batch_size, args.workers, args.batches, args.scenario,
+                args.sequences,
             )
     print(json.dumps(result, indent=2))
     return 0

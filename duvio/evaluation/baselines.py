@@ -37,14 +37,23 @@ def mean_motion(sequence: SyncedSequence, translation: np.ndarray) -> np.ndarray
 
 
 def imu_only(sequence: SyncedSequence) -> np.ndarray:
-    """(N-1, 6) relative poses from strapdown integration of the raw IMU, started from the truth."""
+    """(N-1, 6) relative poses from strapdown integration of the raw IMU, started from the truth.
+
+    The initial attitude and position are the first ground-truth pose; the initial velocity is the one
+    that takes the integrated path through the next measured pose (the position is linear in it), so
+    that on an exact IMU the estimate follows the truth, not the interpolation between measurements.
+    """
     t_ci = sequence.calibration.T_cam_imu
     imu_poses = sequence.poses @ t_ci  # T_wi = T_wc T_ci
     times = (sequence.imu_timestamps_ns - sequence.imu_timestamps_ns[0]) / 1e9
-    frame_times = times[::IMU_INTERVALS_PER_FRAME]
-    velocity = np.gradient(imu_poses[:3, :3, 3], frame_times[:3], axis=0, edge_order=2)[0]
-    initial = InertialState(imu_poses[0, :3, :3], velocity, imu_poses[0, :3, 3])
-    states = strapdown(times, sequence.imu[:, :3], sequence.imu[:, 3:], initial)
+    gyro, accel = sequence.imu[:, :3], sequence.imu[:, 3:]
+    start = InertialState(imu_poses[0, :3, :3], np.zeros(3), imu_poses[0, :3, 3])
+    measured = np.flatnonzero(sequence.has_groundtruth)
+    target = int(measured[1]) if len(measured) > 1 and measured[0] == 0 else 1
+    at_target = IMU_INTERVALS_PER_FRAME * target
+    resting = strapdown(times[: at_target + 1], gyro[: at_target + 1], accel[: at_target + 1], start)
+    velocity = (imu_poses[target, :3, 3] - resting.position[-1]) / times[at_target]
+    states = strapdown(times, gyro, accel, InertialState(start.rotation, velocity, start.position))
     at_frames = slice(None, None, IMU_INTERVALS_PER_FRAME)
     camera = geometry.make_pose(states.rotation[at_frames], states.position[at_frames]) @ geometry.invert_pose(t_ci)
     return geometry.pose_to_vector(geometry.consecutive_relative_poses(camera))
