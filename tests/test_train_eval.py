@@ -131,3 +131,38 @@ def test_compare_puts_two_evaluations_side_by_side(tmp_path, capsys):
     assert "U-VIO ATE (m)" in table and "DU-VIO rot (deg)" in table
     row = next(line for line in table.splitlines() if line.startswith("h01"))
     assert row.split()[2:] == ["1.0000", "0.2000", "1.0000", "0.5000", "0.1000", "0.5000"]
+
+
+def test_compare_refuses_bad_input_naming_the_file(tmp_path, capsys):
+    from duvio.cli.eval import compare_main
+
+    good = tmp_path / "good.json"
+    good.write_text(json.dumps({"h01": {"turbid": {"model": {"ate_rmse_m": 1.0, "trans_rmse_m": [0.1], "rot_rmse_deg": [1.0]}}}}))
+    cases = {
+        "broken.json": ("{not json", "broken.json: not a duvio-eval metrics.json"),
+        "partial.json": (json.dumps({"h01": {"turbid": {"model": {"ate_rmse_m": 1.0}}}}), "partial.json: h01.turbid.model.trans_rmse_m is missing"),
+        "other.json": (json.dumps({"h07": {"original": {"model": {"ate_rmse_m": 1, "trans_rmse_m": [0], "rot_rmse_deg": [0]}}}}),
+                       "no (sequence, scenario) is in every file"),
+    }
+    for name, (text, message) in cases.items():
+        (tmp_path / name).write_text(text)
+        with pytest.raises(SystemExit) as exit_info:
+            compare_main([str(good), str(tmp_path / name)])
+        assert message in str(exit_info.value) and str(exit_info.value).startswith("duvio-compare: error:")
+    for argv, message in (([str(good), str(tmp_path / "absent.json")], "not found:"), ([str(good), "--names", "a", "b"], "one name per")):
+        with pytest.raises(SystemExit) as exit_info:
+            compare_main(argv)
+        assert exit_info.value.code == 2 and message in capsys.readouterr().err
+
+
+def test_format_metrics_puts_each_method_on_a_row_with_its_numbers():
+    from duvio.evaluation.report import format_metrics
+
+    values = {"ate_rmse_m": 1.234, "rpe_trans_m": 0.0123, "rpe_rot_deg": 0.456, "gt_rpe_trans_m": 0.0456, "gt_rpe_rot_deg": 1.5,
+              "drift_pct": 12.34, "trans_rmse_m": [0.011, 0.022, 0.033], "rot_rmse_deg": [0.1, 0.2, 0.3]}
+    table = format_metrics({"h07": {"turbid": {"model": values, "zero_motion": {**values, "ate_rmse_m": 9.0}}}})
+    header, rule, model, zero = table.splitlines()
+    assert header.split()[:3] == ["sequence", "scenario", "method"] and set(rule) == {"-"}
+    assert model.split() == ["h07", "turbid", "model", "1.234", "0.0123", "0.456", "0.0456", "1.500", "12.3",
+                             "0.0110", "0.0220", "0.0330", "0.100", "0.200", "0.300"]
+    assert zero.split()[2:4] == ["zero_motion", "9.000"]

@@ -52,7 +52,8 @@ def compare_main(argv: list[str] | None = None) -> int:
     missing = [str(p) for p in args.metrics if not p.is_file()]
     if missing:
         parser.error(f"not found: {', '.join(missing)}")
-    print(compare(args.metrics, names))
+    with user_errors("duvio-compare"):
+        print(compare(args.metrics, names))
     return 0
 
 

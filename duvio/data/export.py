@@ -38,13 +38,14 @@ def export_degraded(
     Returns:
         The site folder of the copy.
     """
+    module = build_scenario(scenario, severity)  # an unknown name fails before anything is written
     layout = aqualoc.get_site(site)
     source = aqualoc.dataset_root(root, layout)
     files = aqualoc.locate_sequence(source, number, layout)
     images = aqualoc.read_image_csv(files.image_csv, files.image_dir)
     target = Path(out_dir) / layout.folder
-    if target.resolve() == source.resolve():
-        raise ValueError(f"{target}: the copy must not overwrite the source dataset")
+    if target.resolve().is_relative_to(source.resolve()) or source.resolve().is_relative_to(target.resolve()):
+        raise ValueError(f"{target}: the copy must not overwrite the source dataset, nor lie inside it ({source})")
     extras = [files.imu_noise_yaml, files.mag_csv, files.depth_csv]
     old_gt = files.groundtruth.with_name(layout.groundtruth_file(number, new=False))
     for path in [files.imu_csv, files.groundtruth, files.camera_yaml, files.imu_camera_yaml, old_gt, *extras]:
@@ -54,7 +55,6 @@ def export_degraded(
             shutil.copy2(path, destination)
     image_dir = target / files.image_dir.relative_to(source)
     image_dir.mkdir(parents=True, exist_ok=True)
-    module = build_scenario(scenario, severity)
     paths = images.paths()
     starts = range(0, len(paths), window)
     for start in tqdm(starts, desc=f"degrade {files.name} ({scenario})", disable=not progress):

@@ -7,10 +7,36 @@ from pathlib import Path
 
 import numpy as np
 
+from duvio.errors import DataFormatError
+
+
+def read_metrics(path: Path, method: str = "model") -> dict:
+    """A ``duvio-eval`` ``metrics.json``, checked: every (sequence, scenario) has ``method``'s ATE and RMSEs.
+
+    Raises:
+        DataFormatError: naming the file and the missing key.
+    """
+    try:
+        run = json.loads(Path(path).read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise DataFormatError(f"{path}: not a duvio-eval metrics.json ({err})") from None
+    if not isinstance(run, dict) or not run:
+        raise DataFormatError(f"{path}: not a duvio-eval metrics.json (expected {{sequence: {{scenario: {{method: metrics}}}}}})")
+    for sequence, by_scenario in run.items():
+        for scenario, by_method in by_scenario.items():
+            for key in ("ate_rmse_m", "trans_rmse_m", "rot_rmse_deg"):
+                if key not in by_method.get(method, {}):
+                    raise DataFormatError(f"{path}: {sequence}.{scenario}.{method}.{key} is missing")
+    return run
+
 
 def compare(paths: list[Path], names: list[str], method: str = "model") -> str:
-    """One row per (sequence, scenario): ATE and mean sub-sequence RMSE of ``method`` for each run."""
-    runs = [json.loads(Path(p).read_text()) for p in paths]
+    """One row per (sequence, scenario) all runs have: ATE and mean sub-sequence RMSE of ``method`` for each run.
+
+    Raises:
+        DataFormatError: a file is not a metrics.json, or the runs share no (sequence, scenario).
+    """
+    runs = [read_metrics(p, method) for p in paths]
     columns = [f"{name} {what}" for name in names for what in ("ATE (m)", "trans (m)", "rot (deg)")]
     header = f"{'sequence':8} {'scenario':10} " + " ".join(f"{c:>18}" for c in columns)
     lines = [header, "-" * len(header)]
@@ -21,6 +47,8 @@ def compare(paths: list[Path], names: list[str], method: str = "model") -> str:
                 m = run[sequence][scenario][method]
                 cells += [m["ate_rmse_m"], float(np.mean(m["trans_rmse_m"])), float(np.mean(m["rot_rmse_deg"]))]
             lines.append(f"{sequence:8} {scenario:10} " + " ".join(f"{v:18.4f}" for v in cells))
+    if len(lines) == 2:
+        raise DataFormatError(f"{', '.join(map(str, paths))}: no (sequence, scenario) is in every file")
     return "\n".join(lines)
 
 
