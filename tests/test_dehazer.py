@@ -131,3 +131,38 @@ def test_a_perceptual_term_without_local_vgg_weights_is_refused():
 def test_input_normalisation_follows_the_channel_count(channels, mean):
     backbone = create_backbone("mobilenet_v2", in_channels=channels)
     assert backbone.mean.flatten().tolist() == pytest.approx(mean, abs=1e-3)
+
+
+def _vgg16_file(path, seed: int):
+    """A torchvision VGG-16 state dict with random features; the classifier, which the perceptual term
+    never uses, stored as zero-stride tensors so that the file stays small."""
+    torch.manual_seed(seed)
+    state = tvm.vgg16(weights=None).state_dict()
+    state = {k: (torch.zeros(1).expand(v.shape) if k.startswith("classifier.") else v) for k, v in state.items()}
+    torch.save(state, path)
+    return path
+
+
+def test_the_perceptual_term_compares_frozen_vgg_features_from_the_local_file(tmp_path):
+    from duvio.tasks.dehaze import PerceptualLoss
+
+    first, second = _vgg16_file(tmp_path / "a.pth", 0), _vgg16_file(tmp_path / "b.pth", 1)
+    loss = PerceptualLoss(str(first))
+    features = loss.features(torch.rand(1, 1, 64, 96))
+    assert [f.shape[1:] for f in features] == [(64, 32, 48), (128, 16, 24), (256, 8, 12)]  # strides 2, 4 and 8
+    conv1 = torch.load(first, weights_only=True)["features.0.weight"].sum(dim=1, keepdim=True)
+    assert torch.allclose(next(p for p in loss.parameters() if p.ndim == 4), conv1)  # the file's filters, for gray input
+    g = torch.Generator().manual_seed(0)
+    target, output = torch.rand(2, 1, 64, 96, generator=g), torch.rand(2, 1, 64, 96, generator=g).requires_grad_()
+    assert float(loss(target, target)) == 0.0
+    value = loss(output, target)
+    assert value.item() > 0 and loss(target, output).item() == pytest.approx(value.item())
+    assert PerceptualLoss(str(second))(output, target).item() != pytest.approx(value.item())
+    value.backward()
+    assert output.grad.abs().sum() > 0 and all(p.grad is None and not p.requires_grad for p in loss.parameters())
+    assert not loss.train().training
+    generator = {"backbone": "mobilenet_v2", "decoder_channels": [16, 8, 8, 8, 8]}
+    gan = DehazeGAN(generator=generator, perceptual_weight=2.0, perceptual_weights_path=str(first))
+    assert isinstance(gan.perceptual, PerceptualLoss)
+    optimised = {id(p) for group in gan.configure_optimizers()[0].param_groups for p in group["params"]}
+    assert not optimised & {id(p) for p in gan.perceptual.parameters()}

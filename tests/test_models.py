@@ -59,15 +59,26 @@ def test_carried_state_equals_one_long_run():
     torch.testing.assert_close(torch.cat([first, second], dim=1), whole, atol=1e-6, rtol=1e-5)
 
 
-def test_modality_masking_changes_the_output():
+@pytest.mark.parametrize("prior", [{}, {"gyro_prior": True}, {"gyro_prior": True, "gyro_correction": False}])
+def test_a_masked_modality_has_no_influence_at_all(prior):
     torch.manual_seed(2)
-    net = DUVIONet(ModelConfig(**SMALL)).eval()
-    frames, imu = torch.rand(1, 4, 1, 32, 64), torch.randn(1, 3, 11, 6)
+    net = DUVIONet(ModelConfig(**SMALL, **prior)).eval()
+    frames, imu, gyro = torch.rand(1, 4, 1, 32, 64), torch.randn(1, 3, 11, 6), 0.01 * torch.randn(1, 3, 3)
+    other_frames, other_imu, other_gyro = torch.rand(1, 4, 1, 32, 64), torch.randn(1, 3, 11, 6), 0.01 * torch.randn(1, 3, 3)
     with torch.no_grad():
-        outputs = [net(frames, imu, modality=m)[0] for m in ("both", "vision", "inertial")]
-    assert not torch.allclose(outputs[0], outputs[1]) and not torch.allclose(outputs[0], outputs[2])
+        both = net(frames, imu, modality="both", gyro_rotation=gyro)[0]
+        vision = net(frames, imu, modality="vision", gyro_rotation=gyro)[0]
+        inertial = net(frames, imu, modality="inertial", gyro_rotation=gyro)[0]
+        assert not torch.equal(both, vision) and not torch.equal(both, inertial)
+        assert not torch.equal(both, net(other_frames, imu, gyro_rotation=gyro)[0])
+        assert not torch.equal(both, net(frames, other_imu, gyro_rotation=gyro)[0])
+        assert torch.equal(vision, net(frames, other_imu, modality="vision", gyro_rotation=other_gyro)[0])
+        assert torch.equal(inertial, net(other_frames, imu, modality="inertial", gyro_rotation=gyro)[0])
+    frames.requires_grad_(), imu.requires_grad_(), gyro.requires_grad_()
+    net(frames, imu, modality="vision", gyro_rotation=gyro)[0].sum().backward()
+    assert frames.grad.abs().sum() > 0 and imu.grad.abs().sum() == 0 and (gyro.grad is None or gyro.grad.abs().sum() == 0)
     with pytest.raises(ValueError, match="modality"):
-        net(frames, imu, modality="sonar")
+        net(frames, imu, modality="sonar", gyro_rotation=gyro)
 
 
 def test_gyro_prior_starts_from_the_gyro_rotation_and_is_required():

@@ -1,8 +1,12 @@
 """PoseTask: the loss, a training step, the frozen dehazer interface."""
 
+import math
+
+import lightning as L
 import numpy as np
 import pytest
 import torch
+from torch.utils.data import DataLoader
 
 from duvio import geometry
 from duvio.models.dehazer import (
@@ -137,3 +141,23 @@ def test_a_released_checkpoint_keeps_weights_and_hyperparameters_only(tmp_path):
     with pytest.raises(ValueError, match="not a Lightning checkpoint"):
         torch.save({"weights": 1}, tmp_path / "other.ckpt")
         release(tmp_path / "other.ckpt", tmp_path / "x.ckpt")
+
+
+def test_the_cosine_schedule_falls_per_step_from_lr_to_its_floor():
+    torch.manual_seed(0)
+    task = PoseTask(model=SMALL, lr=1e-3, schedule="cosine", final_lr_ratio=0.1)
+    seen: list[float] = []
+
+    class Record(L.Callback):
+        def on_train_batch_start(self, trainer, module, batch, batch_idx):
+            seen.append(trainer.optimizers[0].param_groups[0]["lr"])
+
+    trainer = L.Trainer(max_epochs=2, logger=False, enable_checkpointing=False, enable_progress_bar=False,
+                        enable_model_summary=False, accelerator="cpu", callbacks=[Record()])
+    trainer.fit(task, train_dataloaders=DataLoader([_batch() for _ in range(3)], batch_size=None))
+    steps = 6  # 3 batches, 2 epochs
+    expected = [1e-4 + (1e-3 - 1e-4) * (1 + math.cos(math.pi * k / steps)) / 2 for k in range(steps)]
+    assert seen == pytest.approx(expected, rel=1e-9)
+    assert trainer.optimizers[0].param_groups[0]["lr"] == pytest.approx(1e-4, rel=1e-9)
+    with pytest.raises(ValueError, match="unknown schedule 'linear'"):
+        PoseTask(model=SMALL, schedule="linear")
