@@ -2,16 +2,19 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import pytest
+import torch
 from omegaconf import OmegaConf
 
 from duvio.cli.train import train
 from duvio.cli.train_dehazer import train_dehazer
 from duvio.config import CONF_DIR
+from duvio.data.datamodule import PoseDataModule
 from duvio.models.dehazer import IdentityDehazer, save_dehazer
-from tests.conftest import compose_config
+from tests.conftest import compose_config, run_cli
 
 POSE_PRESETS = ["quickstart", "paper_uvio", "paper_duvio"]
 DEHAZER_PRESETS = ["dehazer_quickstart", "dehazer_paper"]
@@ -91,6 +94,17 @@ def test_logger_presets(logger, names):
     assert set(compose_config("train", [f"logger={logger}"]).logger) == names
 
 
-def test_ddp_preset():
+def test_ddp_preset_trains_with_two_processes_each_taking_its_share(tiny_dataset, tmp_path):
     trainer = compose_config("train", ["trainer=ddp"]).trainer
     assert trainer.strategy == "ddp" and trainer.accelerator == "gpu" and trainer.precision == "bf16-mixed"
+    # The same strategy on two CPU processes (gloo), as a user runs it: each rank takes half the windows.
+    data = [o for o in _tiny(tiny_dataset[0], tmp_path) if o.startswith("data.")] + ["data.image_size=[64,32]"]
+    ddp = ["trainer=ddp", "trainer.accelerator=cpu", "trainer.devices=2", "trainer.precision=32-true", "trainer.max_epochs=1",
+           "trainer.enable_progress_bar=false", f"hydra.run.dir={tmp_path / 'run'}"]
+    run_cli("duvio-train", "experiment=quickstart", *data, *ddp, cwd=tmp_path)
+    checkpoint = torch.load(tmp_path / "run" / "checkpoints" / "last.ckpt", weights_only=True)
+    cfg = compose_config("train", ["experiment=quickstart", *data])
+    module = PoseDataModule(cfg.data, cfg.scenario, progress=False, splits=("train",))
+    module.setup("fit")
+    windows = len(module.datasets["train"])
+    assert checkpoint["global_step"] == math.ceil(math.ceil(windows / 2) / cfg.data.batch_size)
