@@ -11,7 +11,6 @@ from duvio.config import DataConfig, ScenarioConfig
 from duvio.data.datamodule import DehazeDataModule, PoseDataModule
 from duvio.data.sync import IMU_WINDOW_SAMPLES, load_sequence
 from duvio.data.transforms import appearance_jitter, to_network_input
-from duvio.data.windows import window_starts
 from duvio.errors import DataFormatError
 
 SIZE = (96, 48)
@@ -30,13 +29,6 @@ def _pose_module(tiny_dataset, tmp_path, **scenario) -> PoseDataModule:
     module.prepare_data()
     module.setup()
     return module
-
-
-def test_window_starts_cover_a_sequence_with_shared_end_frames():
-    assert window_starts(12, 5, 4, include_tail=True) == [(0, 5), (4, 5), (8, 4)]
-    assert window_starts(13, 5, 4, include_tail=True) == [(0, 5), (4, 5), (8, 5)]
-    assert window_starts(3, 5, 4, include_tail=True) == [(0, 3)]
-    assert window_starts(12, 5, 2) == [(0, 5), (2, 5), (4, 5), (6, 5)]
 
 
 def test_training_batches_have_the_documented_shapes_and_targets(tiny_dataset, tmp_path):

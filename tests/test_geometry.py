@@ -59,3 +59,26 @@ def test_skew_and_vee_are_inverse():
     vector = np.array([0.3, -1.0, 2.0])
     np.testing.assert_allclose(geometry.skew(vector) @ np.array([1.0, 2.0, 3.0]), np.cross(vector, [1.0, 2.0, 3.0]))
     np.testing.assert_allclose(geometry.vee(geometry.skew(vector)), vector)
+
+
+def test_batched_skew_matrices_are_the_cross_products():
+    vectors = np.random.default_rng(3).normal(size=(5, 3))
+    others = np.random.default_rng(4).normal(size=(5, 3))
+    matrices = geometry.skew(vectors)
+    assert matrices.shape == (5, 3, 3)
+    np.testing.assert_allclose(np.einsum("nij,nj->ni", matrices, others), np.cross(vectors, others), atol=1e-12)
+    np.testing.assert_allclose(geometry.vee(matrices), vectors)
+
+
+def test_rotation_angle_is_defined_at_half_a_turn():
+    axis = np.array([1.0, 3.0, 3.0]) / np.sqrt(19.0)
+    half_turn = 2.0 * np.outer(axis, axis) - np.eye(3)  # its trace rounds below -1
+    assert np.trace(half_turn) < -1.0
+    assert geometry.rotation_angle(half_turn) == pytest.approx(np.pi)
+    quarter = Rotation.from_rotvec([0.0, 0.0, np.pi / 2]).as_matrix()
+    np.testing.assert_allclose(geometry.rotation_angle(np.stack([np.eye(3), quarter])), [0.0, np.pi / 2], atol=1e-12)
+
+
+def test_single_precision_motions_are_chained_in_double_precision():
+    vector = np.array([0.1, -0.2, 0.3, 0.01, 0.02, -0.03], dtype=np.float32)
+    assert geometry.vector_to_pose(vector).dtype == np.float64

@@ -147,3 +147,28 @@ def test_trajectory_metrics_score_the_measured_frames_they_are_given():
     np.testing.assert_allclose(everything["trans_rmse_m"], [0.05 * np.sqrt(2 / 4), 0.0, 0.0], atol=1e-12)  # steps 0-3, 4-6, 7-9
     assert everything["ate_rmse_m"] > 0.0
     assert everything["drift_pct"] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_alignment_never_mirrors_the_estimate():
+    # A mirror image (z -> -z) of a non-planar path: the best reflection would fit it exactly,
+    # a proper rotation cannot, so ATE stays above zero.
+    reference = _line()
+    reference[:, 2, 3] = np.cos(np.arange(len(reference)) * 0.4)
+    mirrored = reference.copy()
+    mirrored[:, 2, 3] *= -1.0
+    rotation, _ = umeyama_alignment(mirrored[:, :3, 3], reference[:, :3, 3])
+    assert np.linalg.det(rotation) == pytest.approx(1.0)
+    assert ate_rmse(mirrored, reference) > 0.1
+
+
+def test_two_measured_frames_are_enough_and_a_standing_reference_has_no_drift():
+    reference = _straight(6)
+    steps = geometry.pose_to_vector(geometry.consecutive_relative_poses(reference))
+    steps[:, 0] *= 1.1  # 10 % too far
+    metrics = trajectory_metrics(steps, reference, groundtruth_frames=np.array([0, 5]))
+    assert metrics["gt_rpe_trans_m"] == pytest.approx(0.05, rel=1e-9)  # 0.5 m measured, 0.55 m estimated
+    assert metrics["drift_pct"] == pytest.approx(10.0, rel=1e-9)
+    with pytest.raises(ValueError, match="^groundtruth_rpe needs at least two ground-truth frames$"):
+        groundtruth_rpe(reference, reference, np.array([2]))
+    standing = geometry.make_pose(np.repeat(np.eye(3)[None], 4, axis=0), np.zeros((4, 3)))
+    assert np.isnan(drift_pct(standing, standing))

@@ -120,3 +120,17 @@ def test_fraction_takes_the_head_of_the_sequence(tiny_dataset):
     np.testing.assert_array_equal(third.poses, sequence.poses[: third.num_frames])
     with pytest.raises(ValueError, match="fraction"):
         sequence.head(0.0)
+
+
+def test_the_head_of_a_sequence_keeps_every_array_in_step():
+    sequence = synchronize("h99", *hand_made_inputs(gt=[0, 3, 4, 9, 14, 19]))
+    half = sequence.head(0.5)
+    assert half.num_frames == 10
+    np.testing.assert_array_equal(half.timestamps_ns, sequence.timestamps_ns[:10])
+    np.testing.assert_array_equal(half.imu_timestamps_ns, sequence.imu_timestamps_ns[: 10 * 9 + 1])
+    np.testing.assert_array_equal(half.has_groundtruth, [True, False, False, True, True, False, False, False, False, True])
+    assert half.path_length_m() == pytest.approx(9 * 0.05)
+    assert sequence.head(1.0).num_frames == 20 and sequence.head(0.01).num_frames == 2
+    for bad in (0.0, 1.5, -0.2):
+        with pytest.raises(ValueError, match=f"fraction must be in \\(0, 1\\], got {bad}"):
+            sequence.head(bad)

@@ -1,5 +1,7 @@
 """VIO windows: time reversal keeps frames, targets and IMU consistent."""
 
+import pickle
+
 import numpy as np
 import pytest
 import torch
@@ -13,6 +15,7 @@ from duvio.data.windows import (
     TrainingOrder,
     inverse_motion,
     reverse_in_time,
+    window_starts,
 )
 from duvio.inertial import InertialState, strapdown
 from tests.conftest import T_CI, hand_made_inputs, imu_state
@@ -71,29 +74,59 @@ def test_inverse_motion_undoes_a_motion():
 def _hand_made_windows(tmp_path, **kwargs) -> tuple[PoseWindows, object, np.ndarray]:
     """Windows over a hand-made sequence whose ground truth starts at frame 3, so that cache rows
     (image CSV rows) and sequence frames differ; cached frame ``r`` is filled with the value ``r``."""
-    sequence = synchronize("h99", *hand_made_inputs(frames=20, gt=range(3, 20, 2)))
+    sequence = synchronize("h99", *hand_made_inputs(frames=20, gt=[3, 4, 7, 8, 12, 19]))
     cache = np.arange(20, dtype=np.uint8)[:, None, None] * np.ones((1, 4, 6), dtype=np.uint8)
     np.save(tmp_path / "h99.npy", cache)
     return PoseWindows([sequence], [tmp_path / "h99.npy"], **kwargs), sequence, cache
 
 
 def test_a_windows_frames_are_the_cached_frames_at_its_rows_in_time_order(tmp_path):
-    windows, sequence, cache = _hand_made_windows(tmp_path, seq_len=5, stride=3, include_tail=True)
-    assert [start for _, start, _ in windows.index] == [0, 3, 6, 9, 12]  # 17 frames: 3 to 19
+    windows, sequence, cache = _hand_made_windows(tmp_path, seq_len=6, stride=3, include_tail=True)
+    assert windows.names == ["h99"]
+    assert [(start, length) for _, start, length in windows.index] == [(0, 6), (3, 6), (6, 6), (9, 6), (14, 3)]  # 17 frames
+    assert [start for _, start, _ in _hand_made_windows(tmp_path, seq_len=6, stride=3)[0].index] == [0, 3, 6, 9]
     for item, (_, start, length) in enumerate(windows.index):
         got = windows[item]
         rows = sequence.frame_rows[start : start + length]
+        pairs = slice(start, start + length - 1)
         assert got["frames"].shape == (length, 1, 4, 6) and got["frames"].dtype == torch.uint8
         np.testing.assert_array_equal(got["frames"][:, 0].numpy(), cache[rows])
         assert got["frames"][:, 0, 0, 0].tolist() == list(range(3 + start, 3 + start + length))
-        np.testing.assert_allclose(got["imu"].numpy(), sequence.imu_windows()[start : start + length - 1], rtol=1e-6)
-        np.testing.assert_allclose(got["target"].numpy(), sequence.relative_poses()[start : start + length - 1], atol=1e-7)
+        assert {got[k].dtype for k in ("imu", "target", "gyro_rotation")} == {torch.float32}
+        np.testing.assert_allclose(got["imu"].numpy(), sequence.imu_windows()[pairs], rtol=1e-6)
+        np.testing.assert_allclose(got["target"].numpy(), sequence.relative_poses()[pairs], atol=1e-7)
+        np.testing.assert_allclose(got["gyro_rotation"].numpy(), sequence.gyro_rotations()[pairs], atol=1e-7)
         np.testing.assert_array_equal(got["measured"].numpy(), sequence.has_groundtruth[start : start + length])
         assert (got["sequence"], got["start"], got["window"]) == (0, start, item)
-    backwards = windows[(1, True)]
-    assert backwards["frames"][:, 0, 0, 0].tolist() == [10, 9, 8, 7, 6]
-    np.testing.assert_array_equal(backwards["measured"].numpy(), sequence.has_groundtruth[3:8][::-1])
-    np.testing.assert_allclose(backwards["target"].numpy(), inverse_motion(sequence.relative_poses()[3:7])[::-1], atol=1e-7)
+    backwards = windows[(1, True)]  # frames 6 to 11
+    assert backwards["frames"][:, 0, 0, 0].tolist() == [11, 10, 9, 8, 7, 6]
+    assert backwards["measured"].tolist() == [False, False, False, True, True, False]
+    np.testing.assert_allclose(backwards["target"].numpy(), inverse_motion(sequence.relative_poses()[3:8])[::-1], atol=1e-7)
+    turns = np.hstack([np.zeros((5, 3)), sequence.gyro_rotations()[3:8]])
+    np.testing.assert_allclose(backwards["gyro_rotation"].numpy(), inverse_motion(turns)[::-1, 3:], atol=1e-7)
+    assert {backwards[k].dtype for k in ("imu", "target", "gyro_rotation")} == {torch.float32}
+
+
+def test_windows_pickle_without_their_frames_and_read_them_through_a_memory_map(tmp_path):
+    windows, _, cache = _hand_made_windows(tmp_path, seq_len=3, stride=1)
+    windows[0]
+    assert isinstance(windows.frames[0], np.memmap)
+    copy = pickle.loads(pickle.dumps(windows))
+    assert copy.frames._arrays is None and copy.frames.cache_paths == windows.frames.cache_paths
+    np.testing.assert_array_equal(copy[2]["frames"].numpy(), windows[2]["frames"].numpy())
+
+
+def test_window_starts_cover_a_sequence_with_shared_end_frames():
+    assert window_starts(12, 5, 4, include_tail=True) == [(0, 5), (4, 5), (8, 4)]
+    assert window_starts(13, 5, 4, include_tail=True) == [(0, 5), (4, 5), (8, 5)]
+    assert window_starts(3, 5, 4, include_tail=True) == [(0, 3)]
+    assert window_starts(3, 5, 4) == [] and window_starts(1, 5, 4, include_tail=True) == []
+    assert window_starts(12, 5, 2) == [(0, 5), (2, 5), (4, 5), (6, 5)]
+    assert window_starts(12, 5, 2, include_tail=True) == [(0, 5), (2, 5), (4, 5), (6, 5), (10, 2)]
+    assert window_starts(5, 2, 1) == [(0, 2), (1, 2), (2, 2), (3, 2)] == window_starts(5, 2, 1, include_tail=True)
+    for seq_len, stride in ((1, 1), (5, 0)):
+        with pytest.raises(ValueError, match=f"seq_len must be >= 2 and stride >= 1, got {seq_len} and {stride}"):
+            window_starts(10, seq_len, stride)
 
 
 def test_the_training_order_is_a_function_of_seed_and_epoch(tmp_path):
