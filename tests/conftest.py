@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import hashlib
+import pickle
 import shutil
 import subprocess
 import sys
+import tempfile
 from dataclasses import replace
 from pathlib import Path
 
@@ -13,6 +16,7 @@ import pytest
 import torch
 from hydra import compose, initialize_config_dir
 
+import duvio
 from duvio.config import CONF_DIR
 from duvio.data.aqualoc import (
     HARBOR,
@@ -46,22 +50,48 @@ def _generate(folder: Path, sequences: tuple[int, ...] = (1, 7), **kwargs) -> tu
     return folder / HARBOR.folder, {g.number: g for g in generated}
 
 
+def _package_digest() -> str:
+    """SHA-1 of the package's sources: a generated dataset is reused only by the code that made it."""
+    digest = hashlib.sha1()
+    for path in sorted(Path(duvio.__file__).parent.rglob("*.py")):
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
+def _shared_dataset(request, tmp_path_factory, name: str, sequences: tuple[int, ...] = (1, 7), **kwargs):
+    """A tiny dataset generated once and kept in pytest's cache folder, so that test processes (and
+    mutation-testing runs) that follow reuse it; without the cache plugin, generated for this session."""
+    if getattr(request.config, "cache", None) is None:
+        return _generate(tmp_path_factory.mktemp(name), sequences, **kwargs)
+    key = hashlib.sha1(repr((name, sequences, sorted(kwargs.items()), TINY_FRAMES, TINY_TEXELS, _package_digest())).encode())
+    folder = request.config.cache.mkdir("duvio-datasets") / f"{name}-{key.hexdigest()[:16]}"
+    if not (folder / "generated.pkl").is_file():
+        scratch = Path(tempfile.mkdtemp(dir=folder.parent, prefix=f".{name}-"))
+        _, generated = _generate(scratch, sequences, **kwargs)
+        (scratch / "generated.pkl").write_bytes(pickle.dumps(generated))
+        try:
+            scratch.rename(folder)
+        except OSError:  # another process kept its copy first
+            shutil.rmtree(scratch)
+    return folder / HARBOR.folder, pickle.loads((folder / "generated.pkl").read_bytes())
+
+
 @pytest.fixture(scope="session")
-def tiny_dataset(tmp_path_factory) -> tuple[Path, dict[int, GeneratedSequence]]:
+def tiny_dataset(request, tmp_path_factory) -> tuple[Path, dict[int, GeneratedSequence]]:
     """Sequences h01 and h07 with IMU noise (read-only: copy before changing files)."""
-    return _generate(tmp_path_factory.mktemp("tiny"))
+    return _shared_dataset(request, tmp_path_factory, "tiny")
 
 
 @pytest.fixture(scope="session")
-def noise_free_dataset(tmp_path_factory) -> tuple[Path, dict[int, GeneratedSequence]]:
-    """Sequences h01 and h07 with an exact, bias-free IMU."""
-    return _generate(tmp_path_factory.mktemp("noise_free"), imu_noise=False)
+def noise_free_dataset(request, tmp_path_factory) -> tuple[Path, dict[int, GeneratedSequence]]:
+    """Sequences h01 and h07 with an exact, bias-free IMU (read-only)."""
+    return _shared_dataset(request, tmp_path_factory, "noise_free", imu_noise=False)
 
 
 @pytest.fixture(scope="session")
-def random_motion_dataset(tmp_path_factory) -> tuple[Path, dict[int, GeneratedSequence]]:
-    """Randomised-motion sequences 8 (lateral), 9 (backwards), 10 (hovering), 11 (mixed), exact IMU."""
-    return _generate(tmp_path_factory.mktemp("random_motion"), (8, 9, 10, 11), imu_noise=False)
+def random_motion_dataset(request, tmp_path_factory) -> tuple[Path, dict[int, GeneratedSequence]]:
+    """Randomised-motion sequences 8 (lateral), 9 (backwards), 10 (hovering), 11 (mixed), exact IMU (read-only)."""
+    return _shared_dataset(request, tmp_path_factory, "random_motion", (8, 9, 10, 11), imu_noise=False)
 
 
 @pytest.fixture
