@@ -172,3 +172,6 @@ def test_two_measured_frames_are_enough_and_a_standing_reference_has_no_drift():
         groundtruth_rpe(reference, reference, np.array([2]))
     standing = geometry.make_pose(np.repeat(np.eye(3)[None], 4, axis=0), np.zeros((4, 3)))
     assert np.isnan(drift_pct(standing, standing))
+    moved = standing.copy()
+    moved[-1, 0, 3] = 0.2
+    assert np.isnan(drift_pct(moved, standing)), "no path, no percentage (not infinity)"

@@ -144,14 +144,19 @@ def test_the_training_order_is_a_function_of_seed_and_epoch(tmp_path):
     assert all(isinstance(i, int) for i in plain) and plain == [i for i, _ in first]
     ranks = [list(TrainingOrder(windows, seed=4, num_replicas=2, rank=r)) for r in (0, 1)]
     assert set(ranks[0]) | set(ranks[1]) == set(range(len(windows)))
-    with pytest.raises(ValueError, match="time_reversal"):
+    def order_of(seed: int) -> list[int]:
+        return list(TrainingOrder(windows, seed=seed))
+
+    assert order_of(4) != sorted(order_of(4)) and order_of(4) != order_of(5) and order_of(4) == order_of(4)
+    assert all(reverse for _, reverse in TrainingOrder(windows, seed=0, time_reversal=1.0))
+    with pytest.raises(ValueError, match=r"data.time_reversal is a probability in \[0, 1\], got 1.5"):
         TrainingOrder(windows, seed=0, time_reversal=1.5)
 
 
 def test_single_frames_are_served_from_their_rows(tmp_path):
     _, _, cache = _hand_made_windows(tmp_path, seq_len=3, stride=1)
     frames = Frames(["h99"], [tmp_path / "h99.npy"], [np.array([2, 7, 11])])
-    assert len(frames) == 3
+    assert len(frames) == 3 and frames.names == ["h99"]
     item = frames[1]
     np.testing.assert_array_equal(item["frame"][0].numpy(), cache[7])
     assert (item["index"], item["sequence"], item["row"]) == (1, 0, 7)
