@@ -82,3 +82,15 @@ def test_rotation_angle_is_defined_at_half_a_turn():
 def test_single_precision_motions_are_chained_in_double_precision():
     vector = np.array([0.1, -0.2, 0.3, 0.01, 0.02, -0.03], dtype=np.float32)
     assert geometry.vector_to_pose(vector).dtype == np.float64
+    pose = geometry.make_pose(np.eye(3, dtype=np.float32), np.ones(3, dtype=np.float32))
+    assert pose.dtype == np.float64
+
+
+def test_make_pose_broadcasts_rotations_against_translations():
+    rotations = Rotation.random(5, random_state=0).as_matrix()
+    poses = geometry.make_pose(rotations, [1.0, 2.0, 3.0])
+    assert poses.shape == (5, 4, 4)
+    np.testing.assert_allclose(poses[:, :3, :3], rotations)
+    np.testing.assert_allclose(poses[:, :3, 3], np.tile([1.0, 2.0, 3.0], (5, 1)))
+    np.testing.assert_allclose(poses[:, 3], np.tile([0.0, 0.0, 0.0, 1.0], (5, 1)))
+    assert geometry.make_pose(np.eye(3), np.zeros((4, 3))).shape == (4, 4, 4)

@@ -120,6 +120,25 @@ def test_every_pixel_follows_the_formation_model_with_unequal_coefficients():
     assert not torch.allclose(blurred, turbid)
 
 
+def test_the_light_cone_defaults_to_cosine_and_the_result_stays_in_range():
+    ones, density = torch.ones(1), torch.ones(1, 1, 6, 10)
+    _, veil_k1 = medium_maps(ones, 0.3 * ones, 0.5 * ones, 0.7 * ones, density)
+    _, veil_k0 = medium_maps(ones, 0.3 * ones, 0.5 * ones, 0.7 * ones, density, beam_exponent=0.0)
+    cos_theta = torch.cos(torch.tensor(math.hypot(*NOMINAL_HALF_FIELD)))
+    assert float(veil_k1[0, 0, 0, 0] / veil_k0[0, 0, 0, 0]) == pytest.approx(float(cos_theta), rel=1e-5)  # a corner
+    white = turbid_medium(torch.ones(1, 1, 6, 10), torch.full((1, 1, 6, 10), 0.9), torch.full((1, 1, 6, 10), 0.5), 0 * ones)
+    assert float(white.max()) == 1.0
+
+
+def test_gaussian_blur_filters_each_image_and_channel_with_its_own_sigma():
+    image = torch.rand(2, 3, 20, 30, generator=torch.Generator().manual_seed(1))
+    blurred = gaussian_blur(image, torch.tensor([0.8, 1.6]))
+    for i, sigma in enumerate((0.8, 1.6)):
+        size = 2 * math.ceil(3 * 1.6) + 1  # one kernel radius for the batch: the largest sigma's
+        expected = gaussian_blur2d(image[i : i + 1], (size, size), (sigma, sigma), border_type="reflect")
+        torch.testing.assert_close(blurred[i : i + 1], expected, atol=1e-5, rtol=1e-4)
+
+
 def test_gaussian_blur_matches_kornia():
     image = torch.rand(3, 1, 20, 30)
     expected = gaussian_blur2d(image, (9, 9), (1.3, 1.3), border_type="reflect")

@@ -50,6 +50,7 @@ def test_frames_outside_the_groundtruth_span_are_dropped_and_counted():
     np.testing.assert_allclose(sequence.poses[:, 0, 3], np.arange(3, 16) * 0.05, atol=1e-12)  # interpolated at 1 m/s
     report = sequence.report
     assert (report.frames, report.dropped_frames, report.gt_poses, report.interpolated_poses) == (20, 7, 4, 9)
+    assert report.imu_rows == 19 * 10 + 1 and sequence.name == "h99" and sequence.images.csv_path.name == "cam0.csv"
     assert report.imu_rate_hz == pytest.approx(200.0)
     assert report.duration_s == pytest.approx(19 * 0.05)
 
@@ -82,6 +83,7 @@ def test_groundtruth_of_unlisted_frames_and_too_few_frames_are_errors():
     unlisted = replace(truth, frame_numbers=np.array([0, 5, 25, 30]))
     with pytest.raises(DataFormatError, match=r"gt.txt: frame 25 is not listed in cam0.csv"):
         synchronize("h99", images, imu, unlisted, calibration)
+    assert synchronize("h99", *hand_made_inputs(gt=range(0, 20, 5), imu_from=14, imu_to=15)).num_frames == 2  # two are enough
     with pytest.raises(DataFormatError, match=r"cam0.csv: fewer than two frames lie inside both the ground truth \(gt.txt\) and the IMU \(imu.csv\)"):
         synchronize("h99", *hand_made_inputs(gt=range(0, 20, 5), imu_from=14, imu_to=14))
 
