@@ -4,7 +4,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup demo test
+.PHONY: setup demo test mutation
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -32,3 +32,10 @@ demo: $(STAMP)
 ## The test suite (tests marked gpu skip without CUDA).
 test: $(STAMP)
 	$(BIN)/python -m pytest
+
+## Mutation testing of the numerical core (slow; not part of `make test`): the score per module and
+## the surviving mutants. `mutmut show NAME` prints one; tests/equivalent_mutants.txt lists the judged ones.
+mutation: $(STAMP)
+	$(BIN)/python -m pip install --quiet -e '.[dev,mutation]'
+	$(BIN)/mutmut run
+	$(BIN)/python -m tests.mutation_score

@@ -120,6 +120,14 @@ def test_every_pixel_follows_the_formation_model_with_unequal_coefficients():
     assert not torch.allclose(blurred, turbid)
 
 
+def test_the_angle_off_the_axis_reaches_the_half_diagonal_at_the_corners():
+    angle = off_axis_angle(3, 5)
+    assert angle.shape == (3, 5) and float(angle[1, 2]) == 0.0
+    corners = angle[[0, 0, -1, -1], [0, -1, 0, -1]]
+    torch.testing.assert_close(corners, torch.full((4,), math.hypot(*NOMINAL_HALF_FIELD)))
+    assert float(angle[1, 0]) == pytest.approx(NOMINAL_HALF_FIELD[0]) and float(angle[0, 2]) == pytest.approx(NOMINAL_HALF_FIELD[1])
+
+
 def test_the_light_cone_defaults_to_cosine_and_the_result_stays_in_range():
     ones, density = torch.ones(1), torch.ones(1, 1, 6, 10)
     _, veil_k1 = medium_maps(ones, 0.3 * ones, 0.5 * ones, 0.7 * ones, density)
@@ -153,3 +161,19 @@ def test_defaults_and_errors():
         build_scenario("turbid", severity=1.5)
     with pytest.raises(ValueError, match="B, T, C, H, W"):
         build_scenario("turbid")(torch.rand(2, 1, 8, 8))
+
+
+@pytest.mark.gpu
+def test_the_formation_model_runs_on_the_gpu_like_on_the_cpu():
+    g = torch.Generator().manual_seed(2)
+    image, density = torch.rand(2, 1, 24, 40, generator=g), 0.5 + torch.rand(2, 1, 24, 40, generator=g)
+    scalars = [torch.tensor(v) for v in ([1.5, 2.0], [0.3, 0.5], [0.4, 0.7], [0.6, 0.8])]
+    sigma = torch.tensor([0.7, 1.4])
+
+    def turbid(device: str) -> torch.Tensor:
+        maps = medium_maps(*(s.to(device) for s in scalars), density.to(device), beam_exponent=1.5)
+        return turbid_medium(image.to(device), *maps, sigma.to(device))
+
+    on_gpu = turbid("cuda")
+    assert on_gpu.device.type == "cuda"
+    torch.testing.assert_close(on_gpu.cpu(), turbid("cpu"), atol=1e-5, rtol=1e-4)

@@ -1,12 +1,15 @@
 """Synchronisation: the IMU grid, interpolated ground truth, dropped frames and fractions."""
 
+import shutil
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
 from duvio import geometry
+from duvio.data.aqualoc import ARCHAEO, HARBOR
 from duvio.data.sync import (
     IMU_INTERVALS_PER_FRAME,
     IMU_WINDOW_SAMPLES,
@@ -21,6 +24,7 @@ from tests.conftest import FRAME_NS, T0_NS, hand_made_inputs
 def test_grid_sample_10k_falls_on_frame_k_after_the_time_shift(tiny_dataset):
     root, _ = tiny_dataset
     sequence = load_sequence(root, 1)
+    assert sequence.name == "h01"
     shift_ns = round(sequence.calibration.timeshift_cam_imu * 1e9)
     np.testing.assert_array_equal(sequence.imu_timestamps_ns[::IMU_INTERVALS_PER_FRAME], sequence.timestamps_ns + shift_ns)
     assert len(sequence.imu) == IMU_INTERVALS_PER_FRAME * (sequence.num_frames - 1) + 1
@@ -136,3 +140,36 @@ def test_the_head_of_a_sequence_keeps_every_array_in_step():
     for bad in (0.0, 1.5, -0.2):
         with pytest.raises(ValueError, match=f"fraction must be in \\(0, 1\\], got {bad}"):
             sequence.head(bad)
+
+
+def _as_archaeological_site(harbor_root: Path, out: Path) -> Path:
+    """h01 of a harbor dataset copied under the archaeological site's names (unprefixed, unpadded)."""
+    names = {}
+    for method in ("raw_archive_folder", "images_folder", "image_csv", "imu_csv", "mag_csv", "depth_csv"):
+        names[getattr(HARBOR, method)(1)] = getattr(ARCHAEO, method)(1)
+    for attribute in ("calibration_folder", "groundtruth_folder", "camera_yaml", "imu_camera_yaml", "imu_noise_yaml"):
+        names[getattr(HARBOR, attribute)] = getattr(ARCHAEO, attribute)
+    names.update({HARBOR.groundtruth_file(1, new): ARCHAEO.groundtruth_file(1, new) for new in (True, False)})
+    site = out / ARCHAEO.folder
+    for path in harbor_root.rglob("*"):
+        parts = path.relative_to(harbor_root).parts
+        if path.is_file() and (parts[0] in names or parts[0].startswith(HARBOR.prefix + "groundtruth")):
+            if "sequence_07" in parts[0] or "sequence_07" in path.name:
+                continue
+            target = site.joinpath(*(names.get(part, part) for part in parts))
+            target.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(path, target)
+    return site
+
+
+def test_the_archaeological_site_reads_like_the_harbor_and_missing_frames_can_be_skipped(tiny_dataset, tmp_path):
+    harbor = load_sequence(tiny_dataset[0], 1)
+    site = _as_archaeological_site(tiny_dataset[0], tmp_path)
+    archaeo = load_sequence(site, 1, ARCHAEO)
+    assert archaeo.name == "a1" and archaeo.images.csv_path.name == "img_sequence_1.csv"
+    np.testing.assert_allclose(archaeo.poses, harbor.poses)
+    np.testing.assert_array_equal(archaeo.imu, harbor.imu)
+    archaeo.images.paths()[4].unlink()
+    with pytest.raises(DataFormatError, match=r"frame000004\.png: frame listed at .*img_sequence_1\.csv:6 is missing"):
+        load_sequence(site, 1, ARCHAEO)
+    assert load_sequence(site, 1, ARCHAEO, check_files=False).num_frames == archaeo.num_frames

@@ -121,6 +121,7 @@ def test_window_starts_cover_a_sequence_with_shared_end_frames():
     assert window_starts(13, 5, 4, include_tail=True) == [(0, 5), (4, 5), (8, 5)]
     assert window_starts(3, 5, 4, include_tail=True) == [(0, 3)]
     assert window_starts(3, 5, 4) == [] and window_starts(1, 5, 4, include_tail=True) == []
+    assert window_starts(2, 5, 4, include_tail=True) == [(0, 2)]
     assert window_starts(12, 5, 2) == [(0, 5), (2, 5), (4, 5), (6, 5)]
     assert window_starts(12, 5, 2, include_tail=True) == [(0, 5), (2, 5), (4, 5), (6, 5), (10, 2)]
     assert window_starts(5, 2, 1) == [(0, 2), (1, 2), (2, 2), (3, 2)] == window_starts(5, 2, 1, include_tail=True)
