@@ -10,6 +10,7 @@ from duvio.formation import (
     NOMINAL_HALF_FIELD,
     gaussian_blur,
     medium_maps,
+    off_axis_angle,
     turbid_medium,
 )
 from duvio.scenarios import DEFAULT_SEVERITY, SCENARIOS, build_scenario
