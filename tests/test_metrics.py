@@ -9,12 +9,13 @@ from duvio.evaluation.metrics import (
     ate_rmse,
     drift_pct,
     groundtruth_rpe,
+    pose_metrics,
     rpe,
     subsequence_rmse,
     trajectory_metrics,
     umeyama_alignment,
 )
-from duvio.evaluation.tum import read_tum, write_tum
+from duvio.evaluation.trajectory_files import read_tum, write_tum
 
 
 def _line(n: int = 30, step: float = 0.1) -> np.ndarray:
@@ -27,7 +28,7 @@ def test_a_rigid_offset_gives_zero_ate_after_alignment():
     reference = _line()
     offset = geometry.make_pose(Rotation.from_euler("xyz", [10, -20, 35], degrees=True).as_matrix(), [1.0, -2.0, 0.5])
     assert ate_rmse(offset @ reference, reference) == pytest.approx(0.0, abs=1e-9)
-    rotation, translation = umeyama_alignment((offset @ reference)[:, :3, 3], reference[:, :3, 3])
+    rotation, translation, scale = umeyama_alignment((offset @ reference)[:, :3, 3], reference[:, :3, 3])
     np.testing.assert_allclose(rotation, offset[:3, :3].T, atol=1e-9)
 
 
@@ -156,7 +157,7 @@ def test_alignment_never_mirrors_the_estimate():
     reference[:, 2, 3] = np.cos(np.arange(len(reference)) * 0.4)
     mirrored = reference.copy()
     mirrored[:, 2, 3] *= -1.0
-    rotation, _ = umeyama_alignment(mirrored[:, :3, 3], reference[:, :3, 3])
+    rotation, _, _ = umeyama_alignment(mirrored[:, :3, 3], reference[:, :3, 3])
     assert np.linalg.det(rotation) == pytest.approx(1.0)
     assert ate_rmse(mirrored, reference) > 0.1
 
@@ -175,3 +176,21 @@ def test_two_measured_frames_are_enough_and_a_standing_reference_has_no_drift():
     moved = standing.copy()
     moved[-1, 0, 3] = 0.2
     assert np.isnan(drift_pct(moved, standing)), "no path, no percentage (not infinity)"
+
+
+def test_sim3_alignment_undoes_scale_and_se3_cannot():
+    reference = _line()
+    reference[:, 2, 3] = np.cos(np.arange(len(reference)) * 0.4)
+    offset = geometry.make_pose(Rotation.from_euler("xyz", [10, -20, 35], degrees=True).as_matrix(), [1.0, -2.0, 0.5])
+    copy = offset @ reference
+    copy[:, :3, 3] *= 0.4  # a monocular system's scale
+    rotation, translation, scale = umeyama_alignment(copy[:, :3, 3], reference[:, :3, 3], with_scale=True)
+    assert scale == pytest.approx(2.5, rel=1e-9)
+    np.testing.assert_allclose(scale * copy[:, :3, 3] @ rotation.T + translation, reference[:, :3, 3], atol=1e-9)
+    assert ate_rmse(copy, reference, "sim3") == pytest.approx(0.0, abs=1e-9) and ate_rmse(copy, reference, "se3") > 0.1
+    metrics = pose_metrics(copy, reference, alignment="sim3")
+    assert max(metrics["trans_rmse_m"]) < 1e-9 and metrics["rpe_trans_m"] < 1e-9 and metrics["drift_pct"] < 1e-7
+    assert pose_metrics(copy, reference, alignment="se3")["rpe_trans_m"] > 0.01
+    assert ate_rmse(offset @ reference, reference, "none") > 1.0
+    with pytest.raises(ValueError, match="unknown alignment 'affine'"):
+        ate_rmse(copy, reference, "affine")

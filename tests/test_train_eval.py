@@ -1,19 +1,24 @@
 """duvio-train and duvio-eval end to end on the tiny dataset (as a user runs them)."""
 
 import json
+import os
 import shutil
 import subprocess
+import zipfile
 from pathlib import Path
 
 import numpy as np
 import pytest
 import torch
 from omegaconf import OmegaConf
+from scipy.spatial.transform import Rotation
 
+from duvio import geometry
 from duvio.config import DataConfig
+from duvio.data.sync import load_sequence
 from duvio.evaluation.metrics import ate_rmse, rpe
 from duvio.evaluation.trajectories import evaluate
-from duvio.evaluation.tum import read_tum
+from duvio.evaluation.trajectory_files import read_tum, write_tum
 from duvio.tasks.pose import PoseTask
 from tests.conftest import BIN, run_cli
 
@@ -65,13 +70,19 @@ def test_training_resumes_from_last_checkpoint(trained, tiny_dataset, tmp_path):
     assert torch.load(trained / "checkpoints" / "last.ckpt", weights_only=True)["global_step"] == before["global_step"]
 
 
-def test_eval_writes_metrics_and_trajectories(trained, tiny_dataset, tmp_path):
-    root, _ = tiny_dataset
-    out = tmp_path / "eval"
-    result = run_cli("duvio-eval", f"ckpt_path={trained / 'checkpoints' / 'last.ckpt'}", f"data.root={root}",
-                  f"data.cache_dir={tmp_path / 'cache'}", "data.test_sequences=[1,7]", "scenarios=[original,turbid]",
-                  "progress=false", f"hydra.run.dir={out}", cwd=tmp_path)
-    assert "zero_motion" in result.stdout
+@pytest.fixture(scope="module")
+def evaluated(trained, tiny_dataset, tmp_path_factory) -> tuple[Path, str]:
+    """duvio-eval of the trained run on h01 and h07 under two scenarios: its folder and its output."""
+    work = tmp_path_factory.mktemp("eval")
+    result = run_cli("duvio-eval", f"ckpt_path={trained / 'checkpoints' / 'last.ckpt'}", f"data.root={tiny_dataset[0]}",
+                  f"data.cache_dir={work / 'cache'}", "data.test_sequences=[1,7]", "scenarios=[original,turbid]",
+                  "progress=false", f"hydra.run.dir={work / 'eval'}", cwd=work)
+    return work / "eval", result.stdout
+
+
+def test_eval_writes_metrics_and_trajectories(evaluated):
+    out, stdout = evaluated
+    assert "zero_motion" in stdout
     metrics = json.loads((out / "metrics.json").read_text())
     assert set(metrics) == {"h01", "h07"} and set(metrics["h01"]) == {"original", "turbid"}
     for by_method in metrics["h07"].values():
@@ -166,3 +177,106 @@ def test_format_metrics_puts_each_method_on_a_row_with_its_numbers():
     assert model.split() == ["h07", "turbid", "model", "1.234", "0.0123", "0.456", "0.0456", "1.500", "12.3",
                              "0.0110", "0.0220", "0.0330", "0.100", "0.200", "0.300"]
     assert zero.split()[2:4] == ["zero_motion", "9.000"]
+
+
+def test_the_measured_ground_truth_is_written_on_its_own(evaluated, tiny_dataset):
+    out, _ = evaluated
+    sequence = load_sequence(tiny_dataset[0], 7)
+    times, poses = read_tum(out / "trajectories" / "h07_original_gt_measured.tum")
+    np.testing.assert_allclose(times, sequence.timestamps_ns[sequence.has_groundtruth] / 1e9, atol=1e-9)
+    np.testing.assert_allclose(poses, sequence.poses[sequence.has_groundtruth], atol=1e-8)
+    assert len(times) < sequence.num_frames
+
+
+def test_duvio_score_reproduces_duvio_eval_and_undoes_a_scale_with_sim3(evaluated, tiny_dataset, tmp_path):
+    out, _ = evaluated
+    written = json.loads((out / "metrics.json").read_text())
+    for sequence, scenario in (("h01", "turbid"), ("h07", "original")):
+        est = out / "trajectories" / f"{sequence}_{scenario}_est.tum"
+        run_cli("duvio-score", str(est), "--gt", str(tiny_dataset[0]), "--sequence", sequence[-1], "--out", str(tmp_path / sequence),
+                cwd=tmp_path)
+        scored = json.loads((tmp_path / sequence / "metrics.json").read_text())
+        expected = written[sequence][scenario]["model"]
+        assert set(scored) == set(expected)
+        for key, value in expected.items():
+            assert scored[key] == pytest.approx(value, rel=1e-7, abs=1e-12), (sequence, key)
+    times, poses = read_tum(out / "trajectories" / "h07_original_est.tum")
+    monocular = geometry.make_pose(Rotation.from_euler("z", 40, degrees=True).as_matrix(), [3.0, -1.0, 2.0]) @ poses
+    monocular[:, :3, 3] *= 0.3
+    write_tum(tmp_path / "mono.tum", times, monocular)
+    gt = out / "trajectories" / "h07_original_gt.tum"
+
+    def ate(path: Path, alignment: str) -> float:
+        run_cli("duvio-score", str(path), "--gt", str(gt), "--align", alignment, "--out", str(tmp_path / "s"), cwd=tmp_path)
+        return json.loads((tmp_path / "s" / "metrics.json").read_text())["ate_rmse_m"]
+
+    est = out / "trajectories" / "h07_original_est.tum"
+    assert ate(tmp_path / "mono.tum", "sim3") == pytest.approx(ate(est, "sim3"), rel=1e-7)  # Sim(3) ATE ignores the scale
+    assert ate(est, "sim3") <= ate(est, "se3") < ate(tmp_path / "mono.tum", "se3") / 2
+
+
+def test_duvio_score_reads_kitti_and_euroc_and_refuses_bad_files(evaluated, tmp_path, capsys):
+    from duvio.cli.score import main
+
+    out, _ = evaluated
+    gt = out / "trajectories" / "h07_original_gt.tum"
+    times, poses = read_tum(out / "trajectories" / "h07_original_est.tum")
+    main([str(out / "trajectories" / "h07_original_est.tum"), "--gt", str(gt), "--out", str(tmp_path / "tum")])
+    reference = json.loads((tmp_path / "tum" / "metrics.json").read_text())
+    np.savetxt(tmp_path / "poses.txt", poses[:, :3].reshape(len(poses), 12), fmt="%.12f")
+    np.savetxt(tmp_path / "times.txt", times, fmt="%.9f")
+    quat = geometry.quaternions_from_poses(poses)
+    euroc = np.column_stack([np.round(times * 1e9), poses[:, :3, 3], quat[:, [3, 0, 1, 2]], np.zeros((len(times), 9))])
+    header = "#timestamp [ns],p_RS_R_x [m],p_RS_R_y [m],p_RS_R_z [m],q_RS_w [],q_RS_x [],q_RS_y [],q_RS_z []," + ",".join(["extra"] * 9)
+    np.savetxt(tmp_path / "state.csv", euroc, fmt="%.9f", delimiter=",", header=header[1:], comments="#")
+    for name, extra in (("kitti", ["--format", "kitti", "--times", str(tmp_path / "times.txt"), str(tmp_path / "poses.txt")]),
+                        ("euroc", [str(tmp_path / "state.csv")])):
+        main([*extra, "--gt", str(gt), "--out", str(tmp_path / name)])
+        scored = json.loads((tmp_path / name / "metrics.json").read_text())
+        assert scored["ate_rmse_m"] == pytest.approx(reference["ate_rmse_m"], rel=1e-6), name
+    lines = (out / "trajectories" / "h07_original_est.tum").read_text().splitlines()
+    bad = {
+        "columns.tum": (lines[:3] + [lines[3] + " 1.0"], r"columns.tum:4: expected 8 columns \(t x y z qx qy qz qw\), found 9"),
+        "repeat.tum": (lines[:3] + [lines[2]], r"repeat.tum:4: timestamp .* repeats \(line 3 has"),
+        "unsorted.tum": ([lines[1], lines[0]] + lines[2:], r"unsorted.tum:2: timestamp .* goes back"),
+    }
+    shifted = [" ".join([f"{float(line.split()[0]) + 1000:.9f}", *line.split()[1:]]) for line in lines]
+    bad["elsewhere.tum"] = (shifted, r"share 0 poses within 0.01 s")
+    for name, (content, message) in bad.items():
+        (tmp_path / name).write_text("\n".join(content) + "\n")
+        with pytest.raises(SystemExit, match=message):
+            main([str(tmp_path / name), "--gt", str(gt)])
+    with pytest.raises(SystemExit, match="KITTI poses carry no times"):
+        main([str(tmp_path / "poses.txt"), "--format", "kitti", "--gt", str(gt)])
+    with pytest.raises(SystemExit):
+        main([str(tmp_path / "poses.txt"), "--gt", str(tmp_path)])
+    assert "give the sequence number" in capsys.readouterr().err
+
+
+def _evo(command: str) -> str | None:
+    """The path of an evo command in this environment or on the PATH (evo is a dev-only tool: GPL-3.0)."""
+    return shutil.which(command, path=f"{BIN}{os.pathsep}{os.environ.get('PATH', '')}")
+
+
+def _evo_stats(command: str, *args: str, cwd: Path) -> dict:
+    """The statistics of an evo command, read from the result file it saves (full precision)."""
+    zipped = cwd / f"{command}-{len(list(cwd.glob('*.zip')))}.zip"
+    subprocess.run([_evo(command), *args, "--save_results", str(zipped), "--no_warnings"], cwd=cwd, check=True,
+                   capture_output=True, env={**os.environ, "MPLBACKEND": "Agg", "HOME": str(cwd)})
+    with zipfile.ZipFile(zipped) as archive:
+        return json.loads(archive.read("stats.json"))
+
+
+@pytest.mark.skipif(_evo("evo_ape") is None, reason="evo is not installed (GPL-3.0, a dev-only tool: pip install evo)")
+def test_evo_computes_the_same_ate_and_rpe_from_our_files(evaluated, tmp_path):
+    out, _ = evaluated
+    written = json.loads((out / "metrics.json").read_text())
+    for sequence, scenario in (("h01", "original"), ("h07", "turbid")):
+        gt, est = (str(out / "trajectories" / f"{sequence}_{scenario}_{kind}.tum") for kind in ("gt", "est"))
+        ours = written[sequence][scenario]["model"]
+        ape = _evo_stats("evo_ape", "tum", gt, est, "-a", cwd=tmp_path)
+        rpe_t = _evo_stats("evo_rpe", "tum", gt, est, "--delta", "1", "--delta_unit", "f", "-r", "trans_part", cwd=tmp_path)
+        rpe_r = _evo_stats("evo_rpe", "tum", gt, est, "--delta", "1", "--delta_unit", "f", "-r", "angle_deg", cwd=tmp_path)
+        assert ape["rmse"] == pytest.approx(ours["ate_rmse_m"], rel=1e-6)
+        assert rpe_t["rmse"] == pytest.approx(ours["rpe_trans_m"], rel=1e-6)
+        assert rpe_r["rmse"] == pytest.approx(ours["rpe_rot_deg"], rel=1e-6)

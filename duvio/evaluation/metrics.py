@@ -30,25 +30,44 @@ def subsequence_rmse(estimate: np.ndarray, reference: np.ndarray, parts: int = S
     return translation, rotation
 
 
-def umeyama_alignment(source: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Rigid (SE(3), no scale) least-squares alignment of (N, 3) ``source`` onto ``target``.
+ALIGNMENTS = ("se3", "sim3", "none")
+"""How an estimate is aligned to the reference: rigid (stereo, VIO), with scale (monocular), or not."""
+
+
+def umeyama_alignment(source: np.ndarray, target: np.ndarray, with_scale: bool = False) -> tuple[np.ndarray, np.ndarray, float]:
+    """Least-squares alignment of (N, 3) ``source`` onto ``target`` (Umeyama 1991): SE(3), or Sim(3).
 
     Returns:
-        rotation (3, 3) and translation (3,) with ``target ~ rotation @ source + translation``.
+        rotation (3, 3), translation (3,) and scale (1 without ``with_scale``) with
+        ``target ~ scale * rotation @ source + translation``.
     """
     mu_s, mu_t = source.mean(0), target.mean(0)
     covariance = (target - mu_t).T @ (source - mu_s) / len(source)
-    u, _, vt = np.linalg.svd(covariance)
+    u, singular, vt = np.linalg.svd(covariance)
     sign = np.eye(3)
     sign[2, 2] = np.sign(np.linalg.det(u @ vt)) or 1.0
     rotation = u @ sign @ vt
-    return rotation, mu_t - rotation @ mu_s
+    variance = np.mean(np.sum((source - mu_s) ** 2, axis=1))
+    scale = float(np.trace(np.diag(singular) @ sign) / variance) if with_scale else 1.0
+    return rotation, mu_t - scale * rotation @ mu_s, scale
 
 
-def ate_rmse(estimate: np.ndarray, reference: np.ndarray) -> float:
-    """Absolute trajectory error (m) of (N, 4, 4) poses after SE(3) Umeyama alignment."""
-    rotation, translation = umeyama_alignment(estimate[:, :3, 3], reference[:, :3, 3])
-    aligned = estimate[:, :3, 3] @ rotation.T + translation
+def align(estimate: np.ndarray, reference: np.ndarray, mode: str = "se3") -> np.ndarray:
+    """The (N, 4, 4) estimate moved (and with ``sim3`` scaled) onto the reference's positions."""
+    if mode not in ALIGNMENTS:
+        raise ValueError(f"unknown alignment {mode!r}; known: {ALIGNMENTS}")
+    if mode == "none":
+        return estimate
+    rotation, translation, scale = umeyama_alignment(estimate[:, :3, 3], reference[:, :3, 3], with_scale=mode == "sim3")
+    aligned = estimate.copy()
+    aligned[:, :3, :3] = rotation @ estimate[:, :3, :3]
+    aligned[:, :3, 3] = scale * estimate[:, :3, 3] @ rotation.T + translation
+    return aligned
+
+
+def ate_rmse(estimate: np.ndarray, reference: np.ndarray, alignment: str = "se3") -> float:
+    """Absolute trajectory error (m) of (N, 4, 4) poses after alignment (:data:`ALIGNMENTS`)."""
+    aligned = align(estimate, reference, alignment)[:, :3, 3]
     return float(np.sqrt(np.mean(np.sum((aligned - reference[:, :3, 3]) ** 2, axis=1))))
 
 
@@ -99,26 +118,39 @@ def drift_pct(estimate: np.ndarray, reference: np.ndarray) -> float:
     return float(100.0 * end_error / length) if length > 0 else float("nan")
 
 
-def trajectory_metrics(relative: np.ndarray, reference_poses: np.ndarray, groundtruth_frames: np.ndarray | None = None) -> dict:
-    """Every metric of one estimate, from its (N-1, 6) relative poses and the (N, 4, 4) reference.
+def pose_metrics(
+    estimate: np.ndarray, reference: np.ndarray, groundtruth_frames: np.ndarray | None = None, alignment: str = "se3"
+) -> dict:
+    """Every metric of (N, 4, 4) estimated poses against the (N, 4, 4) reference at the same times.
 
-    The estimate is chained from the first reference pose. ``groundtruth_frames`` (the frames with a
-    measured pose; default: all) gives ``gt_rpe_trans_m`` and ``gt_rpe_rot_deg``.
+    With ``se3`` (or ``none``) only the ATE is taken after alignment: the relative metrics do not
+    change under a rigid motion, and the drift is the end-point error of the estimate as it is.
+    With ``sim3`` the estimate is aligned and scaled first, and every metric is of the result.
+    ``groundtruth_frames`` (the frames with a measured pose; default: all) gives
+    ``gt_rpe_trans_m`` and ``gt_rpe_rot_deg``.
     """
-    estimate = geometry.chain(reference_poses[0], geometry.vector_to_pose(relative))
-    reference_relative = geometry.pose_to_vector(geometry.consecutive_relative_poses(reference_poses))
+    if alignment == "sim3":
+        estimate, alignment = align(estimate, reference, "sim3"), "none"
+    relative = geometry.pose_to_vector(geometry.consecutive_relative_poses(estimate))
+    reference_relative = geometry.pose_to_vector(geometry.consecutive_relative_poses(reference))
     translation, rotation = subsequence_rmse(relative, reference_relative)
-    rpe_t, rpe_r = rpe(estimate, reference_poses)
+    rpe_t, rpe_r = rpe(estimate, reference)
     if groundtruth_frames is None:
-        groundtruth_frames = np.arange(len(reference_poses))
-    gt_rpe_t, gt_rpe_r = groundtruth_rpe(estimate, reference_poses, groundtruth_frames)
+        groundtruth_frames = np.arange(len(reference))
+    gt_rpe_t, gt_rpe_r = groundtruth_rpe(estimate, reference, groundtruth_frames)
     return {
         "trans_rmse_m": translation,
         "rot_rmse_deg": rotation,
-        "ate_rmse_m": ate_rmse(estimate, reference_poses),
+        "ate_rmse_m": ate_rmse(estimate, reference, alignment),
         "rpe_trans_m": rpe_t,
         "rpe_rot_deg": rpe_r,
         "gt_rpe_trans_m": gt_rpe_t,
         "gt_rpe_rot_deg": gt_rpe_r,
-        "drift_pct": drift_pct(estimate, reference_poses),
+        "drift_pct": drift_pct(estimate, reference),
     }
+
+
+def trajectory_metrics(relative: np.ndarray, reference_poses: np.ndarray, groundtruth_frames: np.ndarray | None = None) -> dict:
+    """:func:`pose_metrics` of an estimate given as (N-1, 6) relative poses, chained from the first reference pose."""
+    estimate = geometry.chain(reference_poses[0], geometry.vector_to_pose(relative))
+    return pose_metrics(estimate, reference_poses, groundtruth_frames)

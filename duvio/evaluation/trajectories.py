@@ -27,7 +27,7 @@ from duvio.data.datamodule import PoseDataModule
 from duvio.errors import write_text_atomic
 from duvio.evaluation import baselines
 from duvio.evaluation.metrics import trajectory_metrics
-from duvio.evaluation.tum import write_tum
+from duvio.evaluation.trajectory_files import write_tum
 from duvio.tasks.pose import PoseTask
 from duvio.visualization import plot_trajectories
 
@@ -103,6 +103,7 @@ def evaluate(
             times = sequence.timestamps_ns / 1e9
             chained = {name: geometry.chain(reference[0], geometry.vector_to_pose(r)) for name, r in relative.items()}
             write_tum(trajectories / f"{sequence.name}_{scenario}_gt.tum", times, reference)
+            write_tum(trajectories / f"{sequence.name}_{scenario}_gt_measured.tum", times[measured], reference[measured])
             write_tum(trajectories / f"{sequence.name}_{scenario}_est.tum", times, chained["model"])
             for name in BASELINES:
                 write_tum(trajectories / f"{sequence.name}_{scenario}_{name}.tum", times, chained[name])
