@@ -4,11 +4,16 @@ import hashlib
 
 import numpy as np
 import pytest
+import yaml
 
 from duvio.cli import data as data_cli
+from duvio.data import aqualoc
+from duvio.data.aqualoc import HARBOR
 from duvio.data.cache import decode_frame
 from duvio.data.export import export_degraded
+from duvio.data.rosbag import import_bag
 from duvio.data.sync import load_sequence
+from duvio.errors import DataFormatError
 from tests.conftest import run_cli
 
 
@@ -55,3 +60,43 @@ def test_degrade_command_writes_a_copy_and_refuses_the_source(tiny_dataset, tmp_
     with pytest.raises(SystemExit, match="unknown scenario 'murky'"):
         data_cli.main(["degrade", str(root), str(tmp_path / "x"), "--sequence", "7", "--scenario", "murky"])
     assert not (tmp_path / "x").exists()
+
+
+def test_euroc_and_bag_exports_read_back_to_the_same_frames_and_imu(tiny_dataset, tmp_path):
+    root, _ = tiny_dataset
+    original = load_sequence(root, 7)
+    files = aqualoc.locate_sequence(root, 7)
+    images = aqualoc.read_image_csv(files.image_csv, files.image_dir)
+    imu = aqualoc.read_imu_csv(files.imu_csv)
+    shift_ns = round(original.calibration.timeshift_cam_imu * 1e9)
+    copy = load_sequence(export_degraded(root, 7, tmp_path / "aqualoc", "turbid", seed=2, progress=False), 7)
+    degraded = [decode_frame(p, None) for p in copy.images.paths()]
+
+    mav0 = export_degraded(root, 7, tmp_path / "euroc", "turbid", seed=2, progress=False, fmt="euroc") / "mav0"
+    rows = [line.split(",") for line in (mav0 / "cam0" / "data.csv").read_text().splitlines()[1:]]
+    assert [int(t) for t, _ in rows] == list(images.timestamps_ns + shift_ns)  # on the IMU clock
+    for (_, name), frame in zip(rows, degraded):
+        np.testing.assert_array_equal(decode_frame(mav0 / "cam0" / "data" / name, None), frame)
+    table = np.loadtxt(mav0 / "imu0" / "data.csv", delimiter=",", comments="#", dtype=np.float64)
+    assert np.array_equal(np.loadtxt(mav0 / "imu0" / "data.csv", delimiter=",", comments="#", usecols=0, dtype=np.int64), imu.timestamps_ns)
+    np.testing.assert_array_equal(table[:, 1:], np.hstack([imu.gyro, imu.accel]))
+    camera = yaml.safe_load((mav0 / "cam0" / "sensor.yaml").read_text())
+    T_BS = np.array(camera["T_BS"]["data"]).reshape(4, 4)
+    np.testing.assert_allclose(T_BS @ original.calibration.T_cam_imu, np.eye(4), atol=1e-12)
+    assert camera["intrinsics"] == list(original.calibration.intrinsics) and camera["rate_hz"] == pytest.approx(20.0, rel=1e-3)
+    truth = np.loadtxt(mav0 / "state_groundtruth_estimate0" / "data.csv", delimiter=",", comments="#")
+    body = original.poses[original.has_groundtruth] @ original.calibration.T_cam_imu
+    np.testing.assert_allclose(truth[:, 1:4], body[:, :3, 3], atol=1e-9)
+
+    bag = export_degraded(root, 7, tmp_path / "bag", "turbid", seed=2, progress=False, fmt="rosbag")
+    assert bag.name == "h07_turbid.bag"
+    raw = import_bag(bag, tmp_path / "imported", 7)
+    back = aqualoc.read_image_csv(raw / HARBOR.image_csv(7), raw / HARBOR.images_folder(7))
+    np.testing.assert_array_equal(back.timestamps_ns, images.timestamps_ns + shift_ns)
+    for path, frame in zip(back.paths(), degraded):
+        np.testing.assert_array_equal(decode_frame(path, None), frame)
+    again = aqualoc.read_imu_csv(raw / HARBOR.imu_csv(7))
+    np.testing.assert_array_equal(again.timestamps_ns, imu.timestamps_ns)
+    np.testing.assert_array_equal(np.hstack([again.gyro, again.accel]), np.hstack([imu.gyro, imu.accel]))
+    with pytest.raises(DataFormatError, match=r"no sensor_msgs/msg/Image topic '/cam1'"):
+        import_bag(bag, tmp_path / "other", 7, image_topic="/cam1")

@@ -13,9 +13,10 @@ from torchvision.utils import save_image
 
 from duvio.cli import user_errors
 from duvio.data import aqualoc
-from duvio.data.aqualoc import SITES
+from duvio.data.aqualoc import SITES, get_site
 from duvio.data.cache import decode_frame
-from duvio.data.export import export_degraded
+from duvio.data.export import FORMATS, export_degraded
+from duvio.data.rosbag import import_bag
 from duvio.data.summary import format_table, summarize
 from duvio.data.sync import load_sequence
 from duvio.data.transforms import to_network_input
@@ -45,9 +46,14 @@ def _preview(args: argparse.Namespace) -> None:
 
 def _degrade(args: argparse.Namespace) -> None:
     target = export_degraded(
-        args.root, args.sequence, args.out, args.scenario, args.severity, args.seed, args.window, args.site
+        args.root, args.sequence, args.out, args.scenario, args.severity, args.seed, args.window, args.site, fmt=args.format
     )
-    print(f"wrote {target} ({args.scenario}, sequence {args.sequence})")
+    print(f"wrote {target} ({args.scenario}, sequence {args.sequence}, {args.format})")
+
+
+def _import_bag(args: argparse.Namespace) -> None:
+    raw = import_bag(Path(args.bag), Path(args.out), args.sequence, get_site(args.site), args.image_topic, args.imu_topic)
+    print(f"wrote {raw} (frames, their CSV and the IMU CSV; add the site's calibration and ground-truth files to read it)")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -68,18 +74,27 @@ def main(argv: list[str] | None = None) -> int:
     preview.add_argument("--out", default="outputs/scenarios.png")
     preview.set_defaults(run=_preview)
 
-    degrade = commands.add_parser("degrade", help="write a degraded copy of a sequence in the AQUALOC layout")
+    degrade = commands.add_parser("degrade", help="write a degraded copy of a sequence: AQUALOC layout, EuRoC ASL or ROS 1 bag")
     degrade.add_argument("root")
-    degrade.add_argument("out", help="folder that receives the copy's site folder")
+    degrade.add_argument("out", help="folder that receives the copy (its site folder, its mav0 folder, or its bag)")
     degrade.add_argument("--sequence", type=int, required=True)
     degrade.add_argument("--scenario", required=True, help=f"one of {sorted(SCENARIOS)} or a '+' composition")
     degrade.add_argument("--window", type=int, default=11, help="frames that share one medium and warp")
+    degrade.add_argument("--format", choices=FORMATS, default="aqualoc", help="aqualoc (default), euroc or rosbag")
     degrade.set_defaults(run=_degrade)
+
+    bag = commands.add_parser("import-bag", help="read a ROS 1 bag's camera and IMU messages into the AQUALOC layout")
+    bag.add_argument("bag")
+    bag.add_argument("out", help="folder that receives the site folder")
+    bag.add_argument("--sequence", type=int, required=True, help="the number the imported sequence gets")
+    bag.add_argument("--image-topic", help="default: the bag's only sensor_msgs/Image topic")
+    bag.add_argument("--imu-topic", help="default: the bag's only sensor_msgs/Imu topic")
+    bag.set_defaults(run=_import_bag)
 
     for command in (preview, degrade):
         command.add_argument("--severity", type=float, default=None, help="in [0, 1] (default: the paper's)")
         command.add_argument("--seed", type=int, default=0)
-    for command in (info, preview, degrade):
+    for command in (info, preview, degrade, bag):
         command.add_argument("--site", default="harbor", choices=sorted(SITES))
 
     args = parser.parse_args(argv)
