@@ -222,6 +222,8 @@ class TrainConfig:
         logger: Lightning loggers by name, each built by ``hydra.utils.instantiate`` with
             ``save_dir=<run dir>`` (group ``logger/``).
         callbacks: Lightning callbacks by name, built by ``hydra.utils.instantiate`` (group ``callbacks/``).
+        monitor: the validation metric whose best checkpoint is kept and returned to sweepers:
+            ``val/loss``, or ``val/ate_m`` / ``val/trans_rmse_m`` with ``callbacks=trajectory``.
     """
 
     data: DataConfig = field(default_factory=DataConfig)
@@ -237,6 +239,7 @@ class TrainConfig:
     require_dehazer: bool = False
     logger: dict[str, Any] = field(default_factory=dict)
     callbacks: dict[str, Any] = field(default_factory=dict)
+    monitor: str = "val/loss"
 
 
 @dataclass
@@ -404,6 +407,9 @@ def check_train(cfg: TrainConfig) -> None:
     _require(0.0 <= cfg.optim.final_lr_ratio <= 1.0, "optim.final_lr_ratio", cfg.optim.final_lr_ratio, "in [0, 1]")
     _require(list(cfg.model.image_size) == list(cfg.data.image_size), "model.image_size", list(cfg.model.image_size), f"data.image_size {list(cfg.data.image_size)}")
     _require(0.0 <= cfg.model.modality_dropout <= 1.0, "model.modality_dropout", cfg.model.modality_dropout, "in [0, 1]")
+    sequence_validation = any("SequenceValidation" in str(c.get("_target_", "")) for c in cfg.callbacks.values() if c)
+    monitors = ("val/loss", "val/ate_m", "val/trans_rmse_m") if sequence_validation else ("val/loss",)
+    _require(cfg.monitor in monitors, "monitor", cfg.monitor, f"one of {monitors} (val/ate_m and val/trans_rmse_m need callbacks=trajectory)")
 
 
 def check_train_dehazer(cfg: DehazeTrainConfig) -> None:

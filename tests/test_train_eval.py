@@ -280,3 +280,25 @@ def test_evo_computes_the_same_ate_and_rpe_from_our_files(evaluated, tmp_path):
         assert ape["rmse"] == pytest.approx(ours["ate_rmse_m"], rel=1e-6)
         assert rpe_t["rmse"] == pytest.approx(ours["rpe_trans_m"], rel=1e-6)
         assert rpe_r["rmse"] == pytest.approx(ours["rpe_rot_deg"], rel=1e-6)
+
+
+def test_checkpoints_can_be_chosen_by_the_validation_sequences_trajectory_error(tiny_dataset, tmp_path):
+    from duvio.cli.train import train
+    from tests.conftest import compose_config
+
+    overrides = ["experiment=quickstart", "trainer.max_epochs=2", *_tiny_overrides(tiny_dataset[0], tmp_path / "cache"),
+                 "callbacks=trajectory", "monitor=val/ate_m"]
+    best = train(compose_config("train", overrides), tmp_path / "run")
+    kept = [p.name for p in (tmp_path / "run" / "checkpoints").glob("epoch*.ckpt")]
+    assert kept and all("val_ate_m" in name for name in kept)
+    checkpoint = torch.load(tmp_path / "run" / "checkpoints" / "last.ckpt", weights_only=True)
+    monitored = [c for k, c in checkpoint["callbacks"].items() if "val/ate_m" in k][0]
+    assert monitored["best_model_score"] == pytest.approx(best)
+    # The logged ATE is duvio-eval's ATE of the validation sequence under the validation scenario.
+    task = PoseTask.load_from_checkpoint(monitored["best_model_path"], map_location="cpu")
+    data = OmegaConf.structured(DataConfig(root=str(tiny_dataset[0]), cache_dir=str(tmp_path / "cache"), test_sequences=[7],
+                                           image_size=[64, 32], cache_size=[64, 32], seq_len=5, num_workers=0))
+    evaluated = evaluate(task, data, ["original"], tmp_path / "eval", bf16=True, progress=False)  # as the run's bf16-mixed
+    assert evaluated["h07"]["original"]["model"]["ate_rmse_m"] == pytest.approx(best, rel=1e-6)
+    with pytest.raises(ValueError, match=r"monitor='val/ate_m' is out of range: .*need callbacks=trajectory"):
+        train(compose_config("train", [*overrides[:-2], "monitor=val/ate_m"]), tmp_path / "refused")

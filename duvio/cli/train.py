@@ -64,9 +64,9 @@ def train(cfg: TrainConfig, run_dir: Path) -> float:
     L.seed_everything(cfg.seed, workers=True)
     module = PoseDataModule(cfg.data, cfg.scenario)
     task = build_task(cfg)
-    checkpoints = fit(task, module, cfg, run_dir, "val/loss", absolute(cfg.ckpt_path) if cfg.ckpt_path else None)
+    checkpoints = fit(task, module, cfg, run_dir, cfg.monitor, absolute(cfg.ckpt_path) if cfg.ckpt_path else None)
     best = best_score(checkpoints)
-    info(f"checkpoints in {run_dir / 'checkpoints'} (best val/loss {best:.6f})")
+    info(f"checkpoints in {run_dir / 'checkpoints'} (best {cfg.monitor} {best:.6f})")
     return best
 
 

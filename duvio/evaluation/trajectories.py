@@ -37,24 +37,25 @@ BASELINES = ("zero_motion", "mean_motion", "imu_only", "vision_only", "inertial_
 
 @torch.no_grad()
 def predict(
-    task: PoseTask, module: PoseDataModule, sequence: int, device: torch.device, bf16: bool, carry_state: bool = True
+    task: PoseTask, module: PoseDataModule, sequence: int, device: torch.device, bf16: bool, carry_state: bool = True,
+    runs: dict[str, str] = NETWORK_RUNS,
 ) -> dict[str, np.ndarray]:
     """Runs the network over one test sequence, window after window, carrying the LSTM state
     (or starting every window afresh, as in training, without ``carry_state``).
 
     Returns:
-        (N-1, 6) relative poses for each of :data:`NETWORK_RUNS`.
+        (N-1, 6) relative poses for each of ``runs`` (name: modality; default :data:`NETWORK_RUNS`).
     """
     dataset = module.datasets["test"]
-    states = dict.fromkeys(NETWORK_RUNS)
-    outputs: dict[str, list[np.ndarray]] = {name: [] for name in NETWORK_RUNS}
+    states = dict.fromkeys(runs)
+    outputs: dict[str, list[np.ndarray]] = {name: [] for name in runs}
     autocast = torch.autocast(device.type, dtype=torch.bfloat16) if bf16 else nullcontext()
     for item in (i for i, (s, _, _) in enumerate(dataset.index) if s == sequence):
         batch = {k: v.to(device) if torch.is_tensor(v) else v for k, v in default_collate([dataset[item]]).items()}
         batch = module.prepare_batch(batch, "test")
         with autocast:
             frames = task.dehaze(batch["frames"])  # once for all runs
-            for name, modality in NETWORK_RUNS.items():
+            for name, modality in runs.items():
                 state = states[name] if carry_state else None
                 prediction, states[name] = task.net(frames, batch["imu"], state, modality, batch["gyro_rotation"])
                 outputs[name].append(prediction[0].float().cpu().numpy())

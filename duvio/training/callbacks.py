@@ -1,4 +1,4 @@
-"""Lightning callbacks: what a run shows in TensorBoard, and the stop on divergence."""
+"""Lightning callbacks: what a run shows in TensorBoard, whole-sequence validation, and the stop on divergence."""
 
 from __future__ import annotations
 
@@ -11,6 +11,7 @@ import numpy as np
 import torch
 from lightning.pytorch.loggers import TensorBoardLogger
 from lightning.pytorch.utilities import rank_zero_only
+from omegaconf import OmegaConf
 
 from duvio.data.transforms import to_network_input
 from duvio.errors import write_text_atomic
@@ -149,3 +150,54 @@ class DivergenceGuard(L.Callback):
                 f"validation diverged after step {trainer.global_step} (epoch {trainer.current_epoch}): "
                 f"{self.monitor} is {float(value)}; no checkpoint was written after it. Lower optim.lr"
             )
+
+
+class SequenceValidation(L.Callback):
+    """Every ``every_n_epochs``, runs the whole validation sequences as ``duvio-eval`` does (window
+    after window, LSTM state carried, under the validation scenario) and logs their mean
+    ``val/ate_m`` and ``val/trans_rmse_m`` (mean of the thirds), so that ``monitor=val/ate_m``
+    keeps the checkpoint with the lowest trajectory error rather than the lowest window loss.
+
+    Args:
+        every_n_epochs: how often (an epoch without it logs nothing, and the checkpoint waits).
+    """
+
+    KEYS = ("val/ate_m", "val/trans_rmse_m")
+
+    def __init__(self, every_n_epochs: int = 1) -> None:
+        if every_n_epochs < 1:
+            raise ValueError(f"every_n_epochs must be >= 1, got {every_n_epochs}")
+        self.every_n_epochs = every_n_epochs
+        self.module = None
+
+    def _sequences(self, trainer: L.Trainer):
+        """The validation sequences as an evaluation datamodule (built once)."""
+        from duvio.config import ScenarioConfig
+        from duvio.data.datamodule import PoseDataModule
+
+        if self.module is None:
+            source = trainer.datamodule
+            data = OmegaConf.merge(source.data, {"test_sequences": list(source.data.val_sequences)})
+            scenario = source.scenario_config
+            evaluation = ScenarioConfig(test=scenario.val, severity=scenario.severity, seed=scenario.seed)
+            self.module = PoseDataModule(data, OmegaConf.structured(evaluation), progress=False, splits=("test",))
+            self.module.prepare_data()
+            self.module.setup("test")
+        return self.module
+
+    def on_validation_epoch_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
+        if trainer.sanity_checking or (trainer.current_epoch + 1) % self.every_n_epochs:
+            return
+        from duvio.evaluation.metrics import trajectory_metrics
+        from duvio.evaluation.trajectories import predict
+
+        module = self._sequences(trainer)
+        bf16 = "bf16" in str(trainer.precision)
+        scores = []
+        for index, sequence in enumerate(module.store.load(list(module.data.test_sequences))):
+            relative = predict(pl_module, module, index, pl_module.device, bf16, runs={"model": "both"})["model"]
+            metrics = trajectory_metrics(relative, sequence.poses, np.flatnonzero(sequence.has_groundtruth))
+            scores.append((metrics["ate_rmse_m"], float(np.mean(metrics["trans_rmse_m"]))))
+        ate, trans = np.mean(scores, axis=0)
+        pl_module.log(self.KEYS[0], float(ate), sync_dist=True)
+        pl_module.log(self.KEYS[1], float(trans), sync_dist=True)
