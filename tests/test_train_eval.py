@@ -14,7 +14,9 @@ from omegaconf import OmegaConf
 from scipy.spatial.transform import Rotation
 
 from duvio import geometry
-from duvio.config import DataConfig
+from duvio.config import DataConfig, ScenarioConfig
+from duvio.data import aqualoc
+from duvio.data.datamodule import PoseDataModule
 from duvio.data.sync import load_sequence
 from duvio.evaluation.metrics import ate_rmse, rpe
 from duvio.evaluation.trajectories import evaluate
@@ -302,3 +304,34 @@ def test_checkpoints_can_be_chosen_by_the_validation_sequences_trajectory_error(
     assert evaluated["h07"]["original"]["model"]["ate_rmse_m"] == pytest.approx(best, rel=1e-6)
     with pytest.raises(ValueError, match=r"monitor='val/ate_m' is out of range: .*need callbacks=trajectory"):
         train(compose_config("train", [*overrides[:-2], "monitor=val/ate_m"]), tmp_path / "refused")
+
+
+def test_streaming_frames_and_imu_gives_the_evaluations_motions(trained, tiny_dataset, tmp_path):
+    from duvio.evaluation.trajectories import predict
+    from duvio.streaming import StreamingVIO
+
+    task = PoseTask.load_from_checkpoint(trained / "checkpoints" / "last.ckpt", map_location="cpu").eval()
+    data = OmegaConf.structured(DataConfig(root=str(tiny_dataset[0]), cache_dir=str(tmp_path / "cache"), test_sequences=[7],
+                                           image_size=[64, 32], cache_size=[64, 32], seq_len=5, num_workers=0))
+    module = PoseDataModule(data, OmegaConf.structured(ScenarioConfig()), progress=False, splits=("test",))
+    module.prepare_data()
+    module.setup("test")
+    expected = predict(task, module, 0, torch.device("cpu"), bf16=False, runs={"model": "both"})["model"]
+    sequence = load_sequence(tiny_dataset[0], 7)
+    raw = aqualoc.read_imu_csv(aqualoc.locate_sequence(tiny_dataset[0], 7).imu_csv)
+    cached = module.datasets["test"].frames[0]
+    stream = StreamingVIO(task, sequence.calibration, initial_pose=sequence.poses[0])
+    shift_ns = round(sequence.calibration.timeshift_cam_imu * 1e9)
+    steps, k = [], 0
+    for stamp, row in zip(sequence.timestamps_ns, sequence.frame_rows):
+        steps += stream.add_frame(int(stamp), np.asarray(cached[row]))
+        while k < len(raw.timestamps_ns) and raw.timestamps_ns[k] <= stamp + shift_ns + 20_000_000:  # the IMU runs ahead
+            steps += stream.add_imu(int(raw.timestamps_ns[k]), raw.gyro[k], raw.accel[k])
+            k += 1
+    assert [s.stamp_ns for s in steps] == list(sequence.timestamps_ns)
+    np.testing.assert_allclose(np.stack([s.motion for s in steps[1:]]), expected, atol=2e-5)
+    chained = geometry.chain(sequence.poses[0], geometry.vector_to_pose(expected))
+    np.testing.assert_allclose(steps[-1].pose, chained[-1], atol=1e-4)
+    assert all(s.latency_ms > 0 for s in steps[1:])
+    with pytest.raises(ValueError, match="does not follow"):
+        stream.add_frame(int(sequence.timestamps_ns[0]), np.asarray(cached[0]))

@@ -84,11 +84,7 @@ class SyncedSequence:
 
     def gyro_rotations(self) -> np.ndarray:
         """(N-1, 3) camera rotation of every frame pair from the gyro alone (rotation part of the pose vector)."""
-        times_s = (self.imu_timestamps_ns - self.imu_timestamps_ns[0]) / 1e9
-        in_imu = inertial.preintegrate_rotations(times_s, self.imu[:, :3], IMU_INTERVALS_PER_FRAME)
-        r_ci = self.calibration.T_cam_imu[:3, :3]
-        in_camera = geometry.make_pose(r_ci @ in_imu @ r_ci.T, np.zeros((len(in_imu), 3)))
-        return geometry.pose_to_vector(in_camera)[:, geometry.ROTATION]
+        return camera_gyro_rotations(self.imu_timestamps_ns, self.imu[:, :3], self.calibration.T_cam_imu)
 
     def path_length_m(self) -> float:
         return geometry.path_length(self.poses)
@@ -108,6 +104,15 @@ class SyncedSequence:
             poses=self.poses[:n],
             has_groundtruth=self.has_groundtruth[:n],
         )
+
+
+def camera_gyro_rotations(grid_ns: np.ndarray, gyro: np.ndarray, T_cam_imu: np.ndarray) -> np.ndarray:
+    """(10 K + 1,) grid times and gyro samples -> (K, 3) camera rotation of each frame pair (pose-vector order)."""
+    times_s = (grid_ns - grid_ns[0]) / 1e9
+    in_imu = inertial.preintegrate_rotations(times_s, gyro, IMU_INTERVALS_PER_FRAME)
+    r_ci = T_cam_imu[:3, :3]
+    in_camera = geometry.make_pose(r_ci @ in_imu @ r_ci.T, np.zeros((len(in_imu), 3)))
+    return geometry.pose_to_vector(in_camera)[:, geometry.ROTATION]
 
 
 def imu_grid(frame_times_ns: np.ndarray) -> np.ndarray:
