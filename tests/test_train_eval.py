@@ -335,3 +335,36 @@ def test_streaming_frames_and_imu_gives_the_evaluations_motions(trained, tiny_da
     assert all(s.latency_ms > 0 for s in steps[1:])
     with pytest.raises(ValueError, match="does not follow"):
         stream.add_frame(int(sequence.timestamps_ns[0]), np.asarray(cached[0]))
+
+
+def test_the_exported_step_and_dehazer_agree_with_pytorch_over_carried_states(trained, tmp_path):
+    import onnxruntime
+
+    from duvio.deploy import POSE_INPUTS, PoseStep, export_task, pose_example
+    from duvio.models.dehazer import DehazeGenerator
+
+    task = PoseTask.load_from_checkpoint(trained / "checkpoints" / "last.ckpt", map_location="cpu").eval()
+    task.dehazer = DehazeGenerator(backbone="mobilenet_v2", decoder_channels=[16, 8, 8, 8, 8]).eval()
+    run_cli("duvio-export", str(trained / "checkpoints" / "last.ckpt"), str(tmp_path / "plain"), cwd=tmp_path)
+    assert sorted(p.name for p in (tmp_path / "plain").iterdir()) == ["pose_step.onnx", "pose_step.pt"]
+    export_task(task, tmp_path / "out")
+    step, (frames, imu, gyro, h, c) = PoseStep(task), pose_example(task)
+    onnx = onnxruntime.InferenceSession(str(tmp_path / "out" / "pose_step.onnx"))
+    scripted = torch.jit.load(str(tmp_path / "out" / "pose_step.pt"))
+    g = torch.Generator().manual_seed(0)
+    states = {"torch": (h, c), "onnx": (h.numpy(), c.numpy()), "torchscript": (h, c)}
+    for _ in range(3):  # the state carried from step to step
+        frames, imu = torch.rand(frames.shape, generator=g), torch.randn(imu.shape, generator=g)
+        with torch.no_grad():
+            expected, *states["torch"] = step(frames, imu, gyro, *states["torch"])
+            got_script, *states["torchscript"] = scripted(frames, imu, gyro, *states["torchscript"])
+        feed = dict(zip(POSE_INPUTS, (frames.numpy(), imu.numpy(), gyro.numpy(), *states["onnx"])))
+        got_onnx, *states["onnx"] = onnx.run(None, feed)
+        np.testing.assert_allclose(got_onnx, expected.numpy(), atol=1e-5)
+        torch.testing.assert_close(got_script, expected, atol=1e-5, rtol=1e-4)
+    np.testing.assert_allclose(states["onnx"][0], states["torch"][0].numpy(), atol=1e-5)
+    image = frames[:, 0]
+    dehazer = onnxruntime.InferenceSession(str(tmp_path / "out" / "dehazer.onnx"))
+    with torch.no_grad():
+        np.testing.assert_allclose(dehazer.run(None, {"degraded": image.numpy()})[0], task.dehazer(image).numpy(), atol=1e-5)
+        torch.testing.assert_close(torch.jit.load(str(tmp_path / "out" / "dehazer.pt"))(image), task.dehazer(image), atol=1e-5, rtol=1e-4)
