@@ -11,6 +11,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+import cv2
 import numpy as np
 import torch
 
@@ -52,6 +53,8 @@ class StreamingVIO:
         self.calibration = calibration
         self.shift_ns = int(round(calibration.timeshift_cam_imu * 1e9))
         self.size = tuple(task.hparams.model["image_size"])
+        frames = task.hparams.get("frames") or {}
+        self.cache_size = tuple(frames["cache_size"]) if frames.get("cache_size") else None
         self.pose = np.eye(4) if initial_pose is None else np.asarray(initial_pose, dtype=np.float64)
         self.state = None
         self.previous: tuple[int, torch.Tensor] | None = None
@@ -72,11 +75,16 @@ class StreamingVIO:
         return self._drain()
 
     def add_frame(self, stamp_ns: int, frame: np.ndarray) -> list[Step]:
-        """One (H, W) uint8 frame at ``stamp_ns`` (camera clock, increasing); any size (resized here)."""
+        """One (H, W) uint8 frame at ``stamp_ns`` (camera clock, increasing), of any size: resized as
+        training resized it (area interpolation to the cache size the checkpoint records, then to the
+        network's size)."""
         last = (self.pending or [self.previous])[-1] if (self.pending or self.previous) else None
         if last is not None and stamp_ns <= last[0]:
             raise ValueError(f"frame stamp {stamp_ns} does not follow {last[0]}")
-        tensor = to_network_input(torch.from_numpy(np.array(frame, dtype=np.uint8))[None, None].to(self.device), self.size)
+        frame = np.asarray(frame, dtype=np.uint8)
+        if self.cache_size is not None and (frame.shape[1], frame.shape[0]) != self.cache_size:
+            frame = cv2.resize(frame, self.cache_size, interpolation=cv2.INTER_AREA)
+        tensor = to_network_input(torch.from_numpy(np.array(frame))[None, None].to(self.device), self.size)
         self.pending.append((int(stamp_ns), tensor))
         return self._drain()
 

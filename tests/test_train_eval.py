@@ -368,3 +368,17 @@ def test_the_exported_step_and_dehazer_agree_with_pytorch_over_carried_states(tr
     with torch.no_grad():
         np.testing.assert_allclose(dehazer.run(None, {"degraded": image.numpy()})[0], task.dehazer(image).numpy(), atol=1e-5)
         torch.testing.assert_close(torch.jit.load(str(tmp_path / "out" / "dehazer.pt"))(image), task.dehazer(image), atol=1e-5, rtol=1e-4)
+
+
+def test_duvio_stream_replays_a_sequence_to_duvio_evals_trajectory(trained, evaluated, tiny_dataset, tmp_path):
+    out, _ = evaluated
+    result = run_cli("duvio-stream", str(trained / "checkpoints" / "last.ckpt"), str(tiny_dataset[0]), "--sequence", "7",
+                     "--out", str(tmp_path / "stream.tum"), cwd=tmp_path)
+    report = json.loads(result.stdout[result.stdout.index("{") : result.stdout.index("}") + 1])
+    assert report["frames"] == 36 and 0 < report["latency_ms_median"] <= report["latency_ms_p95"] <= report["latency_ms_max"]
+    run_cli("duvio-score", str(tmp_path / "stream.tum"), "--gt", str(tiny_dataset[0]), "--sequence", "7", "--out", str(tmp_path / "s"),
+            cwd=tmp_path)
+    streamed = json.loads((tmp_path / "s" / "metrics.json").read_text())
+    expected = json.loads((out / "metrics.json").read_text())["h07"]["original"]["model"]
+    assert streamed["ate_rmse_m"] == pytest.approx(expected["ate_rmse_m"], rel=1e-5)
+    assert streamed["rpe_trans_m"] == pytest.approx(expected["rpe_trans_m"], rel=1e-5)
