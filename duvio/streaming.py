@@ -11,12 +11,12 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-import cv2
 import numpy as np
 import torch
 
 from duvio import geometry
 from duvio.data.aqualoc import Calibration
+from duvio.data.cache import resize_frame
 from duvio.data.sync import camera_gyro_rotations, imu_grid
 from duvio.data.transforms import to_network_input
 from duvio.tasks.pose import PoseTask
@@ -59,6 +59,7 @@ class StreamingVIO:
         self.state = None
         self.previous: tuple[int, torch.Tensor] | None = None
         self.pending: list[tuple[int, torch.Tensor]] = []
+        self.last_frame_ns: int | None = None
         self.imu_ns: list[int] = []
         self.imu: list[np.ndarray] = []
 
@@ -78,13 +79,11 @@ class StreamingVIO:
         """One (H, W) uint8 frame at ``stamp_ns`` (camera clock, increasing), of any size: resized as
         training resized it (area interpolation to the cache size the checkpoint records, then to the
         network's size)."""
-        last = (self.pending or [self.previous])[-1] if (self.pending or self.previous) else None
-        if last is not None and stamp_ns <= last[0]:
-            raise ValueError(f"frame stamp {stamp_ns} does not follow {last[0]}")
-        frame = np.asarray(frame, dtype=np.uint8)
-        if self.cache_size is not None and (frame.shape[1], frame.shape[0]) != self.cache_size:
-            frame = cv2.resize(frame, self.cache_size, interpolation=cv2.INTER_AREA)
-        tensor = to_network_input(torch.from_numpy(np.array(frame))[None, None].to(self.device), self.size)
+        if self.last_frame_ns is not None and stamp_ns <= self.last_frame_ns:
+            raise ValueError(f"frame stamp {stamp_ns} does not follow {self.last_frame_ns}")
+        self.last_frame_ns = int(stamp_ns)
+        frame = np.array(resize_frame(np.asarray(frame, dtype=np.uint8), self.cache_size))
+        tensor = to_network_input(torch.from_numpy(frame)[None, None].to(self.device), self.size)
         self.pending.append((int(stamp_ns), tensor))
         return self._drain()
 

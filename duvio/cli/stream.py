@@ -20,9 +20,8 @@ from duvio.evaluation.trajectory_files import write_tum
 from duvio.streaming import StreamingVIO
 
 
-def replay(stream: StreamingVIO, root: Path, number: int, site: str, realtime: bool, progress: bool = True) -> list:
+def replay(stream: StreamingVIO, files: aqualoc.SequenceFiles, realtime: bool, progress: bool = True) -> list:
     """Feeds a sequence's frames and IMU samples in the order of their times on the IMU clock."""
-    files = aqualoc.locate_sequence(root, number, aqualoc.get_site(site))
     images = aqualoc.read_image_csv(files.image_csv, files.image_dir)
     imu = aqualoc.read_imu_csv(files.imu_csv)
     frame_on_imu_clock = images.timestamps_ns + stream.shift_ns
@@ -53,7 +52,7 @@ def main(argv: list[str] | None = None) -> int:
         files = aqualoc.locate_sequence(args.root, args.sequence, aqualoc.get_site(args.site))
         calibration = aqualoc.read_calibration(files.camera_yaml, files.imu_camera_yaml)
         stream = StreamingVIO.from_checkpoint(args.checkpoint, calibration, device=args.device)
-        steps = replay(stream, args.root, args.sequence, args.site, args.realtime)
+        steps = replay(stream, files, args.realtime)
     latency = np.array([s.latency_ms for s in steps[1:]])
     if not len(latency):
         sys.exit("duvio-stream: error: fewer than two frames were streamed")

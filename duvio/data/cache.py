@@ -33,14 +33,19 @@ def _fingerprint(images: ImageIndex, size: tuple[int, int] | None) -> str:
     return digest.hexdigest()[:16]
 
 
+def resize_frame(image: np.ndarray, size: tuple[int, int] | None) -> np.ndarray:
+    """(H, W) uint8 frame at ``size`` = (W, H) with area interpolation (as cached); ``None`` keeps it."""
+    if size is not None and (image.shape[1], image.shape[0]) != tuple(size):
+        return cv2.resize(image, tuple(size), interpolation=cv2.INTER_AREA)
+    return image
+
+
 def decode_frame(path: Path, size: tuple[int, int] | None) -> np.ndarray:
     """Reads one 8-bit grayscale PNG, resized to ``size`` = (W, H) with area interpolation."""
     image = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
     if image is None:
         raise DataFormatError(f"{path}: cannot decode image")
-    if size is not None and (image.shape[1], image.shape[0]) != tuple(size):
-        image = cv2.resize(image, tuple(size), interpolation=cv2.INTER_AREA)
-    return image
+    return resize_frame(image, size)
 
 
 def _complete(path: Path, frames: int) -> bool:

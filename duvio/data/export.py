@@ -10,6 +10,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 import torch
+from torch import nn
 from tqdm import tqdm
 
 from duvio.data import aqualoc, euroc, rosbag
@@ -23,15 +24,15 @@ FORMATS = ("aqualoc", "euroc", "rosbag")
 
 
 def degraded_pngs(
-    images: ImageIndex, scenario: str, severity: float | None, seed: int, window: int, name: str, progress: bool = True
+    images: ImageIndex, module: nn.Module, scenario: str, seed: int, window: int, name: str, progress: bool = True
 ) -> Iterator[tuple[int, bytes]]:
-    """``(row, PNG bytes)`` of every frame of ``images``, degraded at its native resolution.
+    """``(row, PNG bytes)`` of every frame of ``images``, degraded by ``module`` (the scenario named
+    ``scenario``, :func:`duvio.scenarios.build_scenario`) at its native resolution.
 
     Frames go in consecutive chunks of ``window``; a chunk shares one medium and warp (as a training
     window does), noise and snow change per frame. Chunk ``k`` is seeded from ``(seed, sequence,
     first frame)``, so the same call gives the same bytes.
     """
-    module = build_scenario(scenario, severity)
     paths = images.paths()
     for start in tqdm(range(0, len(paths), window), desc=f"degrade {name} ({scenario})", disable=not progress):
         chunk = np.stack([decode_frame(p, None) for p in paths[start : start + window]])
@@ -81,7 +82,7 @@ def export_degraded(
     Returns:
         What was written: the site folder, the folder holding ``mav0``, or the bag.
     """
-    build_scenario(scenario, severity)  # an unknown name fails before anything is written
+    module = build_scenario(scenario, severity)  # an unknown name fails before anything is written
     if fmt not in FORMATS:
         raise ValueError(f"unknown export format {fmt!r}; known: {FORMATS}")
     layout = aqualoc.get_site(site)
@@ -92,7 +93,7 @@ def export_degraded(
     target = {"aqualoc": out / layout.folder, "euroc": out, "rosbag": out / f"{files.name}_{scenario}.bag"}[fmt]
     if target.resolve().is_relative_to(source.resolve()) or source.resolve().is_relative_to(target.resolve()):
         raise ValueError(f"{target}: the copy must not overwrite the source dataset, nor lie inside it ({source})")
-    pngs = degraded_pngs(images, scenario, severity, seed, window, files.name, progress)
+    pngs = degraded_pngs(images, module, scenario, seed, window, files.name, progress)
     if fmt == "aqualoc":
         _write_aqualoc(target, source, files, images, pngs)
     elif fmt == "euroc":

@@ -13,8 +13,12 @@ from lightning.pytorch.loggers import TensorBoardLogger
 from lightning.pytorch.utilities import rank_zero_only
 from omegaconf import OmegaConf
 
+from duvio.config import ScenarioConfig
+from duvio.data.datamodule import PoseDataModule
 from duvio.data.transforms import to_network_input
 from duvio.errors import write_text_atomic
+from duvio.evaluation.metrics import trajectory_metrics
+from duvio.evaluation.trajectories import predict
 from duvio.visualization import scenario_grid
 
 
@@ -172,9 +176,6 @@ class SequenceValidation(L.Callback):
 
     def _sequences(self, trainer: L.Trainer):
         """The validation sequences as an evaluation datamodule (built once)."""
-        from duvio.config import ScenarioConfig
-        from duvio.data.datamodule import PoseDataModule
-
         if self.module is None:
             source = trainer.datamodule
             data = OmegaConf.merge(source.data, {"test_sequences": list(source.data.val_sequences)})
@@ -188,9 +189,6 @@ class SequenceValidation(L.Callback):
     def on_validation_epoch_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
         if trainer.sanity_checking or (trainer.current_epoch + 1) % self.every_n_epochs:
             return
-        from duvio.evaluation.metrics import trajectory_metrics
-        from duvio.evaluation.trajectories import predict
-
         module = self._sequences(trainer)
         bf16 = "bf16" in str(trainer.precision)
         scores = []
