@@ -180,7 +180,11 @@ class OptimConfig:
 
 @dataclass
 class TrainerConfig:
-    """Lightning Trainer settings (see ``lightning.Trainer``); scale out with ``strategy=ddp``."""
+    """Lightning Trainer settings (see ``lightning.Trainer``); scale out with ``strategy=ddp``.
+
+    ``precision: auto`` (the default) trains in ``bf16-mixed`` where the device computes in bf16
+    (CUDA, or a CPU with AMX / AVX-512 BF16) and in ``32-true`` elsewhere.
+    """
 
     max_epochs: int = 20
     max_steps: int = -1
@@ -188,7 +192,7 @@ class TrainerConfig:
     devices: str = "auto"
     strategy: str = "auto"
     num_nodes: int = 1
-    precision: str = "32-true"
+    precision: str = "auto"
     limit_train_batches: float = 1.0
     limit_val_batches: float = 1.0
     val_check_interval: float = 1.0

@@ -45,11 +45,16 @@ class StreamingVIO:
         calibration: the camera-IMU calibration (time shift; extrinsics for the gyro prior).
         initial_pose: camera-to-world pose of the first frame (default: identity).
         device: where the network runs.
+        bf16: run the networks under bfloat16 autocast (faster where the device computes in bf16:
+            :func:`duvio.hardware.cpu_bf16`, CUDA).
     """
 
-    def __init__(self, task: PoseTask, calibration: Calibration, initial_pose: np.ndarray | None = None, device: str = "cpu") -> None:
+    def __init__(
+        self, task: PoseTask, calibration: Calibration, initial_pose: np.ndarray | None = None, device: str = "cpu", bf16: bool = False
+    ) -> None:
         self.task = task.to(device).eval()
         self.device = torch.device(device)
+        self.bf16 = bf16
         self.calibration = calibration
         self.shift_ns = int(round(calibration.timeshift_cam_imu * 1e9))
         self.size = tuple(task.hparams.model["image_size"])
@@ -91,11 +96,14 @@ class StreamingVIO:
         steps = []
         while self.pending and self.imu_ns and self.pending[0][0] + self.shift_ns <= self.imu_ns[-1]:
             stamp, frame = self.pending.pop(0)
-            if self.previous is None:
-                steps.append(Step(stamp, self.pose.copy(), np.zeros(6), 0.0))
-            else:
-                steps.append(self._step(stamp, frame))
-            self.previous = (stamp, frame)
+            started = time.perf_counter()
+            with torch.no_grad(), torch.autocast(self.device.type, dtype=torch.bfloat16, enabled=self.bf16):
+                seen = self.task.dehaze(frame[:, None])[:, 0]  # each frame goes through the dehazer once
+                if self.previous is None:
+                    steps.append(Step(stamp, self.pose.copy(), np.zeros(6), 0.0))
+                else:
+                    steps.append(self._step(stamp, seen, started))
+            self.previous = (stamp, seen)
             self._forget_old_imu()
         return steps
 
@@ -105,17 +113,15 @@ class StreamingVIO:
         if first > 0:
             del self.imu_ns[:first], self.imu[:first]
 
-    def _step(self, stamp: int, frame: torch.Tensor) -> Step:
-        started = time.perf_counter()
+    def _step(self, stamp: int, seen: torch.Tensor, started: float) -> Step:
+        """The motion from the previous frame to ``seen`` (the frame as the encoder sees it, dehazed)."""
         grid = imu_grid(np.array([self.previous[0], stamp], dtype=np.int64) + self.shift_ns)
         samples_ns, samples = np.array(self.imu_ns), np.stack(self.imu)
         window = np.stack([np.interp(grid - grid[0], samples_ns - grid[0], samples[:, c]) for c in range(6)], axis=1)
         gyro_rotation = camera_gyro_rotations(grid, window[:, :3], self.calibration.T_cam_imu)
         imu = torch.as_tensor(window, dtype=torch.float32, device=self.device)[None, None]
         gyro = torch.as_tensor(gyro_rotation, dtype=torch.float32, device=self.device)[None]
-        with torch.no_grad():
-            frames = self.task.dehaze(torch.stack([self.previous[1], frame], dim=1))
-            motion, self.state = self.task.net(frames, imu, self.state, "both", gyro)
+        motion, self.state = self.task.net(torch.stack([self.previous[1], seen], dim=1), imu, self.state, "both", gyro)
         motion = motion[0, 0].float().cpu().numpy().astype(np.float64)
         self.pose = self.pose @ geometry.vector_to_pose(motion)
         return Step(stamp, self.pose.copy(), motion, 1000.0 * (time.perf_counter() - started))

@@ -53,15 +53,6 @@ def test_info_table(tiny_dataset, capsys):
     assert "interpolated" in table and "h01" in table and "h07" in table
 
 
-def test_bench_data_reports_cold_and_warm_loads(tiny_dataset, capsys):
-    from duvio.cli import bench
-
-    assert bench.main(["data", str(tiny_dataset[0]), "--sequence", "7", "--size", "64", "32"]) == 0
-    report = json.loads(capsys.readouterr().out)
-    assert report["sequence"] == "h07" and report["frames"] == 36 and report["resolution"] == "64x32"
-    assert report["cache_mib"] == pytest.approx(36 * 64 * 32 / 2**20, abs=0.05)
-
-
 def test_a_bug_keeps_its_traceback_while_bad_input_is_one_line():
     from duvio.cli import user_errors
 
@@ -72,16 +63,3 @@ def test_a_bug_keeps_its_traceback_while_bad_input_is_one_line():
         with pytest.raises(type(bug)):
             with user_errors("prog"):
                 raise bug
-
-
-def test_bench_pipeline_measures_the_loader_and_the_training_step(tiny_dataset, capsys):
-    from duvio.cli import bench
-
-    argv = ["pipeline", str(tiny_dataset[0]), "--sequences", "1", "--size", "64", "32", "--model", "small",
-            "--batch-size", "2", "--workers", "0", "--batches", "3", "--scenario", "turbid"]
-    assert bench.main(argv) == 0
-    report = json.loads(capsys.readouterr().out)
-    assert (report["size"], report["cache_size"], report["model"], report["batch_size"]) == ("64x32", "64x32", "small", 2)
-    assert report["pipeline_windows_per_s"] > 0 and report["training_windows_per_s"] > 0
-    ratio = report["pipeline_windows_per_s"] / report["training_windows_per_s"]
-    assert report["pipeline_over_training"] == pytest.approx(ratio, rel=0.05, abs=0.1)

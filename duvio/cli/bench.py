@@ -1,159 +1,129 @@
-"""``duvio-bench``: measured speed of duvio's pieces on this machine (numbers for the notes)."""
+"""``duvio-bench [--json] [--parts ...]``: duvio's measured speed on this machine, one run.
+
+Pose training windows/s (plain fp32 eager path and the default path, at the paper's 512 x 256 and at
+the quickstart's size, and their ratios), dehazer training frames/s, data pipeline windows/s and its
+ratio to the default step, streaming latency per frame (U-VIO, DU-VIO per dehazer backbone), peak
+memory, device and threads. Every rate is a median over ``--repeats`` after ``--warmup``.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
-import shutil
+import logging
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import torch
-from hydra import compose, initialize_config_dir
-from omegaconf import OmegaConf
 
+from duvio.benchmark.latency import stream_latency_ms
+from duvio.benchmark.pipeline import data_windows_per_s, small_dataset
+from duvio.benchmark.timing import peak_rss_mb
+from duvio.benchmark.training import (
+    ABLATION,
+    DEFAULT,
+    PLAIN,
+    dehazer_frames_per_s,
+    pose_windows_per_s,
+)
 from duvio.cli import user_errors
-from duvio.config import CONF_DIR, DataConfig, ScenarioConfig
-from duvio.data.aqualoc import SITES, get_site
-from duvio.data.cache import FrameCache
-from duvio.data.datamodule import PoseDataModule
-from duvio.data.sync import load_sequence
-from duvio.tasks.pose import PoseTask
+from duvio.hardware import auto_precision, device_name
+from duvio.models.backbones import BACKBONES
+
+PARTS = ("pose", "quickstart", "ablation", "dehazer", "data", "stream")
+DEFAULT_PARTS = ("pose", "quickstart", "dehazer", "data", "stream")
+QUICKSTART = ["experiment=quickstart"]
 
 
-def model_preset(name: str, size: tuple[int, int]) -> dict:
-    """The ``conf/model/<name>.yaml`` network at ``size``, as ``duvio-train`` composes it."""
-    with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
-        cfg = compose(config_name="train", overrides=[f"model={name}", f"data.image_size=[{size[0]},{size[1]}]"])
-    return OmegaConf.to_container(cfg.model, resolve=True)
+def paper_overrides(size: tuple[int, int]) -> list[str]:
+    """The paper network (``duvio-train``'s defaults) at ``size``."""
+    return ["model=paper", f"data.image_size=[{size[0]},{size[1]}]"]
 
 
-def bench_data(root: str, number: int, site: str, size: tuple[int, int] | None) -> dict:
-    """Reader and frame-cache timings for one sequence: cold (cache built) and warm (cache reused)."""
-    layout = get_site(site)
-    started = time.perf_counter()
-    sequence = load_sequence(root, number, layout)
-    read_s = time.perf_counter() - started
-    cache_dir = Path(tempfile.mkdtemp(prefix="duvio-bench-cache-"))
-    try:
-        cache = FrameCache(cache_dir)
-        timings = {}
-        for label in ("cold", "warm"):
-            started = time.perf_counter()
-            frames = cache.load(sequence.images, size, progress=False)
-            frames[sequence.frame_rows].sum()  # touch every kept frame
-            timings[label] = time.perf_counter() - started
-        cache_mb = sum(p.stat().st_size for p in cache_dir.iterdir()) / 2**20
-    finally:
-        shutil.rmtree(cache_dir)
-    return {
-        "sequence": sequence.name,
-        "frames": sequence.report.frames,
-        "resolution": "native" if size is None else f"{size[0]}x{size[1]}",
-        "read_and_sync_s": round(read_s, 3),
-        "frames_cold_s": round(timings["cold"], 3),
-        "frames_warm_s": round(timings["warm"], 3),
-        "cache_mib": round(cache_mb, 1),
-    }
+def quickstart_overrides(size: tuple[int, int] | None) -> list[str]:
+    return QUICKSTART + ([f"data.image_size=[{size[0]},{size[1]}]"] if size else [])
 
 
-def _rate(step, items_per_call: int, calls: int, warmup: int = 2) -> float:
-    for _ in range(warmup):
-        step()
-    started = time.perf_counter()
-    for _ in range(calls):
-        step()
-    return items_per_call * calls / (time.perf_counter() - started)
+def run(args: argparse.Namespace) -> dict:
+    """Measures the requested parts; returns the report (keys of the issue's ``--json``)."""
+    device = torch.device("cuda" if args.device == "auto" and torch.cuda.is_available() else ("cpu" if args.device == "auto" else args.device))
+    accelerator = "gpu" if device.type == "cuda" else "cpu"
+    size = tuple(args.size)
+    timing = {"warmup": args.warmup, "repeats": args.repeats, "accelerator": accelerator}
+    report: dict = {"device": device_name(device), "torch_threads": torch.get_num_threads(), "precision_default": auto_precision(accelerator)}
+    if "pose" in args.parts or "ablation" in args.parts:
+        paths = ABLATION if "ablation" in args.parts else (PLAIN, DEFAULT)
+        for path in paths:
+            report[f"pose_train_windows_per_s_{path.name}"] = pose_windows_per_s(paper_overrides(size), path, args.batch_size, **timing)
+        report["pose_train_speedup"] = report["pose_train_windows_per_s_default"] / report["pose_train_windows_per_s_plain"]
+        report["pose_batch_size"], report["pose_size"] = args.batch_size, f"{size[0]}x{size[1]}"
+    if "quickstart" in args.parts:
+        overrides = quickstart_overrides(args.quickstart_size)
+        for path in (PLAIN, DEFAULT):
+            report[f"pose_train_windows_per_s_{path.name}_quickstart"] = pose_windows_per_s(overrides, path, args.quickstart_batch_size, **timing)
+        report["pose_train_speedup_quickstart"] = (
+            report["pose_train_windows_per_s_default_quickstart"] / report["pose_train_windows_per_s_plain_quickstart"]
+        )
+    if "dehazer" in args.parts:
+        overrides = [f"dehazer/backbone={args.dehazer_backbone}", f"data.image_size=[{size[0]},{size[1]}]"]
+        report["dehazer_train_frames_per_s"] = dehazer_frames_per_s(overrides, DEFAULT, args.dehazer_batch_size, **timing)
+        report["dehazer_backbone"] = args.dehazer_backbone
+    if "data" in args.parts:
+        with tempfile.TemporaryDirectory(prefix="duvio-bench-data-") as scratch:
+            root = args.root or small_dataset(Path(scratch))
+            report.update(data_windows_per_s(root, size, args.data_batch_size, args.workers, args.data_batches, args.scenario, args.sequences, device))
+        if "pose_train_windows_per_s_default" in report:
+            report["data_over_step_ratio"] = report["data_windows_per_s"] / report["pose_train_windows_per_s_default"]
+    if "stream" in args.parts:
+        bf16 = auto_precision(accelerator) == "bf16-mixed"
+        stream = {"frames": args.stream_frames, "warmup": args.warmup + 1, "device": device, "bf16": bf16}
+        report["stream_latency_ms_uvio"] = stream_latency_ms(paper_overrides(size), None, **stream)
+        for backbone in args.backbones:
+            report[f"stream_latency_ms_duvio_{backbone}"] = stream_latency_ms(paper_overrides(size), backbone, **stream)
+        fastest = min(args.backbones, key=lambda b: report[f"stream_latency_ms_duvio_{b}"])
+        report["stream_latency_ms_duvio"], report["stream_backbone"] = report[f"stream_latency_ms_duvio_{fastest}"], fastest
+        report["stream_bf16"] = bf16
+    report["peak_rss_mb"] = peak_rss_mb()
+    if device.type == "cuda":
+        report["peak_gpu_memory_mb"] = torch.cuda.max_memory_allocated(device) / 2**20
+    return report
 
 
-def _pipeline_rate(module: PoseDataModule, batch_size: int, batches: int) -> float:
-    loader = iter(module.train_dataloader())
-
-    def pipeline_step() -> None:
-        module.prepare_batch(next(loader), "train")
-
-    return _rate(pipeline_step, batch_size, batches)
-
-
-def bench_pipeline(
-    root: str, size: tuple[int, int], cache_size: tuple[int, int] | None, model: str, batch_size: int, workers: int,
-    batches: int, scenario: str, sequences: list[int],
-) -> dict:
-    """Windows per second: the loader plus on-device scenarios, and one training step of the network."""
-    data = OmegaConf.structured(
-        DataConfig(root=root, cache_dir=tempfile.mkdtemp(prefix="duvio-bench-cache-"), image_size=list(size),
-                   cache_size=list(cache_size) if cache_size else None, batch_size=batch_size, num_workers=workers,
-                   train_sequences=list(sequences), synthesize_if_missing=False)
-    )
-    module = PoseDataModule(data, ScenarioConfig(train=scenario), progress=False, splits=("train",))
-    module.prepare_data()
-    module.setup("fit")
-    pipeline = _pipeline_rate(module, batch_size, batches)  # its loader workers are gone on return
-    shutil.rmtree(data.cache_dir)
-    task = PoseTask(model=model_preset(model, size), lr=1e-4)
-    optimizer = task.configure_optimizers()
-    seq_len = data.seq_len
-    batch = {
-        "frames": torch.rand(batch_size, seq_len, 1, size[1], size[0]),
-        "imu": torch.randn(batch_size, seq_len - 1, 11, 6),
-        "target": torch.zeros(batch_size, seq_len - 1, 6),
-        "gyro_rotation": torch.zeros(batch_size, seq_len - 1, 3),
-    }
-
-    def training_step() -> None:
-        optimizer.zero_grad()
-        with torch.autocast("cpu", dtype=torch.bfloat16):
-            prediction, _ = task(batch["frames"], batch["imu"], gyro_rotation=batch["gyro_rotation"])
-        loss = ((prediction.float() - batch["target"]) ** 2).mean()
-        loss.backward()
-        optimizer.step()
-
-    training = _rate(training_step, batch_size, max(2, batches // 4), warmup=1)
-    return {
-        "size": f"{size[0]}x{size[1]}",
-        "cache_size": f"{cache_size[0]}x{cache_size[1]}" if cache_size else "native",
-        "model": model,
-        "scenario": scenario,
-        "batch_size": batch_size,
-        "workers": workers,
-        "pipeline_windows_per_s": round(pipeline, 2),
-        "training_windows_per_s": round(training, 2),
-        "pipeline_over_training": round(pipeline / training, 1),
-    }
+def table(report: dict) -> str:
+    """The report as a two-column Markdown table."""
+    rows = [f"| {key} | {value:.3g} |" if isinstance(value, float) else f"| {key} | {value} |" for key, value in report.items()]
+    return "\n".join(["| measure | value |", "|---|---|", *rows])
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="duvio-bench", description=__doc__)
-    commands = parser.add_subparsers(dest="command", required=True)
-    data = commands.add_parser("data", help="reader and frame-cache load times for one sequence")
-    data.add_argument("root", help="the Harbor_sites_sequences folder or its parent")
-    data.add_argument("--sequence", type=int, default=1)
-    data.add_argument("--site", default="harbor", choices=sorted(SITES))
-    data.add_argument("--size", type=int, nargs=2, metavar=("W", "H"), help="cache resolution (default: native)")
-    pipe = commands.add_parser("pipeline", help="loader + on-device scenarios vs the training step, windows/s")
-    pipe.add_argument("root", help="the Harbor_sites_sequences folder or its parent")
-    pipe.add_argument("--size", type=int, nargs=2, default=[512, 256], metavar=("W", "H"))
-    pipe.add_argument("--cache-size", type=int, nargs=2, metavar=("W", "H"), help="frame cache size (default: --size)")
-    pipe.add_argument("--native-cache", action="store_true", help="cache native frames and resize every batch")
-    pipe.add_argument("--model", choices=["small", "paper"], default="paper")
-    pipe.add_argument("--scenario", default="turbid")
-    pipe.add_argument("--batch-size", type=int, default=16)
-    pipe.add_argument("--workers", type=int, default=2)
-    pipe.add_argument("--batches", type=int, default=8)
-    pipe.add_argument("--sequences", type=int, nargs="+", default=[2, 4, 6], help="training sequences to load")
+    parser = argparse.ArgumentParser(prog="duvio-bench", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--json", action="store_true", help="print the report as JSON instead of a table")
+    parser.add_argument("--parts", nargs="+", choices=PARTS, default=list(DEFAULT_PARTS),
+                        help=f"what to measure (default: {' '.join(DEFAULT_PARTS)}; ablation: each optimisation alone)")
+    parser.add_argument("--device", default="auto", help="auto, cpu or cuda")
+    parser.add_argument("--size", type=int, nargs=2, default=[512, 256], metavar=("W", "H"), help="frames of the paper-sized parts")
+    parser.add_argument("--batch-size", type=int, default=2, help="windows per pose training batch at --size")
+    parser.add_argument("--quickstart-size", type=int, nargs=2, metavar=("W", "H"), help="default: the quickstart preset's")
+    parser.add_argument("--quickstart-batch-size", type=int, default=8, help="the quickstart preset's batch")
+    parser.add_argument("--dehazer-backbone", default="mobilenet_v2", choices=BACKBONES)
+    parser.add_argument("--dehazer-batch-size", type=int, default=4)
+    parser.add_argument("--root", help="dataset for the data part (default: a generated 200-frame sequence)")
+    parser.add_argument("--sequences", type=int, nargs="+", default=[2], help="sequences of --root for the data part")
+    parser.add_argument("--scenario", default="turbid", help="the data part's training scenario")
+    parser.add_argument("--data-batch-size", type=int, default=16, help="the default config's batch")
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--data-batches", type=int, default=8)
+    parser.add_argument("--backbones", nargs="+", choices=BACKBONES, default=["mobilenet_v2", "densenet121"], help="dehazers to stream with")
+    parser.add_argument("--stream-frames", type=int, default=25)
+    parser.add_argument("--warmup", type=int, default=1)
+    parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args(argv)
+    for name in ("lightning.pytorch", "lightning.fabric"):  # the Trainer's start-up lines, once per measured part
+        logging.getLogger(name).setLevel(logging.WARNING)
     with user_errors("duvio-bench"):
-        if args.command == "data":
-            result = bench_data(args.root, args.sequence, args.site, tuple(args.size) if args.size else None)
-        else:
-            cache_size = None if args.native_cache else tuple(args.cache_size or args.size)
-            result = bench_pipeline(
-                args.root, tuple(args.size), cache_size, args.model, args.batch_size, args.workers, args.batches, args.scenario,
-                args.sequences,
-            )
-    print(json.dumps(result, indent=2))
+        report = run(args)
+    print(json.dumps(report, indent=2) if args.json else table(report))
     return 0
 
 

@@ -46,18 +46,19 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--site", default="harbor", choices=sorted(aqualoc.SITES))
     parser.add_argument("--realtime", action="store_true", help="wait for each sample's time, as on the vehicle")
     parser.add_argument("--device", default="cpu")
+    parser.add_argument("--bf16", action="store_true", help="bfloat16 autocast (faster on CUDA and CPUs with bf16 units)")
     parser.add_argument("--out", type=Path, help="a TUM file for the streamed trajectory (camera clock)")
     args = parser.parse_args(argv)
     with user_errors("duvio-stream"):
         files = aqualoc.locate_sequence(args.root, args.sequence, aqualoc.get_site(args.site))
         calibration = aqualoc.read_calibration(files.camera_yaml, files.imu_camera_yaml)
-        stream = StreamingVIO.from_checkpoint(args.checkpoint, calibration, device=args.device)
+        stream = StreamingVIO.from_checkpoint(args.checkpoint, calibration, device=args.device, bf16=args.bf16)
         steps = replay(stream, files, args.realtime)
     latency = np.array([s.latency_ms for s in steps[1:]])
     if not len(latency):
         sys.exit("duvio-stream: error: fewer than two frames were streamed")
     report = {"frames": len(steps), "latency_ms_median": float(np.median(latency)), "latency_ms_p95": float(np.percentile(latency, 95)),
-              "latency_ms_max": float(latency.max()), "realtime": args.realtime, "device": args.device}
+              "latency_ms_max": float(latency.max()), "realtime": args.realtime, "device": args.device, "bf16": args.bf16}
     print(json.dumps(report, indent=2))
     if args.out:
         write_tum(args.out, np.array([s.stamp_ns for s in steps]) / 1e9, np.stack([s.pose for s in steps]))

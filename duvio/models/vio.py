@@ -12,6 +12,7 @@ from duvio.config import ModelConfig
 from duvio.data.sync import IMU_WINDOW_SAMPLES
 from duvio.errors import read_torch_file
 from duvio.geometry import ROTATION, TRANSLATION
+from duvio.models.dropout import ByteDropout
 
 FLOWNETS_LAYERS = (
     # name, kernel, stride
@@ -57,7 +58,7 @@ class FlowNetSEncoder(nn.Module):
                 nn.Conv2d(previous, out, kernel, stride, (kernel - 1) // 2, bias=False),
                 nn.BatchNorm2d(out),
                 nn.LeakyReLU(0.1, inplace=True),
-                nn.Dropout(p),
+                ByteDropout(p),
             )
             self.add_module(name, layer)
             previous, width, height = out, _conv_out(width, kernel, stride), _conv_out(height, kernel, stride)
@@ -141,7 +142,13 @@ class DUVIONet(nn.Module):
                 self.head[-1].bias[ROTATION].zero_()
         if config.flownets_checkpoint:
             load_flownets_checkpoint(self.visual, config.flownets_checkpoint)
-        self.visual.to(memory_format=torch.channels_last)  # with bf16 autocast: 6.5x faster on AMX CPUs
+        self.set_memory_format(torch.channels_last)
+
+    def set_memory_format(self, memory_format: torch.memory_format) -> None:
+        """Lays out the visual encoder's weights and inputs: ``channels_last`` (the default) is what
+        oneDNN's bf16 convolutions run fastest on; ``contiguous_format`` is the plain way."""
+        self.memory_format = memory_format
+        self.visual.to(memory_format=memory_format)
 
     def forward(
         self,
@@ -173,7 +180,7 @@ class DUVIONet(nn.Module):
             shape = None if gyro_rotation is None else tuple(gyro_rotation.shape)
             raise ValueError(f"model.gyro_prior needs gyro_rotation of shape {(b, t - 1, 3)}, got {shape}")
         pairs = torch.cat([frames[:, :-1], frames[:, 1:]], dim=2).flatten(0, 1) - PIXEL_OFFSET
-        visual = self.visual(pairs.contiguous(memory_format=torch.channels_last)).view(b, t - 1, -1)
+        visual = self.visual(pairs.contiguous(memory_format=self.memory_format)).view(b, t - 1, -1)
         inertial = self.inertial(imu.flatten(0, 1).to(visual.dtype)).view(b, t - 1, -1)
         keep_visual, keep_inertial = self._modality_masks(b, modality, visual)
         visual, inertial = visual * keep_visual, inertial * keep_inertial

@@ -13,6 +13,7 @@ from omegaconf import OmegaConf
 
 from duvio.config import TrainerConfig
 from duvio.errors import read_torch_file
+from duvio.hardware import auto_precision
 from duvio.training.callbacks import DivergenceGuard, RandomState, RunConfigWriter
 
 log = logging.getLogger(__name__)
@@ -29,10 +30,13 @@ LAST = "last"
 
 
 def trainer_kwargs(config: TrainerConfig) -> dict:
-    """Lightning Trainer arguments from the typed config (``devices`` may be a count)."""
+    """Lightning Trainer arguments from the typed config (``devices`` may be a count, ``precision``
+    may be ``auto``: :func:`duvio.hardware.auto_precision`)."""
     kwargs = OmegaConf.to_container(config) if OmegaConf.is_config(config) else dict(vars(config))
     devices = str(kwargs["devices"])
     kwargs["devices"] = int(devices) if devices.isdigit() else devices
+    if kwargs["precision"] == "auto":
+        kwargs["precision"] = auto_precision(kwargs["accelerator"])
     return kwargs
 
 
