@@ -108,3 +108,40 @@ def test_ddp_preset_trains_with_two_processes_each_taking_its_share(tiny_dataset
     module.setup("fit")
     windows = len(module.datasets["train"])
     assert checkpoint["global_step"] == math.ceil(math.ceil(windows / 2) / cfg.data.batch_size)
+
+
+RANK_SCRIPT = '''
+import sys
+
+import lightning as L
+import torch
+from hydra import compose, initialize_config_dir
+
+from duvio.cli.train import build_task
+from duvio.config import CONF_DIR
+from duvio.data.datamodule import PoseDataModule
+
+out, overrides = sys.argv[1], sys.argv[2:]
+with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
+    cfg = compose(config_name="train", overrides=overrides)
+L.seed_everything(0)
+task = build_task(cfg)
+torch.save(dict(task.net.named_parameters()), f"{out}/initial.pt")
+trainer = L.Trainer(strategy="ddp", accelerator="cpu", devices=2, max_steps=3, limit_val_batches=0, logger=False,
+                    enable_checkpointing=False, enable_progress_bar=False, enable_model_summary=False)
+trainer.fit(task, PoseDataModule(cfg.data, cfg.scenario, progress=False))
+torch.save(dict(task.net.named_parameters()), f"{out}/rank{trainer.global_rank}.pt")
+'''
+
+
+def test_ddp_ranks_hold_the_same_weights_after_training(tiny_dataset, tmp_path):
+    """Two gloo processes, three steps: gradients are averaged, so both ranks end with the same weights."""
+    script = tmp_path / "train_ddp.py"
+    script.write_text(RANK_SCRIPT)
+    data = [o for o in _tiny(tiny_dataset[0], tmp_path) if o.startswith("data.")] + ["data.image_size=[64,32]"]
+    run_cli("python", str(script), str(tmp_path), "experiment=quickstart", *data, cwd=tmp_path)
+    initial, first, second = (torch.load(tmp_path / f"{name}.pt", weights_only=True) for name in ("initial", "rank0", "rank1"))
+    assert first.keys() == second.keys() == initial.keys()
+    for name in first:
+        assert torch.equal(first[name], second[name]), name
+    assert any(not torch.equal(first[name], initial[name]) for name in first)  # it trained
