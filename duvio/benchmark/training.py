@@ -31,12 +31,14 @@ class TrainingPath:
         bf16: bf16 autocast where the device computes in bf16 (:func:`duvio.hardware.auto_precision`).
         channels_last: the visual encoder in channels_last memory format.
         byte_dropout: :class:`duvio.models.dropout.ByteDropout` instead of :class:`torch.nn.Dropout`.
+        compiled: the visual encoder through :func:`torch.compile` (its compile falls in the warm-up).
     """
 
     name: str
     bf16: bool
     channels_last: bool
     byte_dropout: bool
+    compiled: bool = False
 
 
 PLAIN = TrainingPath("plain", bf16=False, channels_last=False, byte_dropout=False)
@@ -48,6 +50,7 @@ ABLATION = (
     DEFAULT,
 )
 """The optimisations one at a time, in the order they were added."""
+COMPILED = TrainingPath("default_compiled", bf16=True, channels_last=True, byte_dropout=True, compiled=True)
 
 
 def compose_preset(command: str, overrides: list[str]):
@@ -70,6 +73,10 @@ def follow_path(module: nn.Module, path: TrainingPath) -> None:
             for name, child in parent.named_children():
                 if isinstance(child, ByteDropout):
                     setattr(parent, name, nn.Dropout(child.p))
+    if path.compiled:
+        for child in module.modules():
+            if hasattr(child, "set_memory_format"):
+                child.visual = torch.compile(child.visual)
 
 
 def timed_fit(module: L.LightningModule, batches: list[dict], precision: str, accelerator: str, warmup: int) -> float:

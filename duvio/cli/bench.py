@@ -22,6 +22,7 @@ from duvio.benchmark.pipeline import data_windows_per_s, small_dataset
 from duvio.benchmark.timing import peak_rss_mb
 from duvio.benchmark.training import (
     ABLATION,
+    COMPILED,
     DEFAULT,
     PLAIN,
     dehazer_frames_per_s,
@@ -31,7 +32,7 @@ from duvio.cli import user_errors
 from duvio.hardware import auto_precision, device_name
 from duvio.models.backbones import BACKBONES
 
-PARTS = ("pose", "quickstart", "ablation", "dehazer", "data", "stream")
+PARTS = ("pose", "quickstart", "ablation", "compile", "dehazer", "data", "stream")
 DEFAULT_PARTS = ("pose", "quickstart", "dehazer", "data", "stream")
 QUICKSTART = ["experiment=quickstart"]
 
@@ -52,8 +53,8 @@ def run(args: argparse.Namespace) -> dict:
     size = tuple(args.size)
     timing = {"warmup": args.warmup, "repeats": args.repeats, "accelerator": accelerator}
     report: dict = {"device": device_name(device), "torch_threads": torch.get_num_threads(), "precision_default": auto_precision(accelerator)}
-    if "pose" in args.parts or "ablation" in args.parts:
-        paths = ABLATION if "ablation" in args.parts else (PLAIN, DEFAULT)
+    if {"pose", "ablation", "compile"} & set(args.parts):
+        paths = (*(ABLATION if "ablation" in args.parts else (PLAIN, DEFAULT)), *((COMPILED,) if "compile" in args.parts else ()))
         for path in paths:
             report[f"pose_train_windows_per_s_{path.name}"] = pose_windows_per_s(paper_overrides(size), path, args.batch_size, **timing)
         report["pose_train_speedup"] = report["pose_train_windows_per_s_default"] / report["pose_train_windows_per_s_plain"]
@@ -100,7 +101,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="duvio-bench", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--json", action="store_true", help="print the report as JSON instead of a table")
     parser.add_argument("--parts", nargs="+", choices=PARTS, default=list(DEFAULT_PARTS),
-                        help=f"what to measure (default: {' '.join(DEFAULT_PARTS)}; ablation: each optimisation alone)")
+                        help=f"what to measure (default: {' '.join(DEFAULT_PARTS)}; ablation: each optimisation alone; compile: the default path with torch.compile)")
     parser.add_argument("--device", default="auto", help="auto, cpu or cuda")
     parser.add_argument("--size", type=int, nargs=2, default=[512, 256], metavar=("W", "H"), help="frames of the paper-sized parts")
     parser.add_argument("--batch-size", type=int, default=2, help="windows per pose training batch at --size")
