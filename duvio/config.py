@@ -303,10 +303,13 @@ class DehazerConfig:
         perceptual_weights_path: local VGG-16 weights for that term.
         lr: Adam learning rate.
         betas: Adam betas.
+        output: ``residual`` (a correction added to the input, starting at the identity, so the
+            dehazer leaves what it cannot improve alone) or ``sigmoid`` (the pix2pix way).
     """
 
     backbone: BackboneConfig = field(default_factory=BackboneConfig)
     decoder_channels: list[int] = field(default_factory=lambda: [256, 128, 64, 32, 16])
+    output: str = "residual"
     conditional: bool = True
     disc_width: int = 64
     l1_weight: float = 100.0
@@ -321,7 +324,7 @@ class DehazeTrainConfig:
     """``duvio-train-dehazer``: the GAN dehazer on (degraded, clean) pairs.
 
     Attributes:
-        scenarios: the disturbances it learns to undo.
+        scenarios: the disturbances it learns to undo (``original``: clean frames, which it must leave alone).
         severity: their severity (``None``: paper defaults).
         train_fraction: share of each sequence used for training (paper: 80 % of the images).
         gap_frames: frames left out between the training and validation parts of a sequence.
@@ -334,7 +337,7 @@ class DehazeTrainConfig:
     data: DataConfig = field(default_factory=DataConfig)
     trainer: TrainerConfig = field(default_factory=TrainerConfig)
     dehazer: DehazerConfig = field(default_factory=DehazerConfig)
-    scenarios: list[str] = field(default_factory=lambda: ["distortion", "turbid"])
+    scenarios: list[str] = field(default_factory=lambda: ["original", "distortion", "turbid"])
     severity: float | None = None
     train_fraction: float = 0.8
     gap_frames: int = 10

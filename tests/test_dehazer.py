@@ -15,6 +15,7 @@ from duvio.models.backbones import BACKBONES, create_backbone
 from duvio.models.dehazer import (
     DehazeGenerator,
     PatchDiscriminator,
+    build_dehazer,
     load_dehazer,
     save_dehazer,
 )
@@ -166,3 +167,38 @@ def test_the_perceptual_term_compares_frozen_vgg_features_from_the_local_file(tm
     assert isinstance(gan.perceptual, PerceptualLoss)
     optimised = {id(p) for group in gan.configure_optimizers()[0].param_groups for p in group["params"]}
     assert not optimised & {id(p) for p in gan.perceptual.parameters()}
+
+
+def test_an_untrained_residual_generator_is_the_identity_and_learns_a_correction():
+    torch.manual_seed(0)
+    generator = DehazeGenerator("mobilenet_v2", decoder_channels=[32, 16, 16, 8, 8], output="residual")
+    images = torch.rand(2, 1, 40, 72)  # padded to 64 x 96 inside, cropped back
+    with torch.no_grad():
+        assert torch.equal(generator.eval()(images), images)
+    target = (images * 0.8).clamp(0, 1)
+    optimizer = torch.optim.Adam(generator.parameters(), lr=1e-3)
+    generator.train()
+    for _ in range(5):
+        optimizer.zero_grad()
+        loss = torch.nn.functional.l1_loss(generator(images), target)
+        loss.backward()
+        optimizer.step()
+    with torch.no_grad():
+        assert not torch.equal(generator.eval()(images), images)
+    assert generator.head.weight.grad.abs().sum() > 0
+
+
+def test_a_dehazer_file_without_an_output_key_is_rebuilt_as_it_was_written():
+    spec = {"name": "generator", "backbone": "mobilenet_v2", "decoder_channels": [32, 16, 16, 8, 8]}
+    assert build_dehazer(spec).output == "sigmoid"
+    assert build_dehazer({**spec, "output": "residual"}).output == "residual"
+    with pytest.raises(ValueError, match="unknown generator output 'tanh'"):
+        build_dehazer({**spec, "output": "tanh"})
+
+
+def test_the_dehazer_config_builds_a_residual_generator_by_default():
+    from duvio.cli.train_dehazer import build_gan
+    from tests.conftest import compose_config
+
+    gan = build_gan(compose_config("train_dehazer", ["dehazer/backbone=mobilenet_v2", "data.root=unused"]))
+    assert gan.generator.output == "residual" and gan.hparams.generator["output"] == "residual"

@@ -1,7 +1,7 @@
 # @package _global_
 # The dehazer in minutes on 2 CPU cores (duvio-train-dehazer experiment=dehazer_quickstart): MobileNet-v2
 # encoder (pick another with dehazer/backbone=NAME), a slim decoder, 128 x 64 frames, bf16 autocast,
-# two epochs at a higher learning rate.
+# two epochs at a higher learning rate; clean frames jittered in appearance (gain, gamma, offset).
 defaults:
   - override /dehazer/backbone: mobilenet_v2
 
@@ -10,6 +10,7 @@ data:
   cache_size: ${data.image_size}
   batch_size: 16
   num_workers: 1
+  appearance: 0.5
 dehazer:
   decoder_channels: [64, 32, 32, 16, 16]
   disc_width: 32

@@ -29,6 +29,7 @@ def build_gan(cfg: DehazeTrainConfig) -> DehazeGAN:
         "pretrained": d.backbone.pretrained,
         "weights_path": d.backbone.weights_path,
         "decoder_channels": list(d.decoder_channels),
+        "output": d.output,
     }
     return DehazeGAN(
         generator=generator,

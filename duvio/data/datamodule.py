@@ -91,6 +91,7 @@ class _DeviceTransformDataModule(L.LightningDataModule):
         self.data = data
         self.store = SequenceStore(data, progress)
         self.image_size = (int(data.image_size[0]), int(data.image_size[1]))
+        self.appearance = appearance_jitter(data.appearance) if data.appearance else None
         self.datasets: dict[str, Dataset] = {}
         self.order: TrainingOrder | None = None
         self.next_epoch = 0
@@ -167,7 +168,6 @@ class PoseDataModule(_DeviceTransformDataModule):
         self.splits = tuple(splits)
         self.scenario_config = scenario
         self.scenarios = {split: build_scenario(getattr(scenario, split), scenario.severity) for split in SPLITS}
-        self.appearance = appearance_jitter(data.appearance) if data.appearance else None
         self.time_reversal = data.time_reversal
 
     def prepare_data(self) -> None:
@@ -307,8 +307,11 @@ class DehazeDataModule(_DeviceTransformDataModule):
         return self._loader("test", shuffle=False)
 
     def prepare_batch(self, batch: dict, split: str) -> dict:
-        """Makes (degraded, clean) pairs from a batch of uint8 frames already on its device."""
+        """Makes (degraded, clean) pairs from a batch of uint8 frames already on its device (training
+        frames jittered in appearance first, ``data.appearance``, so that the dehazer sees more seabed looks)."""
         clean = to_network_input(batch["frame"], self.image_size)
+        if split == "train" and self.appearance is not None:
+            clean = self.appearance(clean[:, None])[:, 0]
         choice = batch["index"] % len(self.pair_scenarios)
         degraded = torch.empty_like(clean)
         for k, scenario in enumerate(self.pair_scenarios):

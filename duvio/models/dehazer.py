@@ -29,6 +29,7 @@ class IdentityDehazer(nn.Module):
 
 
 PAD_MULTIPLE = 32
+GENERATOR_OUTPUTS = ("residual", "sigmoid")
 
 
 def _block(in_channels: int, out_channels: int) -> nn.Sequential:
@@ -44,12 +45,17 @@ class DehazeGenerator(nn.Module):
     scale and convolves; the last stage also sees the input image. Inputs of any size are padded
     (reflect) to a multiple of 32 and the output is cropped back; the output is in [0, 1].
 
+    With ``output="residual"`` the head's correction is added to the input (then clamped) and starts
+    at zero, so an untrained generator is the identity and training only moves it where that pays;
+    ``"sigmoid"`` paints the output from scratch (files written before the option have no key and mean it).
+
     Args:
         backbone: a name of :data:`duvio.models.backbones.BACKBONES`.
         in_channels: image channels.
         pretrained: ImageNet weights for the backbone (torchvision).
         weights_path: a local backbone state dict (no network needed).
         decoder_channels: channels of the five decoder stages, coarse to fine.
+        output: ``residual`` or ``sigmoid`` (:data:`GENERATOR_OUTPUTS`).
     """
 
     def __init__(
@@ -59,8 +65,12 @@ class DehazeGenerator(nn.Module):
         pretrained: bool = False,
         weights_path: str | None = None,
         decoder_channels: list[int] | tuple[int, ...] = (256, 128, 64, 32, 16),
+        output: str = "sigmoid",
     ) -> None:
         super().__init__()
+        if output not in GENERATOR_OUTPUTS:
+            raise ValueError(f"unknown generator output {output!r}; known: {GENERATOR_OUTPUTS}")
+        self.output = output
         self.encoder = create_backbone(backbone, in_channels, pretrained, weights_path)
         skips = list(self.encoder.channels[:-1])[::-1] + [in_channels]  # strides 16, 8, 4, 2, then the image
         previous = self.encoder.channels[-1]
@@ -71,6 +81,9 @@ class DehazeGenerator(nn.Module):
             self.fuse.append(_block(out + skip, out))
             previous = out
         self.head = nn.Conv2d(previous, in_channels, 3, padding=1)
+        if output == "residual":
+            nn.init.zeros_(self.head.weight)
+            nn.init.zeros_(self.head.bias)
 
     def forward(self, images: Tensor) -> Tensor:
         """(B, C, H, W) degraded images in [0, 1] -> (B, C, H, W) restored images in [0, 1]."""
@@ -83,6 +96,8 @@ class DehazeGenerator(nn.Module):
         x = features[-1]
         for up, fuse, skip in zip(self.up, self.fuse, skips):
             x = fuse(torch.cat([up(x), skip], dim=1))
+        if self.output == "residual":
+            return (images + self.head(x)[..., :h, :w]).clamp(0.0, 1.0)
         return torch.sigmoid(self.head(x))[..., :h, :w]
 
 
