@@ -95,13 +95,14 @@ def test_bench_measures_every_part_on_a_tiny_input(tiny_dataset, capsys):
     argv = ["--json", "--parts", *bench.PARTS, "--size", "64", "32", "--quickstart-size", "32", "16", "--batch-size", "1",
             "--quickstart-batch-size", "2", "--dehazer-batch-size", "2", "--warmup", "0", "--repeats", "1", "--stream-frames", "3",
             "--root", str(tiny_dataset[0]), "--sequences", "1", "--data-batch-size", "2", "--data-batches", "2", "--workers", "0",
-            "--backbones", "mobilenet_v2", "vgg16"]
+            "--backbones", "mobilenet_v2", "vgg16", "--matmul-size", "64"]
     assert bench.main(argv) == 0
     report = json.loads(capsys.readouterr().out)
     for key in ("pose_train_windows_per_s_plain", "pose_train_windows_per_s_default", "pose_train_windows_per_s_bf16",
                 "pose_train_windows_per_s_bf16_channels_last", "pose_train_windows_per_s_plain_quickstart",
                 "pose_train_windows_per_s_default_quickstart", "dehazer_train_frames_per_s", "data_windows_per_s",
-                "stream_latency_ms_uvio", "stream_latency_ms_duvio_mobilenet_v2", "stream_latency_ms_duvio_vgg16", "peak_rss_mb"):
+                "stream_latency_ms_uvio", "stream_latency_ms_duvio_mobilenet_v2", "stream_latency_ms_duvio_vgg16", "peak_rss_mb",
+                "matmul_tflops_fp32", "matmul_tflops_bf16", "pose_train_windows_per_s_default_compiled"):
         assert report[key] > 0, key
     assert report["pose_train_speedup"] == pytest.approx(report["pose_train_windows_per_s_default"] / report["pose_train_windows_per_s_plain"])
     assert report["pose_train_speedup_quickstart"] == pytest.approx(
@@ -116,6 +117,7 @@ def test_bench_measures_every_part_on_a_tiny_input(tiny_dataset, capsys):
 def test_bench_prints_a_table_by_default(capsys):
     from duvio.cli import bench
 
-    assert bench.main(["--parts", "stream", "--size", "64", "32", "--warmup", "0", "--stream-frames", "3", "--backbones", "mobilenet_v2"]) == 0
+    assert bench.main(["--parts", "stream", "--size", "64", "32", "--warmup", "0", "--stream-frames", "3", "--backbones", "mobilenet_v2",
+                       "--matmul-size", "64"]) == 0
     out = capsys.readouterr().out
     assert out.startswith("| measure | value |") and "| stream_backbone | mobilenet_v2 |" in out

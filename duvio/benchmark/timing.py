@@ -62,3 +62,10 @@ def peak_rss_mb() -> float:
     """Peak resident memory of this process (MiB); its loader workers are not counted."""
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     return peak / 2**20 if sys.platform == "darwin" else peak / 2**10  # bytes on macOS, KiB on Linux
+
+
+def matmul_tflops(dtype: torch.dtype, device: torch.device, n: int = 4096, repeats: int = 3) -> float:
+    """The device's measured matrix-multiply rate in ``dtype`` (TFLOP/s): the ceiling of a training step."""
+    a = torch.randn(n, n, device=device).to(dtype)
+    return 2 * n**3 / median_seconds(lambda: a @ a, warmup=1, repeats=repeats, device=device) / 1e12
+

@@ -19,7 +19,7 @@ import torch
 
 from duvio.benchmark.latency import stream_latency_ms
 from duvio.benchmark.pipeline import data_windows_per_s, small_dataset
-from duvio.benchmark.timing import peak_rss_mb
+from duvio.benchmark.timing import matmul_tflops, peak_rss_mb
 from duvio.benchmark.training import (
     ABLATION,
     COMPILED,
@@ -53,6 +53,8 @@ def run(args: argparse.Namespace) -> dict:
     size = tuple(args.size)
     timing = {"warmup": args.warmup, "repeats": args.repeats, "accelerator": accelerator}
     report: dict = {"device": device_name(device), "torch_threads": torch.get_num_threads(), "precision_default": auto_precision(accelerator)}
+    for dtype, name in ((torch.float32, "fp32"), (torch.bfloat16, "bf16")):
+        report[f"matmul_tflops_{name}"] = matmul_tflops(dtype, device, args.matmul_size)
     if {"pose", "ablation", "compile"} & set(args.parts):
         paths = (*(ABLATION if "ablation" in args.parts else (PLAIN, DEFAULT)), *((COMPILED,) if "compile" in args.parts else ()))
         for path in paths:
@@ -117,6 +119,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--data-batches", type=int, default=8)
     parser.add_argument("--backbones", nargs="+", choices=BACKBONES, default=["mobilenet_v2", "densenet121"], help="dehazers to stream with")
     parser.add_argument("--stream-frames", type=int, default=25)
+    parser.add_argument("--matmul-size", type=int, default=4096, help="side of the matrices of the peak-rate measure")
     parser.add_argument("--warmup", type=int, default=1)
     parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args(argv)
