@@ -228,6 +228,9 @@ class TrainConfig:
         callbacks: Lightning callbacks by name, built by ``hydra.utils.instantiate`` (group ``callbacks/``).
         monitor: the validation metric whose best checkpoint is kept and returned to sweepers:
             ``val/loss``, or ``val/ate_m`` / ``val/trans_rmse_m`` with ``callbacks=trajectory``.
+        test_scenarios: after training, evaluate the best checkpoint on the test sequences under these
+            scenarios as ``duvio-eval`` does, into the run dir (``metrics.json``, ``trajectories/``,
+            TensorBoard scalars): what ``duvio-report`` reads from a sweep. Empty: no evaluation.
     """
 
     data: DataConfig = field(default_factory=DataConfig)
@@ -244,6 +247,7 @@ class TrainConfig:
     logger: dict[str, Any] = field(default_factory=dict)
     callbacks: dict[str, Any] = field(default_factory=dict)
     monitor: str = "val/loss"
+    test_scenarios: list[str] = field(default_factory=list)
 
 
 @dataclass
@@ -365,7 +369,7 @@ class DehazeEvalConfig:
     ckpt_path: str = MISSING
     data: DataConfig = field(default_factory=DataConfig)
     image_size: list[int] | None = None
-    scenarios: list[str] = field(default_factory=lambda: ["distortion", "turbid"])
+    scenarios: list[str] = field(default_factory=lambda: ["original", "distortion", "turbid"])
     severity: float | None = None
     seed: int = 0
     test_every: int = 5

@@ -77,3 +77,24 @@ def plot_trajectories(reference: np.ndarray, estimates: dict[str, np.ndarray], t
     axes.legend(loc="best", fontsize=8)
     figure.tight_layout()
     return figure
+
+
+def grouped_bars(rows: list[dict], metric: str, label: str) -> Figure:
+    """Bars of ``metric``'s mean (error bars: standard deviation over seeds) per configuration, grouped
+    by (sequence, scenario), as :func:`duvio.evaluation.sweep.summarise` rows give them."""
+    cases = sorted({(r["sequence"], r["scenario"]) for r in rows})
+    groups = sorted({r["group"] for r in rows})
+    by_key = {(r["group"], r["sequence"], r["scenario"]): r[metric] for r in rows}
+    figure = Figure(figsize=(max(6.0, 1.2 * len(cases) * max(1, len(groups)) / 2), 4.0))
+    axes = figure.subplots()
+    width = 0.8 / max(1, len(groups))
+    for k, group in enumerate(groups):
+        stats = [by_key.get((group, *case)) for case in cases]
+        x = np.arange(len(cases)) + (k - (len(groups) - 1) / 2) * width
+        axes.bar(x, [s["mean"] if s else np.nan for s in stats], width, yerr=[s["std"] if s else 0.0 for s in stats],
+                 capsize=3, label=group)
+    axes.set_xticks(np.arange(len(cases)), [f"{seq}\n{scen}" for seq, scen in cases])
+    axes.set_ylabel(label)
+    axes.legend(fontsize=7)
+    figure.tight_layout()
+    return figure

@@ -7,14 +7,17 @@ from pathlib import Path
 import hydra
 import lightning as L
 from hydra.core.hydra_config import HydraConfig
+from lightning.pytorch.utilities import rank_zero_only
 from omegaconf import OmegaConf
 
 from duvio.cli import user_errors
-from duvio.config import CONF_DIR, TrainConfig, absolute, check_train
+from duvio.cli.eval import run as run_eval
+from duvio.config import CONF_DIR, EvalConfig, TrainConfig, absolute, check_train
 from duvio.data.datamodule import PoseDataModule
 from duvio.data.transforms import frame_sizes
 from duvio.errors import DataFormatError, read_torch_file
 from duvio.models.dehazer import load_dehazer
+from duvio.scenarios import build_scenario
 from duvio.tasks.pose import PoseTask
 from duvio.training.fit import best_score, fit, info
 
@@ -61,12 +64,20 @@ def load_weights(task: PoseTask, path: Path) -> None:
 def train(cfg: TrainConfig, run_dir: Path) -> float:
     """Trains and returns the best validation loss (the value a Hydra sweeper optimises)."""
     check_train(cfg)
+    for name in cfg.test_scenarios:
+        build_scenario(name, cfg.scenario.severity)  # an unknown name fails before training
     L.seed_everything(cfg.seed, workers=True)
     module = PoseDataModule(cfg.data, cfg.scenario)
     task = build_task(cfg)
     checkpoints = fit(task, module, cfg, run_dir, cfg.monitor, absolute(cfg.ckpt_path) if cfg.ckpt_path else None)
     best = best_score(checkpoints)
     info(f"checkpoints in {run_dir / 'checkpoints'} (best {cfg.monitor} {best:.6f})")
+    if cfg.test_scenarios and rank_zero_only.rank == 0:
+        chosen = checkpoints.best_model_path or str(run_dir / "checkpoints" / "last.ckpt")
+        info(f"evaluating {chosen} under {list(cfg.test_scenarios)}")
+        evaluation = EvalConfig(ckpt_path=chosen, data=cfg.data, scenarios=list(cfg.test_scenarios),
+                                severity=cfg.scenario.severity, seed=cfg.scenario.seed, progress=False)
+        run_eval(OmegaConf.structured(evaluation), run_dir)
     return best
 
 

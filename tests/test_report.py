@@ -1,0 +1,58 @@
+"""duvio-report on a real (tiny) multirun of duvio-train with test_scenarios, a failed job included."""
+
+import json
+import statistics
+
+import pytest
+
+from duvio.evaluation.sweep import expected_jobs, read_sweep
+from tests.conftest import run_cli
+from tests.test_train_eval import _tiny_overrides
+
+
+@pytest.fixture(scope="module")
+def sweep(tiny_dataset, tmp_path_factory):
+    """lr 3e-4 with seeds 0 and 1, then lr -1: job 2 fails its config check, so the sweep stops and job 3 never starts."""
+    root, _ = tiny_dataset
+    folder = tmp_path_factory.mktemp("sweep")
+    result = run_cli("duvio-train", "-m", "experiment=quickstart", "trainer.max_epochs=1", *_tiny_overrides(root, folder / "cache"),
+                     "test_scenarios=[original,turbid]", "optim.lr=3e-4,-1", "seed=0,1", f"hydra.sweep.dir={folder / 'sweep'}",
+                     cwd=folder, ok=False)
+    assert result.returncode != 0 and "optim.lr" in result.stderr
+    return folder / "sweep"
+
+
+def test_training_with_test_scenarios_leaves_the_evaluation_in_the_run_dir(sweep):
+    metrics = json.loads((sweep / "0" / "metrics.json").read_text())
+    assert set(metrics["h07"]) == {"original", "turbid"} and "mean_motion" in metrics["h07"]["turbid"]
+    assert list((sweep / "0" / "trajectories").glob("*.tum"))
+
+
+def test_the_report_groups_seeds_and_names_the_failed_and_missing_jobs(sweep, capsys):
+    from duvio.cli import report
+
+    assert expected_jobs(sweep) == 4
+    assert report.main([str(sweep)]) == 0
+    text = (sweep / "report.md").read_text()
+    assert "2 of 4 jobs have metrics" in text
+    assert "- run 2 (`optim.lr=-1`, seed 0): no metrics.json" in text and "- run 3: no folder" in text
+    runs = [json.loads((sweep / str(n) / "metrics.json").read_text())["h07"]["turbid"]["model"] for n in (0, 1)]
+    ate = [r["ate_rmse_m"] for r in runs]
+    row = next(line for line in text.splitlines() if line.startswith("| optim.lr=0.0003 | h07 | turbid | 2 |"))
+    assert f"{statistics.mean(ate):.4g} ± {statistics.stdev(ate):.2g}" in row
+    trans = [statistics.mean(r["trans_rmse_m"]) for r in runs]
+    assert f"{statistics.mean(trans):.4g} ± {statistics.stdev(trans):.2g}" in row
+    for metric in ("ate_rmse_m", "trans_rmse_m", "rot_rmse_deg"):
+        assert (sweep / f"report_{metric}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_the_report_takes_a_baseline_method_and_refuses_a_folder_without_runs(sweep, tmp_path):
+    from duvio.cli import report
+
+    assert report.main([str(sweep), "--method", "zero_motion"]) == 0
+    zero = json.loads((sweep / "0" / "metrics.json").read_text())["h07"]["original"]["zero_motion"]["ate_rmse_m"]
+    assert f"| optim.lr=0.0003 | h07 | original | 2 | {zero:.4g} ± 0 |" in (sweep / "report.md").read_text()
+    runs, missing = read_sweep(sweep)
+    assert [r.number for r in runs] == [0, 1, 2] and missing == [3]
+    with pytest.raises(SystemExit, match="no runs"):
+        report.main([str(tmp_path)])
