@@ -202,3 +202,19 @@ def test_the_dehazer_config_builds_a_residual_generator_by_default():
 
     gan = build_gan(compose_config("train_dehazer", ["dehazer/backbone=mobilenet_v2", "data.root=unused"]))
     assert gan.generator.output == "residual" and gan.hparams.generator["output"] == "residual"
+
+
+def test_a_residual_dehazer_computes_its_correction_at_its_training_size():
+    torch.manual_seed(0)
+    spec = {"name": "generator", "backbone": "mobilenet_v2", "decoder_channels": [32, 16, 16, 8, 8], "output": "residual",
+            "frames": {"image_size": [64, 32], "cache_size": None}}
+    generator = build_dehazer(spec).eval()
+    assert generator.work_size == (64, 32)
+    assert build_dehazer({**spec, "output": "sigmoid"}).work_size is None
+    images = 0.8 * torch.rand(1, 1, 64, 128)  # twice the training size
+    with torch.no_grad():
+        assert torch.equal(generator(images), images)  # untrained: the identity at any size
+        generator.head.bias.fill_(0.1)  # a constant correction, computed at 64 x 32 and added at 128 x 64
+        torch.testing.assert_close(generator(images), images + 0.1)
+        same = torch.rand(1, 1, 32, 64)
+        torch.testing.assert_close(generator(same), (same + 0.1).clamp(0, 1))  # at the training size: no resampling

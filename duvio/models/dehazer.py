@@ -56,6 +56,9 @@ class DehazeGenerator(nn.Module):
         weights_path: a local backbone state dict (no network needed).
         decoder_channels: channels of the five decoder stages, coarse to fine.
         output: ``residual`` or ``sigmoid`` (:data:`GENERATOR_OUTPUTS`).
+        work_size: (W, H) at which a residual generator computes its correction (the size it was
+            trained at); frames of another size are resized to it and the correction resized back
+            and added at full size. ``None``: at the frames' own size.
     """
 
     def __init__(
@@ -66,11 +69,13 @@ class DehazeGenerator(nn.Module):
         weights_path: str | None = None,
         decoder_channels: list[int] | tuple[int, ...] = (256, 128, 64, 32, 16),
         output: str = "sigmoid",
+        work_size: list[int] | tuple[int, int] | None = None,
     ) -> None:
         super().__init__()
         if output not in GENERATOR_OUTPUTS:
             raise ValueError(f"unknown generator output {output!r}; known: {GENERATOR_OUTPUTS}")
         self.output = output
+        self.work_size = (int(work_size[0]), int(work_size[1])) if work_size and output == "residual" else None
         self.encoder = create_backbone(backbone, in_channels, pretrained, weights_path)
         skips = list(self.encoder.channels[:-1])[::-1] + [in_channels]  # strides 16, 8, 4, 2, then the image
         previous = self.encoder.channels[-1]
@@ -88,6 +93,14 @@ class DehazeGenerator(nn.Module):
 
     def forward(self, images: Tensor) -> Tensor:
         """(B, C, H, W) degraded images in [0, 1] -> (B, C, H, W) restored images in [0, 1]."""
+        size = tuple(images.shape[-2:])
+        if self.work_size is not None and size != (self.work_size[1], self.work_size[0]):
+            small = F.interpolate(images, size=(self.work_size[1], self.work_size[0]), mode="bilinear", antialias=True, align_corners=False)
+            correction = self._decode(small) - small
+            return (images + F.interpolate(correction, size=size, mode="bilinear", align_corners=False)).clamp(0.0, 1.0)
+        return self._decode(images)
+
+    def _decode(self, images: Tensor) -> Tensor:
         h, w = images.shape[-2:]
         pad_h, pad_w = (-h) % PAD_MULTIPLE, (-w) % PAD_MULTIPLE
         mode = "reflect" if pad_h < h and pad_w < w else "replicate"
@@ -135,11 +148,14 @@ DEHAZERS: dict[str, Callable[..., nn.Module]] = {"identity": IdentityDehazer, "g
 def build_dehazer(spec: dict) -> nn.Module:
     """Builds a dehazer from ``{"name": ..., **kwargs}``; unknown names fail with the known ones.
 
-    A ``frames`` entry (the image and cache sizes it was trained at) is ignored here.
+    A ``frames`` entry (the image and cache sizes it was trained at) sets a residual generator's
+    ``work_size``; other dehazers ignore it.
     """
     kwargs = dict(spec)
-    kwargs.pop("frames", None)  # what it was trained on, not how it is built
+    frames = kwargs.pop("frames", None)  # what it was trained on
     name = kwargs.pop("name", None)
+    if name == "generator" and kwargs.get("output") == "residual" and frames:
+        kwargs.setdefault("work_size", frames["image_size"])  # the correction is computed at the training size
     if name not in DEHAZERS:
         raise ValueError(f"unknown dehazer {name!r}; known: {sorted(DEHAZERS)}")
     return DEHAZERS[name](**kwargs)
