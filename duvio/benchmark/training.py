@@ -5,6 +5,7 @@ bf16, channels_last, byte dropout), and the steps between them."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import lightning as L
@@ -64,19 +65,17 @@ def precision_of(path: TrainingPath, accelerator: str) -> str:
 
 
 def follow_path(module: nn.Module, path: TrainingPath) -> None:
-    """Sets ``module``'s pose network (if any) to ``path``'s memory format and dropout."""
-    for child in module.modules():
-        if hasattr(child, "set_memory_format"):
-            child.set_memory_format(torch.channels_last if path.channels_last else torch.contiguous_format)
+    """Sets ``module``'s pose network (if any) to ``path``'s memory format, dropout and compilation."""
+    networks = [child for child in module.modules() if hasattr(child, "set_memory_format")]
+    for network in networks:
+        network.set_memory_format(torch.channels_last if path.channels_last else torch.contiguous_format)
+        if path.compiled:
+            network.visual = torch.compile(network.visual)
     if not path.byte_dropout:
         for parent in list(module.modules()):
             for name, child in parent.named_children():
                 if isinstance(child, ByteDropout):
                     setattr(parent, name, nn.Dropout(child.p))
-    if path.compiled:
-        for child in module.modules():
-            if hasattr(child, "set_memory_format"):
-                child.visual = torch.compile(child.visual)
 
 
 def timed_fit(module: L.LightningModule, batches: list[dict], precision: str, accelerator: str, warmup: int) -> float:
@@ -91,6 +90,13 @@ def timed_fit(module: L.LightningModule, batches: list[dict], precision: str, ac
     return timer.median()
 
 
+def _items_per_s(
+    module: L.LightningModule, batch: Callable[[], dict], batch_size: int, path: TrainingPath, warmup: int, repeats: int, accelerator: str
+) -> float:
+    batches = [batch() for _ in range(warmup + repeats)]
+    return batch_size / timed_fit(module, batches, precision_of(path, accelerator), accelerator, warmup)
+
+
 def pose_windows_per_s(
     overrides: list[str], path: TrainingPath, batch_size: int, warmup: int, repeats: int, accelerator: str, seed: int = 0
 ) -> float:
@@ -99,18 +105,17 @@ def pose_windows_per_s(
     torch.manual_seed(seed)
     task = build_task(cfg)
     follow_path(task, path)
-    width, height = cfg.data.image_size
-    frames, pairs = cfg.data.seq_len, cfg.data.seq_len - 1
-    batches = [
-        {
+    (width, height), frames = cfg.data.image_size, cfg.data.seq_len
+
+    def batch() -> dict:
+        return {
             "frames": torch.rand(batch_size, frames, 1, height, width),
-            "imu": torch.randn(batch_size, pairs, IMU_WINDOW_SAMPLES, 6),
-            "target": 0.01 * torch.randn(batch_size, pairs, 6),
-            "gyro_rotation": 0.01 * torch.randn(batch_size, pairs, 3),
+            "imu": torch.randn(batch_size, frames - 1, IMU_WINDOW_SAMPLES, 6),
+            "target": 0.01 * torch.randn(batch_size, frames - 1, 6),
+            "gyro_rotation": 0.01 * torch.randn(batch_size, frames - 1, 3),
         }
-        for _ in range(warmup + repeats)
-    ]
-    return batch_size / timed_fit(task, batches, precision_of(path, accelerator), accelerator, warmup)
+
+    return _items_per_s(task, batch, batch_size, path, warmup, repeats, accelerator)
 
 
 def dehazer_frames_per_s(
@@ -119,10 +124,9 @@ def dehazer_frames_per_s(
     """Training frames per second (generator and discriminator steps) of a ``duvio-train-dehazer`` preset."""
     cfg = compose_preset("train_dehazer", [*overrides, f"data.batch_size={batch_size}"])
     torch.manual_seed(seed)
-    gan = build_gan(cfg)
     width, height = cfg.data.image_size
-    batches = [
-        {"degraded": torch.rand(batch_size, 1, height, width), "clean": torch.rand(batch_size, 1, height, width)}
-        for _ in range(warmup + repeats)
-    ]
-    return batch_size / timed_fit(gan, batches, precision_of(path, accelerator), accelerator, warmup)
+
+    def batch() -> dict:
+        return {"degraded": torch.rand(batch_size, 1, height, width), "clean": torch.rand(batch_size, 1, height, width)}
+
+    return _items_per_s(build_gan(cfg), batch, batch_size, path, warmup, repeats, accelerator)

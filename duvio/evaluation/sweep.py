@@ -47,8 +47,9 @@ def _overrides(path: Path) -> dict[str, str]:
     return dict(str(e).lstrip("+~").split("=", 1) for e in entries if "=" in str(e))
 
 
-def _last_line(path: Path) -> str:
-    lines = [line for line in path.read_text(errors="replace").splitlines() if line.strip()] if path.is_file() else []
+def _last_line(paths: list[Path]) -> str:
+    """The last non-empty line of the first of ``paths`` (a run's logs), or ``no log``."""
+    lines = [line for line in paths[0].read_text(errors="replace").splitlines() if line.strip()] if paths else []
     return lines[-1].strip()[-200:] if lines else "no log"
 
 
@@ -57,8 +58,7 @@ def read_run(number: int, path: Path) -> Run:
     overrides = _overrides(path / ".hydra" / "overrides.yaml")
     metrics_file = path / "metrics.json"
     if not metrics_file.is_file():
-        logs = sorted(path.glob("*.log"))
-        return Run(number, path, overrides, None, f"no metrics.json (last log line: {_last_line(logs[0]) if logs else 'no log'})")
+        return Run(number, path, overrides, None, f"no metrics.json (last log line: {_last_line(sorted(path.glob('*.log')))})")
     try:
         return Run(number, path, overrides, read_metrics(metrics_file), None)
     except DataFormatError as err:
