@@ -33,6 +33,8 @@ class SynthConfig:
         imu_noise: white noise and random-walk biases on the IMU.
         gt_gaps: leave the presets' gaps in the ground truth.
         seabed_texels: side of the periodic seabed tile, 4 mm texels.
+        seabed_look: ``harbor`` (the presets') or ``rubble`` (dark cobbles and weed, lit from another
+            side: a look to hold out from training, for generalisation checks).
         workers: rendering threads.
         progress: show progress bars.
         reuse: keep sequences already written with the same settings instead of rewriting them.
@@ -46,6 +48,7 @@ class SynthConfig:
     imu_noise: bool = True
     gt_gaps: bool = True
     seabed_texels: int = 4096
+    seabed_look: str = "harbor"
     workers: int = 2
     progress: bool = True
     reuse: bool = True
@@ -303,20 +306,24 @@ class DehazerConfig:
         conditional: the discriminator also sees the degraded input.
         disc_width: channels of the discriminator's first layer.
         l1_weight: weight of the L1 term.
+        log_mse_weight: weight of the mean per-image log(MSE), a PSNR loss that makes harming a
+            clean frame as costly as a ten times larger error on a murky one (0: off, pix2pix).
         perceptual_weight: weight of the VGG-16 perceptual term (0: off).
         perceptual_weights_path: local VGG-16 weights for that term.
         lr: Adam learning rate.
         betas: Adam betas.
-        output: ``residual`` (a correction added to the input, starting at the identity, so the
-            dehazer leaves what it cannot improve alone) or ``sigmoid`` (the pix2pix way).
+        output: ``affine`` (a per-pixel gain and offset applied to the input, the inverse of the
+            formation model), ``residual`` (an offset only), both starting at the identity so the
+            dehazer leaves what it cannot improve alone, or ``sigmoid`` (the pix2pix way).
     """
 
     backbone: BackboneConfig = field(default_factory=BackboneConfig)
     decoder_channels: list[int] = field(default_factory=lambda: [256, 128, 64, 32, 16])
-    output: str = "residual"
+    output: str = "affine"
     conditional: bool = True
     disc_width: int = 64
     l1_weight: float = 100.0
+    log_mse_weight: float = 0.0
     perceptual_weight: float = 0.0
     perceptual_weights_path: str | None = None
     lr: float = 2e-4
@@ -429,6 +436,8 @@ def check_train_dehazer(cfg: DehazeTrainConfig) -> None:
     check_optim(cfg.dehazer.lr, cfg.dehazer.betas, "dehazer")
     _require(0.0 < cfg.train_fraction < 1.0, "train_fraction", cfg.train_fraction, "in (0, 1)")
     _require(cfg.gap_frames >= 0, "gap_frames", cfg.gap_frames, "0 or more")
+    for key in ("l1_weight", "log_mse_weight", "perceptual_weight"):
+        _require(getattr(cfg.dehazer, key) >= 0, f"dehazer.{key}", getattr(cfg.dehazer, key), "0 or more")
 
 
 def absolute(path: str) -> Path:

@@ -158,3 +158,18 @@ def hand_made_inputs(frames: int = 20, gt: range = range(0, 20, 5), imu_from: in
     truth = GroundTruth(Path("gt.txt"), numbers, positions, np.tile([0.0, 0.0, 0.0, 1.0], (len(numbers), 1)))
     calibration = replace(HARBOR_CALIBRATION, timeshift_cam_imu=shift_s)
     return images, imu, truth, calibration
+
+
+def hparams_tab(tensorboard_dir: Path) -> tuple[dict, set[str]]:
+    """What TensorBoard's HParams tab shows for a run: ({setting: value}, the metric columns' tags)."""
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+    from tensorboard.plugins.hparams.plugin_data_pb2 import HParamsPluginData
+
+    events = EventAccumulator(str(tensorboard_dir))
+    events.Reload()
+    content = {tag: HParamsPluginData.FromString(data) for tag, data in events.PluginTagToContent("hparams").items()}
+    settings = {
+        name: value.WhichOneof("kind") and getattr(value, value.WhichOneof("kind"))
+        for name, value in content["_hparams_/session_start_info"].session_start_info.hparams.items()
+    }
+    return settings, {m.name.tag for m in content["_hparams_/experiment"].experiment.metric_infos}

@@ -19,7 +19,7 @@ from duvio.models.dehazer import (
     load_dehazer,
     save_dehazer,
 )
-from duvio.tasks.dehaze import DehazeGAN
+from duvio.tasks.dehaze import LOG_MSE_FLOOR, DehazeGAN, log_mse
 
 
 @pytest.mark.parametrize("name", BACKBONES)
@@ -169,9 +169,10 @@ def test_the_perceptual_term_compares_frozen_vgg_features_from_the_local_file(tm
     assert not optimised & {id(p) for p in gan.perceptual.parameters()}
 
 
-def test_an_untrained_residual_generator_is_the_identity_and_learns_a_correction():
+@pytest.mark.parametrize("output", ["affine", "residual"])
+def test_an_untrained_generator_is_the_identity_and_learns_a_correction(output):
     torch.manual_seed(0)
-    generator = DehazeGenerator("mobilenet_v2", decoder_channels=[32, 16, 16, 8, 8], output="residual")
+    generator = DehazeGenerator("mobilenet_v2", decoder_channels=[32, 16, 16, 8, 8], output=output)
     images = torch.rand(2, 1, 40, 72)  # padded to 64 x 96 inside, cropped back
     with torch.no_grad():
         assert torch.equal(generator.eval()(images), images)
@@ -196,17 +197,22 @@ def test_a_dehazer_file_without_an_output_key_is_rebuilt_as_it_was_written():
         build_dehazer({**spec, "output": "tanh"})
 
 
-def test_the_dehazer_config_builds_a_residual_generator_by_default():
+def test_the_dehazer_config_builds_an_affine_generator_by_default():
     from duvio.cli.train_dehazer import build_gan
     from tests.conftest import compose_config
 
     gan = build_gan(compose_config("train_dehazer", ["dehazer/backbone=mobilenet_v2", "data.root=unused"]))
-    assert gan.generator.output == "residual" and gan.hparams.generator["output"] == "residual"
+    assert gan.generator.output == "affine" and gan.hparams.generator["output"] == "affine"
+    assert gan.generator.head.out_channels == 2  # log gain and offset of the one gray channel
 
 
-def test_a_residual_dehazer_computes_its_correction_at_its_training_size():
+@pytest.mark.parametrize(("output", "bias", "expected"), [
+    ("residual", [0.1], lambda x: x + 0.1),
+    ("affine", [math.log(0.5), 0.1], lambda x: 0.5 * x + 0.1),  # gain and offset carry fine detail at full size
+])
+def test_a_dehazer_computes_its_maps_at_its_training_size(output, bias, expected):
     torch.manual_seed(0)
-    spec = {"name": "generator", "backbone": "mobilenet_v2", "decoder_channels": [32, 16, 16, 8, 8], "output": "residual",
+    spec = {"name": "generator", "backbone": "mobilenet_v2", "decoder_channels": [32, 16, 16, 8, 8], "output": output,
             "frames": {"image_size": [64, 32], "cache_size": None}}
     generator = build_dehazer(spec).eval()
     assert generator.work_size == (64, 32)
@@ -214,7 +220,34 @@ def test_a_residual_dehazer_computes_its_correction_at_its_training_size():
     images = 0.8 * torch.rand(1, 1, 64, 128)  # twice the training size
     with torch.no_grad():
         assert torch.equal(generator(images), images)  # untrained: the identity at any size
-        generator.head.bias.fill_(0.1)  # a constant correction, computed at 64 x 32 and added at 128 x 64
-        torch.testing.assert_close(generator(images), images + 0.1)
+        generator.head.bias.copy_(torch.tensor(bias))  # constant maps, computed at 64 x 32 and applied at 128 x 64
+        torch.testing.assert_close(generator(images), expected(images))
         same = torch.rand(1, 1, 32, 64)
-        torch.testing.assert_close(generator(same), (same + 0.1).clamp(0, 1))  # at the training size: no resampling
+        torch.testing.assert_close(generator(same), expected(same).clamp(0, 1))  # at the training size: no resampling
+
+def test_log_mse_is_the_mean_log_error_of_each_image_and_guards_clean_images_hardest():
+    clean = torch.full((2, 1, 8, 8), 0.5)
+    output = clean + torch.tensor([0.01, 0.1]).view(2, 1, 1, 1)  # MSE 1e-4 and 1e-2
+    output.requires_grad_(True)
+    value = log_mse(output, clean)
+    expected = (math.log(1e-4 + LOG_MSE_FLOOR) + math.log(1e-2 + LOG_MSE_FLOOR)) / 2
+    assert value.item() == pytest.approx(expected, rel=1e-5)
+    value.backward()
+    nearly_clean, murky = output.grad[0, 0, 0, 0].item(), output.grad[1, 0, 0, 0].item()
+    assert nearly_clean / murky == pytest.approx((0.01 / (1e-4 + LOG_MSE_FLOOR)) / (0.1 / (1e-2 + LOG_MSE_FLOOR)), rel=1e-4)
+    assert nearly_clean > 9 * murky  # ten times less error, nine times the pull
+
+
+def test_validation_metrics_are_computed_in_float32_under_bf16_autocast():
+    torch.manual_seed(0)
+    gan = DehazeGAN(generator={"backbone": "mobilenet_v2", "decoder_channels": [32, 16, 16, 8, 8], "output": "affine"},
+                    disc_width=8, scenarios=("original",), log_mse_weight=10.0)
+    clean = torch.rand(4, 1, 64, 64)
+    degraded = 0.9 * clean + 0.05  # the untrained dehazer returns it unchanged
+    batches = [{"degraded": degraded, "clean": clean, "scenario": torch.zeros(4, dtype=torch.long)}]
+    trainer = L.Trainer(logger=False, enable_progress_bar=False, accelerator="cpu", precision="bf16-mixed")
+    trainer.validate(gan, DataLoader(batches, batch_size=None), verbose=False)
+    reference = image_metrics()
+    reference.update(degraded * 255, clean * 255)
+    for key, value in reference.compute().items():
+        assert float(trainer.callback_metrics[f"val/original/{key}"]) == pytest.approx(float(value), rel=1e-5), key

@@ -7,7 +7,7 @@ import pytest
 import torch
 
 from duvio.models.dehazer import read_dehazer
-from tests.conftest import run_cli
+from tests.conftest import hparams_tab, run_cli
 
 IMAGE_METRICS = {"psnr", "ssim", "mse", "rmse", "latency_ms"}
 
@@ -38,6 +38,10 @@ def test_train_dehazer_leaves_checkpoints_and_a_dehazer_file(dehazer_run):
     assert spec["name"] == "generator" and spec["backbone"] == "mobilenet_v2"
     spec_from_ckpt, state_from_ckpt = read_dehazer(dehazer_run / "checkpoints" / "last.ckpt")
     assert spec_from_ckpt == spec and state_from_ckpt.keys() == state.keys()
+    settings, columns = hparams_tab(dehazer_run / "tensorboard")
+    assert settings["backbone"] == "mobilenet_v2" and settings["output"] == "affine"
+    assert settings["scenarios"] == "original,distortion,turbid" and settings["max_epochs"] == 1
+    assert {"val/l1", "val/turbid/psnr", "val/original/ssim"} <= columns
 
 
 def test_eval_dehazer_writes_metrics_for_every_method(dehazer_run, tiny_dataset, tmp_path):
@@ -60,3 +64,5 @@ def test_duvio_trains_with_the_dehazer_in_front(dehazer_run, tiny_dataset, tmp_p
     _, state = read_dehazer(dehazer_run / "dehazer.pt")
     key = next(iter(state))
     torch.testing.assert_close(checkpoint["state_dict"][f"dehazer.{key}"], state[key])  # frozen: unchanged
+    settings, _ = hparams_tab(tmp_path / "duvio" / "tensorboard")
+    assert settings["model"] == "DU-VIO" and settings["backbone"] == "mobilenet_v2" and settings["dehazer"] == dehazer_run.name

@@ -6,7 +6,7 @@ import statistics
 import pytest
 
 from duvio.evaluation.sweep import expected_jobs, read_sweep
-from tests.conftest import run_cli
+from tests.conftest import hparams_tab, run_cli
 from tests.test_train_eval import _tiny_overrides
 
 
@@ -56,3 +56,20 @@ def test_the_report_takes_a_baseline_method_and_refuses_a_folder_without_runs(sw
     assert [r.number for r in runs] == [0, 1, 2] and missing == [3]
     with pytest.raises(SystemExit, match="no runs"):
         report.main([str(tmp_path)])
+
+
+def test_each_run_shows_its_settings_and_final_metrics_in_the_hparams_tab(sweep):
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    settings, columns = hparams_tab(sweep / "1" / "tensorboard")
+    assert settings["seed"] == 1 and settings["model"] == "U-VIO" and settings["scenario"] == "original"
+    assert settings["dehazer"] == "none" and settings["lr"] == pytest.approx(3e-4) and settings["image_size"] == "64x32"
+    assert {"val/loss", "test/h07/turbid/model/ate_rmse_m", "test/h07/original/model/trans_rmse_m_mean"} <= columns
+    events = EventAccumulator(str(sweep / "1" / "tensorboard"))
+    events.Reload()
+    assert "hp_metric" not in events.Tags()["scalars"]  # Lightning's placeholder is off
+    model = json.loads((sweep / "1" / "metrics.json").read_text())["h07"]["turbid"]["model"]
+    assert events.Scalars("test/h07/turbid/model/ate_rmse_m")[-1].value == pytest.approx(model["ate_rmse_m"], rel=1e-6)
+    assert events.Scalars("test/h07/turbid/model/trans_rmse_m_mean")[-1].value == pytest.approx(
+        statistics.mean(model["trans_rmse_m"]), rel=1e-6)
+    assert events.Scalars("test/h07/turbid/model/ate_rmse_m")[-1].step > 0  # at the checkpoint's training step

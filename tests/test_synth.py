@@ -15,7 +15,7 @@ from duvio.evaluation.trajectory_files import write_tum
 from duvio.inertial import strapdown
 from duvio.synth.generator import TRUTH_FOLDER, generate_dataset
 from duvio.synth.render import FisheyeCamera, render_frame
-from duvio.synth.seabed import Seabed
+from duvio.synth.seabed import SEABEDS, Seabed
 from duvio.synth.trajectory import R_BODY_CAMERA, get_preset, motion_trajectory
 from tests.conftest import T_CI, imu_state
 
@@ -199,3 +199,26 @@ def test_auxiliary_sensors_are_written(tiny_dataset):
     assert np.linalg.norm(mag, axis=1).mean() == pytest.approx(np.hypot(21.0, 42.0), rel=0.05)
     altitude = generated[1].trajectory.kinematics(generated[1].frame_times_s).position[:, 2]
     assert 6.5 - altitude.max() - 0.1 < depth.mean() < 6.5 - altitude.min() + 0.1
+
+
+def test_the_held_out_rubble_look_is_another_seabed_with_the_same_motion_and_imu(tmp_path):
+    kwargs = dict(num_frames=6, seabed_texels=256, progress=False)
+    generate_dataset(tmp_path / "harbor", [1], seed=0, **kwargs)
+    generate_dataset(tmp_path / "rubble", [1], seed=0, seabed_look="rubble", **kwargs)
+    harbor, rubble = (_digest(tmp_path / name / "Harbor_sites_sequences") for name in ("harbor", "rubble"))
+    frames = [k for k in harbor if k.endswith(".png")]
+    assert len(frames) == 6 and all(harbor[k] != rubble[k] for k in frames)
+    assert {k: v for k, v in harbor.items() if k not in frames and "settings" not in k} == {
+        k: v for k, v in rubble.items() if k not in frames and "settings" not in k
+    }  # same trajectory, IMU, ground truth and calibration: only the seabed differs
+    stamp = next((tmp_path / "rubble" / "Harbor_sites_sequences" / TRUTH_FOLDER).glob("*_settings.json")).read_text()
+    assert '"seabed_look": "rubble"' in stamp
+    with pytest.raises(ValueError, match="unknown seabed_look 'coral'; known: \\['harbor', 'rubble'\\]"):
+        generate_dataset(tmp_path / "coral", [1], seabed_look="coral", **kwargs)
+    assert not (tmp_path / "coral").exists()
+
+
+def test_the_rubble_tile_differs_from_the_harbor_tile_in_its_statistics():
+    harbor, rubble = (SEABEDS[name](np.random.default_rng(0), size=512).albedo for name in ("harbor", "rubble"))
+    assert rubble.mean() < harbor.mean() - 0.05  # darker silt
+    assert rubble.std() > 1.2 * harbor.std()  # cobbles and weed: more contrast than sand

@@ -3,3 +3,4 @@ tensorboard:
   _target_: lightning.pytorch.loggers.TensorBoardLogger
   name: tensorboard
   version: ""
+  default_hp_metric: false  # duvio writes the HParams tab itself (duvio.training.hparams)

@@ -32,7 +32,8 @@ def run(cfg: EvalConfig, out_dir: Path) -> dict:
     device = resolve_device(cfg.device)
     writer = SummaryWriter(str(out_dir / "tensorboard"))
     try:
-        results = evaluate(task, data, list(cfg.scenarios), out_dir, cfg.severity, cfg.seed, device, cfg.bf16, writer, cfg.progress, cfg.carry_state)
+        results = evaluate(task, data, list(cfg.scenarios), out_dir, cfg.severity, cfg.seed, device, cfg.bf16, writer,
+                           cfg.progress, cfg.carry_state, step=int(checkpoint.get("global_step", 0)))
     finally:
         writer.close()
     print(format_metrics(results))

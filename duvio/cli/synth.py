@@ -34,6 +34,7 @@ def main(cfg: SynthConfig) -> None:
             workers=cfg.workers,
             progress=cfg.progress,
             reuse=cfg.reuse,
+            seabed_look=cfg.seabed_look,
         )
     root = site_folder(out_dir)
     written = {g.number for g in generated}

@@ -20,6 +20,7 @@ from duvio.models.dehazer import load_dehazer
 from duvio.scenarios import build_scenario
 from duvio.tasks.pose import PoseTask
 from duvio.training.fit import best_score, fit, info
+from duvio.training.hparams import HParamsSummary, pose_run_metrics, pose_run_params
 
 
 def build_task(cfg: TrainConfig) -> PoseTask:
@@ -69,7 +70,8 @@ def train(cfg: TrainConfig, run_dir: Path) -> float:
     L.seed_everything(cfg.seed, workers=True)
     module = PoseDataModule(cfg.data, cfg.scenario)
     task = build_task(cfg)
-    checkpoints = fit(task, module, cfg, run_dir, cfg.monitor, absolute(cfg.ckpt_path) if cfg.ckpt_path else None)
+    summary = HParamsSummary(pose_run_params(cfg), pose_run_metrics(cfg))
+    checkpoints = fit(task, module, cfg, run_dir, cfg.monitor, absolute(cfg.ckpt_path) if cfg.ckpt_path else None, (summary,))
     best = best_score(checkpoints)
     info(f"checkpoints in {run_dir / 'checkpoints'} (best {cfg.monitor} {best:.6f})")
     if cfg.test_scenarios and rank_zero_only.rank == 0:

@@ -16,6 +16,11 @@ from duvio.models.dehazer import read_dehazer, save_dehazer
 from duvio.scenarios import build_scenario
 from duvio.tasks.dehaze import DehazeGAN
 from duvio.training.fit import best_score, fit, info
+from duvio.training.hparams import (
+    HParamsSummary,
+    dehazer_run_metrics,
+    dehazer_run_params,
+)
 
 DEHAZER_FILE = "dehazer.pt"
 
@@ -37,6 +42,7 @@ def build_gan(cfg: DehazeTrainConfig) -> DehazeGAN:
         conditional=d.conditional,
         disc_width=d.disc_width,
         l1_weight=d.l1_weight,
+        log_mse_weight=d.log_mse_weight,
         perceptual_weight=d.perceptual_weight,
         perceptual_weights_path=d.perceptual_weights_path,
         lr=d.lr,
@@ -53,7 +59,8 @@ def train_dehazer(cfg: DehazeTrainConfig, run_dir: Path) -> float:
     L.seed_everything(cfg.seed, workers=True)
     module = DehazeDataModule(cfg.data, list(cfg.scenarios), cfg.severity, cfg.seed, cfg.train_fraction, cfg.gap_frames)
     gan = build_gan(cfg)
-    checkpoints = fit(gan, module, cfg, run_dir, "val/l1")
+    summary = HParamsSummary(dehazer_run_params(cfg), dehazer_run_metrics(cfg))
+    checkpoints = fit(gan, module, cfg, run_dir, "val/l1", extra_callbacks=(summary,))
     best = checkpoints.best_model_path
     if not best:
         info(f"no checkpoint was written (trainer.fast_dev_run?), so no {DEHAZER_FILE}")

@@ -62,6 +62,16 @@ def predict(
     return {name: np.concatenate(chunks).astype(np.float64) for name, chunks in outputs.items()}
 
 
+def test_tag(sequence: str, scenario: str, method: str, key: str) -> str:
+    """The TensorBoard tag under which :func:`evaluate` writes one metric."""
+    return f"test/{sequence}/{scenario}/{method}/{key}"
+
+
+def scalar_metrics(metrics: dict) -> dict[str, float]:
+    """One method's metrics as scalars: per-sub-sequence lists become their mean (``<key>_mean``)."""
+    return {f"{k}_mean" if isinstance(v, list) else k: float(np.mean(v)) for k, v in metrics.items()}
+
+
 def evaluate(
     task: PoseTask,
     data: DataConfig,
@@ -74,8 +84,12 @@ def evaluate(
     writer=None,
     progress: bool = True,
     carry_state: bool = True,
+    step: int = 0,
 ) -> dict:
     """Evaluates ``task`` on ``data.test_sequences`` under each scenario; writes into ``out_dir``.
+
+    With a ``writer``, every metric of every method is also a TensorBoard scalar (:func:`test_tag`)
+    at ``step`` (the checkpoint's training step), and each trajectory plot a figure.
 
     Returns:
         ``{sequence: {scenario: {"model": metrics, baseline: metrics, ...}}}``, also in ``metrics.json``.
@@ -111,7 +125,10 @@ def evaluate(
             figure = plot_trajectories(reference, chained, f"{sequence.name}, {scenario}")
             figure.savefig(plots / f"{sequence.name}_{scenario}.png", dpi=100)
             if writer is not None:
-                writer.add_figure(f"trajectory/{sequence.name}_{scenario}", figure)
+                writer.add_figure(f"trajectory/{sequence.name}_{scenario}", figure, step)
+                for method, metrics in results[sequence.name][scenario].items():
+                    for key, value in scalar_metrics(metrics).items():
+                        writer.add_scalar(test_tag(sequence.name, scenario, method, key), value, step)
             bar.update()
     bar.close()
     write_text_atomic(out_dir / "metrics.json", json.dumps(results, indent=2))

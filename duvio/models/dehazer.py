@@ -29,7 +29,7 @@ class IdentityDehazer(nn.Module):
 
 
 PAD_MULTIPLE = 32
-GENERATOR_OUTPUTS = ("residual", "sigmoid")
+GENERATOR_OUTPUTS = ("affine", "residual", "sigmoid")
 
 
 def _block(in_channels: int, out_channels: int) -> nn.Sequential:
@@ -45,9 +45,15 @@ class DehazeGenerator(nn.Module):
     scale and convolves; the last stage also sees the input image. Inputs of any size are padded
     (reflect) to a multiple of 32 and the output is cropped back; the output is in [0, 1].
 
-    With ``output="residual"`` the head's correction is added to the input (then clamped) and starts
-    at zero, so an untrained generator is the identity and training only moves it where that pays;
-    ``"sigmoid"`` paints the output from scratch (files written before the option have no key and mean it).
+    ``output`` says what the head's maps do to the input (then clamped to [0, 1]):
+
+    - ``"affine"``: a per-pixel gain (as its logarithm) and offset, ``exp(g) * x + b``: the inverse of
+      the underwater formation model ``x = J t + B (1 - t)``, whose ``1 / t`` restores attenuated detail;
+    - ``"residual"``: an offset only, ``x + b``;
+    - ``"sigmoid"``: the output painted from scratch (pix2pix; files written before the option have no key and mean it).
+
+    The affine and residual heads start at zero, so an untrained generator is the identity and
+    training only moves it where that pays.
 
     Args:
         backbone: a name of :data:`duvio.models.backbones.BACKBONES`.
@@ -56,9 +62,9 @@ class DehazeGenerator(nn.Module):
         weights_path: a local backbone state dict (no network needed).
         decoder_channels: channels of the five decoder stages, coarse to fine.
         output: ``residual`` or ``sigmoid`` (:data:`GENERATOR_OUTPUTS`).
-        work_size: (W, H) at which a residual generator computes its correction (the size it was
-            trained at); frames of another size are resized to it and the correction resized back
-            and added at full size. ``None``: at the frames' own size.
+        work_size: (W, H) at which an affine or residual generator computes its maps (the size it
+            was trained at); frames of another size are resized to it and the maps resized back and
+            applied at full size, so fine detail is kept. ``None``: at the frames' own size.
     """
 
     def __init__(
@@ -75,7 +81,7 @@ class DehazeGenerator(nn.Module):
         if output not in GENERATOR_OUTPUTS:
             raise ValueError(f"unknown generator output {output!r}; known: {GENERATOR_OUTPUTS}")
         self.output = output
-        self.work_size = (int(work_size[0]), int(work_size[1])) if work_size and output == "residual" else None
+        self.work_size = (int(work_size[0]), int(work_size[1])) if work_size and output != "sigmoid" else None
         self.encoder = create_backbone(backbone, in_channels, pretrained, weights_path)
         skips = list(self.encoder.channels[:-1])[::-1] + [in_channels]  # strides 16, 8, 4, 2, then the image
         previous = self.encoder.channels[-1]
@@ -85,8 +91,8 @@ class DehazeGenerator(nn.Module):
             self.up.append(nn.Sequential(nn.ConvTranspose2d(previous, out, 4, 2, 1), nn.BatchNorm2d(out), nn.ReLU(inplace=True)))
             self.fuse.append(_block(out + skip, out))
             previous = out
-        self.head = nn.Conv2d(previous, in_channels, 3, padding=1)
-        if output == "residual":
+        self.head = nn.Conv2d(previous, in_channels * (2 if output == "affine" else 1), 3, padding=1)
+        if output != "sigmoid":
             nn.init.zeros_(self.head.weight)
             nn.init.zeros_(self.head.bias)
         self.to(memory_format=torch.channels_last)  # oneDNN's bf16 convolutions: 59 -> 43 ms a 512 x 256 frame (MobileNet-v2)
@@ -96,11 +102,11 @@ class DehazeGenerator(nn.Module):
         size = tuple(images.shape[-2:])
         if self.work_size is not None and size != (self.work_size[1], self.work_size[0]):
             small = F.interpolate(images, size=(self.work_size[1], self.work_size[0]), mode="bilinear", antialias=True, align_corners=False)
-            correction = self._decode(small) - small
-            return (images + F.interpolate(correction, size=size, mode="bilinear", align_corners=False)).clamp(0.0, 1.0)
-        return self._decode(images)
+            return self._restore(images, F.interpolate(self._maps(small), size=size, mode="bilinear", align_corners=False))
+        return self._restore(images, self._maps(images))
 
-    def _decode(self, images: Tensor) -> Tensor:
+    def _maps(self, images: Tensor) -> Tensor:
+        """The head's (B, C or 2C, H, W) output for images of any size (padded to a multiple of 32 and cropped back)."""
         h, w = images.shape[-2:]
         pad_h, pad_w = (-h) % PAD_MULTIPLE, (-w) % PAD_MULTIPLE
         mode = "reflect" if pad_h < h and pad_w < w else "replicate"
@@ -110,9 +116,15 @@ class DehazeGenerator(nn.Module):
         x = features[-1]
         for up, fuse, skip in zip(self.up, self.fuse, skips):
             x = fuse(torch.cat([up(x), skip], dim=1))
-        if self.output == "residual":
-            return (images + self.head(x)[..., :h, :w]).clamp(0.0, 1.0)
-        return torch.sigmoid(self.head(x))[..., :h, :w]
+        return self.head(x)[..., :h, :w]
+
+    def _restore(self, images: Tensor, maps: Tensor) -> Tensor:
+        if self.output == "sigmoid":
+            return torch.sigmoid(maps)
+        if self.output == "affine":
+            log_gain, offset = maps.chunk(2, dim=1)
+            return (images * log_gain.exp() + offset).clamp(0.0, 1.0)
+        return (images + maps).clamp(0.0, 1.0)
 
 
 class PatchDiscriminator(nn.Module):
@@ -148,13 +160,13 @@ DEHAZERS: dict[str, Callable[..., nn.Module]] = {"identity": IdentityDehazer, "g
 def build_dehazer(spec: dict) -> nn.Module:
     """Builds a dehazer from ``{"name": ..., **kwargs}``; unknown names fail with the known ones.
 
-    A ``frames`` entry (the image and cache sizes it was trained at) sets a residual generator's
-    ``work_size``; other dehazers ignore it.
+    A ``frames`` entry (the image and cache sizes it was trained at) sets an affine or residual
+    generator's ``work_size``; other dehazers ignore it.
     """
     kwargs = dict(spec)
     frames = kwargs.pop("frames", None)  # what it was trained on
     name = kwargs.pop("name", None)
-    if name == "generator" and kwargs.get("output") == "residual" and frames:
+    if name == "generator" and kwargs.get("output") in ("affine", "residual") and frames:
         kwargs.setdefault("work_size", frames["image_size"])  # the correction is computed at the training size
     if name not in DEHAZERS:
         raise ValueError(f"unknown dehazer {name!r}; known: {sorted(DEHAZERS)}")

@@ -20,7 +20,7 @@ from duvio.errors import DataFormatError, write_bytes_atomic, write_text_atomic
 from duvio.evaluation.trajectory_files import read_tum
 from duvio.synth.imu import ImuSamples, simulate_imu
 from duvio.synth.render import FisheyeCamera, exposure_for_altitude, render_frame
-from duvio.synth.seabed import make_seabed
+from duvio.synth.seabed import SEABEDS
 from duvio.synth.trajectory import (
     MotionPreset,
     SplineTrajectory,
@@ -137,6 +137,7 @@ def generate_sequence(
     seabed_texels: int = 4096,
     workers: int = 2,
     progress: bool = True,
+    seabed_look: str = "harbor",
 ) -> GeneratedSequence:
     """Writes one sequence under the site folder ``root``; see :func:`generate_dataset`."""
     started = time.perf_counter()
@@ -167,7 +168,7 @@ def generate_sequence(
     check_trajectory(trajectory, camera, frame_times, imu_times)
 
     imu = simulate_imu(trajectory, calibration.T_cam_imu, imu_times, _rng(seed, number, 3), HARBOR_IMU_NOISE if imu_noise else None)
-    seabed = make_seabed(_rng(seed, number, 4), size=seabed_texels)
+    seabed = SEABEDS[seabed_look](_rng(seed, number, 4), size=seabed_texels)
     poses = trajectory.poses(frame_times)
     exposures = _exposures(trajectory, frame_times, preset, _rng(seed, number, 5))
 
@@ -277,6 +278,7 @@ def generate_dataset(
     workers: int = 2,
     progress: bool = True,
     reuse: bool = False,
+    seabed_look: str = "harbor",
 ) -> list[GeneratedSequence]:
     """Writes ``out_dir/Harbor_sites_sequences`` with the requested synthetic sequences.
 
@@ -297,10 +299,13 @@ def generate_dataset(
         workers: rendering threads.
         progress: show progress bars.
         reuse: skip a sequence already written with the same settings (same seed, same bytes).
+        seabed_look: a name of :data:`duvio.synth.seabed.SEABEDS` (``rubble``: a look held out from training).
 
     Returns:
         The sequences generated now (reused ones are left out).
     """
+    if seabed_look not in SEABEDS:
+        raise ValueError(f"unknown seabed_look {seabed_look!r}; known: {sorted(SEABEDS)}")
     for number in sequences:
         get_preset(number)
     external = read_tum(Path(trajectory_file), min_poses=6) if trajectory_file else None
@@ -318,6 +323,8 @@ def generate_dataset(
         "gt_gaps": gt_gaps,
         "seabed_texels": seabed_texels,
     }
+    if seabed_look != "harbor":  # harbor datasets keep the stamps (and reuse) of earlier versions
+        settings["seabed_look"] = seabed_look
     generated = []
     for number in sequences:
         stamp = root / TRUTH_FOLDER / f"{HARBOR.raw_archive_folder(number)}_settings.json"
@@ -327,7 +334,9 @@ def generate_dataset(
             continue
         stamp.unlink(missing_ok=True)
         generated.append(
-            generate_sequence(root, number, seed, num_frames, external, imu_noise, gt_gaps, seabed_texels, workers, progress)
+            generate_sequence(
+                root, number, seed, num_frames, external, imu_noise, gt_gaps, seabed_texels, workers, progress, seabed_look
+            )
         )
         write_text_atomic(stamp, wanted)
     return generated

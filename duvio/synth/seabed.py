@@ -1,4 +1,4 @@
-"""Procedural harbor seabed: a periodic albedo tile with sand ripples, rocks and man-made clutter."""
+"""Procedural seabeds: periodic albedo tiles (the harbor look with sand ripples, rocks and clutter; a held-out rubble look)."""
 
 from __future__ import annotations
 
@@ -108,6 +108,14 @@ def _clutter(rng: np.random.Generator, albedo: np.ndarray, height: np.ndarray, t
             cv2.polylines(albedo, [points], False, tone, max(2, int(0.02 / texel_m)))
 
 
+def _relief_shaded(albedo: np.ndarray, height: np.ndarray, texel_m: float, light: tuple[float, float, float]) -> np.ndarray:
+    """Albedo times Lambertian shading of the height field under a distant ``light`` direction, slightly blurred."""
+    grad_y, grad_x = np.gradient(height, texel_m)
+    lx, ly, lz = np.array(light) / np.linalg.norm(light)
+    shade = (lz - grad_x * lx - grad_y * ly) / np.sqrt(1 + grad_x**2 + grad_y**2) / lz
+    return cv2.GaussianBlur(np.clip(albedo * np.clip(shade, 0.3, 1.6), 0.02, 1.0).astype(np.float32), (0, 0), 0.6)
+
+
 def make_seabed(rng: np.random.Generator, size: int = 4096, texel_m: float = 0.004) -> Seabed:
     """Draws a harbor seabed tile: low-texture sand with ripples, rocks and clutter, relief-shaded.
 
@@ -121,8 +129,28 @@ def make_seabed(rng: np.random.Generator, size: int = 4096, texel_m: float = 0.0
     height = _ripples(rng, size, texel_m) + 0.02 * fractal_noise(rng, size, 3.0)
     _rocks(rng, albedo, height, texel_m, count=int(0.6 * area_m2))
     _clutter(rng, albedo, height, texel_m, count=max(1, int(0.04 * area_m2)))
-    grad_y, grad_x = np.gradient(height, texel_m)
-    light = np.array([0.45, 0.3, 1.0]) / np.linalg.norm([0.45, 0.3, 1.0])
-    shade = (light[2] - grad_x * light[0] - grad_y * light[1]) / np.sqrt(1 + grad_x**2 + grad_y**2) / light[2]
-    albedo = cv2.GaussianBlur(np.clip(albedo * np.clip(shade, 0.3, 1.6), 0.02, 1.0).astype(np.float32), (0, 0), 0.6)
-    return Seabed(albedo=albedo, texel_m=texel_m)
+    return Seabed(albedo=_relief_shaded(albedo, height, texel_m, (0.45, 0.3, 1.0)), texel_m=texel_m)
+
+
+def make_rubble_seabed(rng: np.random.Generator, size: int = 4096, texel_m: float = 0.004) -> Seabed:
+    """Draws another look, held out from training: dark silt strewn with cobbles and weed, lit from another side.
+
+    No ripples and no man-made clutter; a darker, rougher base, dense rocks, dark weed patches and a
+    low light from the opposite quarter, so a model trained on :func:`make_seabed` has never seen it.
+
+    Args:
+        rng: source of randomness (the same state gives the same tile).
+        size: tile side in texels.
+        texel_m: texel side in metres.
+    """
+    area_m2 = (size * texel_m) ** 2
+    albedo = 0.3 + 0.1 * fractal_noise(rng, size, 1.6)
+    height = 0.03 * fractal_noise(rng, size, 2.6)
+    _rocks(rng, albedo, height, texel_m, count=int(4 * area_m2))
+    weed = np.clip(fractal_noise(rng, size, 3.2) - 0.8, 0, None)
+    albedo = albedo * (1 - np.clip(2.5 * weed, 0, 0.7))
+    return Seabed(albedo=_relief_shaded(albedo, height, texel_m, (-0.7, 0.6, 0.8)), texel_m=texel_m)
+
+
+SEABEDS = {"harbor": make_seabed, "rubble": make_rubble_seabed}
+"""Seabed looks by name: ``harbor`` (every preset's) and ``rubble`` (a held-out look for generalisation checks)."""

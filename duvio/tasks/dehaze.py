@@ -1,6 +1,7 @@
 """DehazeGAN: the generator and a PatchGAN discriminator trained adversarially (manual optimisation).
 
-Generator loss: adversarial + ``l1_weight`` * L1 (+ optional perceptual term); discriminator loss:
+Generator loss: adversarial + ``l1_weight`` * L1 + ``log_mse_weight`` * the mean over images of
+log(MSE) (+ optional perceptual term); discriminator loss:
 BCE-with-logits on real and generated pairs. With two optimisers stepped per batch, Lightning's
 ``global_step`` counts both (it advances by two per batch).
 """
@@ -17,6 +18,19 @@ from duvio.evaluation.images import PIXEL_RANGE, image_metrics
 from duvio.models.backbones import create_backbone
 from duvio.models.dehazer import DehazeGenerator, PatchDiscriminator
 from duvio.visualization import restoration_grid
+
+LOG_MSE_FLOOR = 1e-5
+"""Added to each image's MSE before the log (50 dB): a perfect image's gradient stays finite."""
+
+
+def log_mse(output: Tensor, target: Tensor) -> Tensor:
+    """Mean over images of log(MSE + :data:`LOG_MSE_FLOOR`), in float32.
+
+    Shape:
+        output, target: (B, C, H, W) in [0, 1] -> a scalar.
+    """
+    mse = (output.float() - target.float()).square().flatten(1).mean(1)
+    return (mse + LOG_MSE_FLOOR).log().mean()
 
 
 class PerceptualLoss(nn.Module):
@@ -49,6 +63,8 @@ class DehazeGAN(L.LightningModule):
         conditional: the discriminator also sees the degraded input.
         disc_width: channels of the discriminator's first layer.
         l1_weight: weight of the L1 term (pix2pix: 100).
+        log_mse_weight: weight of the mean per-image log(MSE) (a PSNR loss: an error on a clean frame
+            costs as much as a ten times larger one on a murky frame, so clean frames are left alone).
         perceptual_weight: weight of the perceptual term (0: off).
         perceptual_weights_path: local VGG-16 weights for the perceptual term.
         lr: Adam learning rate of both networks.
@@ -63,6 +79,7 @@ class DehazeGAN(L.LightningModule):
         conditional: bool = True,
         disc_width: int = 64,
         l1_weight: float = 100.0,
+        log_mse_weight: float = 0.0,
         perceptual_weight: float = 0.0,
         perceptual_weights_path: str | None = None,
         lr: float = 2e-4,
@@ -108,6 +125,8 @@ class DehazeGAN(L.LightningModule):
         adversarial = self._adversarial(self.discriminator(fake, degraded), True)
         l1 = F.l1_loss(fake, clean)
         loss_g = adversarial + self.hparams.l1_weight * l1
+        if self.hparams.log_mse_weight > 0:
+            loss_g = loss_g + self.hparams.log_mse_weight * log_mse(fake, clean)
         if self.perceptual is not None:
             loss_g = loss_g + self.hparams.perceptual_weight * self.perceptual(fake, clean)
         opt_g.zero_grad()
@@ -124,10 +143,11 @@ class DehazeGAN(L.LightningModule):
     def validation_step(self, batch: dict, batch_idx: int) -> None:
         restored = self.generator(batch["degraded"])
         self.log("val/l1", F.l1_loss(restored, batch["clean"]), batch_size=len(restored), prog_bar=True, sync_dist=True)
-        for index, name in enumerate(self.hparams.scenarios):
-            members = batch["scenario"] == index
-            if members.any():
-                self.metrics[name].update(restored[members] * PIXEL_RANGE, batch["clean"][members] * PIXEL_RANGE)
+        with torch.autocast(restored.device.type, enabled=False):  # SSIM in bf16 came out above 1
+            for index, name in enumerate(self.hparams.scenarios):
+                members = batch["scenario"] == index
+                if members.any():
+                    self.metrics[name].update(restored[members].float() * PIXEL_RANGE, batch["clean"][members].float() * PIXEL_RANGE)
         if batch_idx == 0:
             grid = restoration_grid(batch["degraded"], restored, batch["clean"])
             for logger in self.loggers:

@@ -63,8 +63,10 @@ def fit(
     run_dir: Path,
     monitor: str,
     resume_from: Path | None = None,
+    extra_callbacks: tuple[L.Callback, ...] = (),
 ) -> ModelCheckpoint:
-    """Fits ``task`` with ``cfg.trainer``, ``cfg.logger`` and ``cfg.callbacks``; writes ``config.yaml`` and ``checkpoints/``.
+    """Fits ``task`` with ``cfg.trainer``, ``cfg.logger`` and ``cfg.callbacks`` (and ``extra_callbacks``);
+    writes ``config.yaml`` and ``checkpoints/``.
 
     Resumes from ``resume_from`` if given, else from ``checkpoints/last.ckpt`` when ``cfg.resume``.
 
@@ -89,6 +91,7 @@ def fit(
             checkpoints,
             latest,
             *build_callbacks(cfg.callbacks),
+            *extra_callbacks,
         ],
         default_root_dir=str(run_dir),
     )
