@@ -14,7 +14,8 @@ $(STAMP): pyproject.toml
 
 setup: $(STAMP)
 
-## Main job: synthetic dataset -> U-VIO -> dehazer -> DU-VIO, evaluated under three scenarios.
+## Main job: synthetic dataset -> U-VIO -> dehazer -> DU-VIO, evaluated under three scenarios;
+## ends with the report of its runs ($(DEMO)/report.md and its figures).
 DEMO ?= outputs/demo
 RELEASED := experiments/motion_from_images/uvio_motion.ckpt
 demo: $(STAMP)
@@ -28,6 +29,7 @@ demo: $(STAMP)
 	$(BIN)/duvio-eval ckpt_path=$(DEMO)/duvio/checkpoints/last.ckpt hydra.run.dir=$(DEMO)/duvio_eval
 	$(BIN)/duvio-compare $(DEMO)/uvio_eval/metrics.json $(DEMO)/duvio_eval/metrics.json $(DEMO)/released_eval/metrics.json \
 	    --names U-VIO DU-VIO released
+	$(BIN)/duvio-report $(DEMO)
 
 ## The test suite (tests marked gpu skip without CUDA).
 test: $(STAMP)

@@ -306,8 +306,9 @@ class DehazerConfig:
         conditional: the discriminator also sees the degraded input.
         disc_width: channels of the discriminator's first layer.
         l1_weight: weight of the L1 term.
-        log_mse_weight: weight of the mean per-image log(MSE), a PSNR loss that makes harming a
-            clean frame as costly as a ten times larger error on a murky one (0: off, pix2pix).
+        log_mse_weight: weight of the mean per-image log(MSE), a PSNR loss that counts each frame's
+            error relative to its size, so that harming a clean frame costs as much as a large error
+            on a murky one (0: off, pix2pix).
         perceptual_weight: weight of the VGG-16 perceptual term (0: off).
         perceptual_weights_path: local VGG-16 weights for that term.
         lr: Adam learning rate.

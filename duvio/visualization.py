@@ -91,7 +91,7 @@ def grouped_bars(rows: list[dict], metric: str, label: str) -> Figure:
     for k, group in enumerate(groups):
         stats = [by_key.get((group, *case)) for case in cases]
         x = np.arange(len(cases)) + (k - (len(groups) - 1) / 2) * width
-        axes.bar(x, [s["mean"] if s else np.nan for s in stats], width, yerr=[s["std"] if s else 0.0 for s in stats],
+        axes.bar(x, [s["mean"] if s and np.isfinite(s["mean"]) else np.nan for s in stats], width, yerr=[s["std"] if s else 0.0 for s in stats],
                  capsize=3, label=group)
     axes.set_xticks(np.arange(len(cases)), [f"{seq}\n{scen}" for seq, scen in cases])
     axes.set_ylabel(label)

@@ -235,7 +235,7 @@ def test_log_mse_is_the_mean_log_error_of_each_image_and_guards_clean_images_har
     value.backward()
     nearly_clean, murky = output.grad[0, 0, 0, 0].item(), output.grad[1, 0, 0, 0].item()
     assert nearly_clean / murky == pytest.approx((0.01 / (1e-4 + LOG_MSE_FLOOR)) / (0.1 / (1e-2 + LOG_MSE_FLOOR)), rel=1e-4)
-    assert nearly_clean > 9 * murky  # ten times less error, nine times the pull
+    assert nearly_clean > 5 * murky  # ten times less error, five times the pull (the floor caps it at 40 dB)
 
 
 def test_validation_metrics_are_computed_in_float32_under_bf16_autocast():

@@ -34,7 +34,7 @@ def test_the_report_groups_seeds_and_names_the_failed_and_missing_jobs(sweep, ca
     assert expected_jobs(sweep) == 4
     assert report.main([str(sweep)]) == 0
     text = (sweep / "report.md").read_text()
-    assert "2 of 4 jobs have metrics" in text
+    assert "2 of 4 runs have metrics" in text
     assert "- run 2 (`optim.lr=-1`, seed 0): no metrics.json" in text and "- run 3: no folder" in text
     runs = [json.loads((sweep / str(n) / "metrics.json").read_text())["h07"]["turbid"]["model"] for n in (0, 1)]
     ate = [r["ate_rmse_m"] for r in runs]
@@ -73,3 +73,26 @@ def test_each_run_shows_its_settings_and_final_metrics_in_the_hparams_tab(sweep)
     assert events.Scalars("test/h07/turbid/model/trans_rmse_m_mean")[-1].value == pytest.approx(
         statistics.mean(model["trans_rmse_m"]), rel=1e-6)
     assert events.Scalars("test/h07/turbid/model/ate_rmse_m")[-1].step > 0  # at the checkpoint's training step
+
+
+def test_a_folder_of_named_runs_is_reported_with_its_dehazer_evaluation(sweep, tmp_path):
+    import shutil
+
+    from duvio.cli import report
+
+    shutil.copytree(sweep / "0", tmp_path / "uvio_eval")
+    shutil.copytree(sweep / "0" / ".hydra", tmp_path / "uvio" / ".hydra")  # a training run without metrics: not a row
+    dehazer = {scenario: {method: {"psnr": psnr, "ssim": 0.5, "mse": 1.0, "rmse": 1.0, "latency_ms": 1.0}
+                          for method, psnr in (("model", 30.0 + k), ("identity", float("inf") if scenario == "original" else 20.0 + k))}
+               for k, scenario in enumerate(("original", "turbid"))}
+    (tmp_path / "dehazer_eval" / ".hydra").mkdir(parents=True)
+    (tmp_path / "dehazer_eval" / ".hydra" / "overrides.yaml").write_text("- ckpt_path=d.pt\n")
+    (tmp_path / "dehazer_eval" / "metrics.json").write_text(json.dumps(dehazer))
+    assert report.main([str(tmp_path)]) == 0
+    text = (tmp_path / "report.md").read_text()
+    assert "2 of 2 runs have metrics." in text and "| uvio |" not in text
+    ate = json.loads((sweep / "0" / "metrics.json").read_text())["h07"]["turbid"]["model"]["ate_rmse_m"]
+    assert f"| uvio_eval | h07 | turbid | 1 | {ate:.4g} ± 0 |" in text
+    assert "| dehazer_eval | test frames | turbid | 1 | 31 ± 0 | 0.5 ± 0 |" in text
+    assert "| identity | test frames | original | 1 | inf ± 0 |" in text and "| identity | test frames | turbid | 1 | 21 ± 0 |" in text
+    assert (tmp_path / "report_psnr.png").read_bytes()[:4] == b"\x89PNG"

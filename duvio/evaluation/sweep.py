@@ -1,9 +1,11 @@
-"""A Hydra multirun's runs, read back: what each run overrode, its ``metrics.json``, or why it has
-none; seeds grouped into mean and spread (``duvio-report``)."""
+"""A Hydra multirun's runs (or any folder of Hydra runs), read back: what each run overrode, its
+``metrics.json`` (of ``duvio-eval`` or ``duvio-eval-dehazer``), or why it has none; seeds grouped
+into mean and spread (``duvio-report``)."""
 
 from __future__ import annotations
 
 import itertools
+import json
 import math
 import statistics
 from dataclasses import dataclass
@@ -14,24 +16,35 @@ import yaml
 from duvio.errors import DataFormatError
 from duvio.evaluation.report import read_metrics
 
-METRICS = ("ate_rmse_m", "trans_rmse_m", "rot_rmse_deg")
-"""What the report tabulates (per-third RMSEs are averaged over the thirds)."""
+METRICS = {"pose": ("ate_rmse_m", "trans_rmse_m", "rot_rmse_deg"), "dehazer": ("psnr", "ssim")}
+"""What the report tabulates for each kind of evaluation (per-third RMSEs are averaged over the thirds)."""
+FRAMES = "test frames"
+"""The "sequence" of a dehazer evaluation's rows (it scores frames of all test sequences together)."""
 GROUPED_OUT = ("seed",)
 """Overrides that repeat a configuration rather than change it."""
 
 
 @dataclass(frozen=True)
 class Run:
-    """One job of a sweep: its folder, the overrides it ran with, and its metrics or the reason it has none."""
+    """One run: its folder, the overrides it ran with, and its metrics or the reason it has none.
 
-    number: int
+    Attributes:
+        number: the job number of a multirun's numbered folder; ``None`` for a named run folder.
+        kind: ``pose`` or ``dehazer``; dehazer metrics are stored as ``{FRAMES: {scenario: {method: ...}}}``.
+    """
+
+    number: int | None
     path: Path
     overrides: dict[str, str]
     metrics: dict | None
     problem: str | None
+    kind: str = "pose"
 
     def group(self, varied: set[str]) -> str:
-        """The run's values of the ``varied`` overrides, those of :data:`GROUPED_OUT` left out (``all`` if none)."""
+        """A named run's folder name; a job's values of the ``varied`` overrides, those of
+        :data:`GROUPED_OUT` left out (``all`` if none)."""
+        if self.number is None:
+            return self.path.name
         kept = [f"{k}={v}" for k, v in sorted(self.overrides.items()) if k in varied and k not in GROUPED_OUT]
         return " ".join(kept) or "all"
 
@@ -53,12 +66,27 @@ def _last_line(paths: list[Path]) -> str:
     return lines[-1].strip()[-200:] if lines else "no log"
 
 
-def read_run(number: int, path: Path) -> Run:
+def _dehazer_metrics(path: Path) -> dict | None:
+    """A ``duvio-eval-dehazer`` metrics.json (``{scenario: {method: {psnr, ssim, ...}}}``) as rows of :data:`FRAMES`, else ``None``."""
+    try:
+        content = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        return None
+    looks_right = isinstance(content, dict) and content and all(
+        isinstance(m, dict) and "identity" in m and all("psnr" in v and "ssim" in v for v in m.values()) for m in content.values()
+    )
+    return {FRAMES: content} if looks_right else None
+
+
+def read_run(number: int | None, path: Path) -> Run:
     """A run folder: ``.hydra/overrides.yaml`` and ``metrics.json`` (or the last line of its log)."""
     overrides = _overrides(path / ".hydra" / "overrides.yaml")
     metrics_file = path / "metrics.json"
     if not metrics_file.is_file():
         return Run(number, path, overrides, None, f"no metrics.json (last log line: {_last_line(sorted(path.glob('*.log')))})")
+    dehazer = _dehazer_metrics(metrics_file)
+    if dehazer is not None:
+        return Run(number, path, overrides, dehazer, None, "dehazer")
     try:
         return Run(number, path, overrides, read_metrics(metrics_file), None)
     except DataFormatError as err:
@@ -87,14 +115,22 @@ def expected_jobs(sweep_dir: Path) -> int | None:
 
 
 def read_sweep(sweep_dir: str | Path) -> tuple[list[Run], list[int]]:
-    """The runs of a multirun folder (numbered sub-folders with ``.hydra/``) and the job numbers missing."""
+    """The runs in a folder and the job numbers missing.
+
+    Runs are sub-folders with ``.hydra/``: a multirun's numbered jobs (each reported, with or without
+    metrics) and named run folders that have a ``metrics.json`` (e.g. ``make demo``'s evaluations).
+    """
     sweep_dir = Path(sweep_dir)
     if not sweep_dir.is_dir():
         raise FileNotFoundError(f"{sweep_dir}: no such sweep folder")
-    folders = sorted((int(p.name), p) for p in sweep_dir.iterdir() if p.is_dir() and p.name.isdigit() and (p / ".hydra").is_dir())
+    hydra_runs = sorted(p for p in sweep_dir.iterdir() if p.is_dir() and (p / ".hydra").is_dir())
+    folders = sorted((int(p.name), p) for p in hydra_runs if p.name.isdigit())
+    named = [p for p in hydra_runs if not p.name.isdigit() and (p / "metrics.json").is_file()]
+    if not folders and not named:
+        raise DataFormatError(f"{sweep_dir}: no runs (numbered folders with .hydra/, or run folders with a metrics.json) in it")
+    runs = [read_run(number, path) for number, path in folders] + [read_run(None, path) for path in named]
     if not folders:
-        raise DataFormatError(f"{sweep_dir}: no runs (numbered folders with .hydra/) in it; is it a Hydra multirun folder?")
-    runs = [read_run(number, path) for number, path in folders]
+        return runs, []
     expected = expected_jobs(sweep_dir) or folders[-1][0] + 1
     found = {number for number, _ in folders}
     return runs, [n for n in range(max(expected, folders[-1][0] + 1)) if n not in found]
@@ -105,21 +141,32 @@ def _value(metrics: dict, key: str) -> float:
     return float(statistics.mean(value)) if isinstance(value, list) else float(value)
 
 
-def summarise(runs: list[Run], method: str = "model") -> list[dict]:
-    """One row per (configuration, sequence, scenario): each metric's mean, sample standard deviation and
-    values over the configuration's runs (a configuration: the values of the overrides the sweep varied)."""
+def summarise(runs: list[Run], method: str = "model", kind: str = "pose") -> list[dict]:
+    """One row per (configuration, sequence, scenario) of the runs of ``kind``: each metric's mean,
+    sample standard deviation and values over the configuration's runs (a configuration: the values
+    of the overrides the sweep varied, or a named run's folder).
+
+    Dehazer evaluations also give one row per classical baseline (``identity``, ``clahe``, ...),
+    over all runs: the reference every dehazer is judged against.
+    """
     rows = []
     varied = varied_keys(runs)
-    finished = [r for r in runs if r.metrics is not None]
-    for group, members in itertools.groupby(sorted(finished, key=lambda r: r.group(varied)), key=lambda r: r.group(varied)):
+    finished = [r for r in runs if r.metrics is not None and r.kind == kind]
+    labelled = [(r.group(varied), method, r) for r in finished]
+    if kind == "dehazer":
+        baselines = sorted({m for r in finished for by in r.metrics[FRAMES].values() for m in by} - {"model"})
+        labelled += [(name, name, r) for name in baselines for r in finished]
+    labelled.sort(key=lambda item: item[0])
+    for group, members in itertools.groupby(labelled, key=lambda item: item[0]):
         members = list(members)
-        pairs = sorted({(seq, scen) for r in members for seq, by in r.metrics.items() for scen in by})
+        pairs = sorted({(seq, scen) for _, _, r in members for seq, by in r.metrics.items() for scen in by})
         for sequence, scenario in pairs:
-            having = [r for r in members if scenario in r.metrics.get(sequence, {}) and method in r.metrics[sequence][scenario]]
+            having = [(m, r) for _, m, r in members if m in r.metrics.get(sequence, {}).get(scenario, {})]
             row = {"group": group, "sequence": sequence, "scenario": scenario, "runs": len(having),
-                   "seeds": [r.overrides.get("seed", "-") for r in having]}
-            for key in METRICS:
-                values = [_value(r.metrics[sequence][scenario][method], key) for r in having]
-                row[key] = {"mean": statistics.mean(values), "std": statistics.stdev(values) if len(values) > 1 else 0.0, "values": values}
+                   "seeds": [r.overrides.get("seed", "-") for _, r in having]}
+            for key in METRICS[kind]:
+                values = [_value(r.metrics[sequence][scenario][m], key) for m, r in having]
+                spread = len(values) > 1 and all(math.isfinite(v) for v in values)  # identity's PSNR on clean frames is inf
+                row[key] = {"mean": statistics.mean(values), "std": statistics.stdev(values) if spread else 0.0, "values": values}
             rows.append(row)
     return rows

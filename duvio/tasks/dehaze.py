@@ -19,8 +19,9 @@ from duvio.models.backbones import create_backbone
 from duvio.models.dehazer import DehazeGenerator, PatchDiscriminator
 from duvio.visualization import restoration_grid
 
-LOG_MSE_FLOOR = 1e-5
-"""Added to each image's MSE before the log (50 dB): a perfect image's gradient stays finite."""
+LOG_MSE_FLOOR = 1e-4
+"""Added to each image's MSE before the log (40 dB): past it a frame is left alone enough (the
+no-harm floor is 35 dB), so the loss turns to the murky frames."""
 
 
 def log_mse(output: Tensor, target: Tensor) -> Tensor:
@@ -63,8 +64,8 @@ class DehazeGAN(L.LightningModule):
         conditional: the discriminator also sees the degraded input.
         disc_width: channels of the discriminator's first layer.
         l1_weight: weight of the L1 term (pix2pix: 100).
-        log_mse_weight: weight of the mean per-image log(MSE) (a PSNR loss: an error on a clean frame
-            costs as much as a ten times larger one on a murky frame, so clean frames are left alone).
+        log_mse_weight: weight of the mean per-image log(MSE) (a PSNR loss: each frame's error counts
+            relative to its size, so a small harm to a clean frame costs as much as a large one to a murky frame).
         perceptual_weight: weight of the perceptual term (0: off).
         perceptual_weights_path: local VGG-16 weights for the perceptual term.
         lr: Adam learning rate of both networks.
