@@ -95,7 +95,7 @@ def test_bench_measures_every_part_on_a_tiny_input(tiny_dataset, capsys):
     argv = ["--json", "--parts", *bench.PARTS, "--size", "64", "32", "--quickstart-size", "32", "16", "--batch-size", "1",
             "--quickstart-batch-size", "2", "--dehazer-batch-size", "2", "--warmup", "0", "--repeats", "1", "--stream-frames", "3",
             "--root", str(tiny_dataset[0]), "--sequences", "1", "--data-batch-size", "2", "--data-batches", "2", "--workers", "0",
-            "--backbones", "mobilenet_v2", "vgg16", "--matmul-size", "64"]
+            "--backbones", "mobilenet_v2", "vgg16", "--matmul-size", "64", "--hardware-frames", "4"]
     assert bench.main(argv) == 0
     report = json.loads(capsys.readouterr().out)
     for key in ("pose_train_windows_per_s_plain", "pose_train_windows_per_s_default", "pose_train_windows_per_s_bf16",
@@ -112,6 +112,44 @@ def test_bench_measures_every_part_on_a_tiny_input(tiny_dataset, capsys):
     assert report["stream_backbone"] == fastest and report["stream_latency_ms_duvio"] == report[f"stream_latency_ms_duvio_{fastest}"]
     assert report["torch_threads"] == torch.get_num_threads() and report["device"] == hardware.device_name(torch.device("cpu"))
     assert report["pose_size"] == "64x32" and report["pose_batch_size"] == 1
+    assert report["hardware_frames"] == 2  # 4 streamed, the first two (warm-up + the first pair) not measured
+    for model in ("uvio", "duvio"):
+        assert report[f"hardware_{model}_ms_per_frame"] > 0 and report[f"hardware_{model}_wall_s"] > 0
+        assert report[f"hardware_{model}_cpu_time_s"] > 0 and 0 < report[f"hardware_{model}_cpu_use_pct"]
+        assert report[f"hardware_{model}_peak_rss_mb"] > 100
+        assert not any(key.startswith(f"hardware_{model}_gpu") for key in report)  # NVML only on CUDA
+
+
+def test_the_resource_monitor_tells_a_busy_block_from_an_idle_one():
+    import time
+
+    from duvio.benchmark.resources import ResourceMonitor
+
+    with ResourceMonitor(torch.device("cpu")) as idle:
+        time.sleep(0.3)
+    with ResourceMonitor(torch.device("cpu")) as busy:
+        deadline = time.perf_counter() + 0.3
+        while time.perf_counter() < deadline:
+            pass
+    assert idle.summary["wall_s"] >= 0.3 and idle.summary["cpu_time_s"] < 0.05
+    assert busy.summary["cpu_time_s"] > 0.05  # one thread spinning (less than 0.3 s when other work shares the cores)
+    assert busy.summary["cpu_use_pct"] > 5 * idle.summary["cpu_use_pct"]
+
+
+@pytest.mark.gpu
+def test_the_resource_monitor_reads_the_gpu_through_nvml():
+    from duvio.benchmark.resources import ResourceMonitor
+
+    if not torch.cuda.is_available():
+        pytest.skip("no CUDA device")
+    device = torch.device("cuda")
+    with ResourceMonitor(device) as monitor:
+        a = torch.randn(4096, 4096, device=device)
+        for _ in range(50):
+            a = a @ a / 64
+    summary = monitor.summary
+    assert summary["gpu_samples"] >= 1 and summary["gpu_power_w"] > 0 and summary["gpu_memory_mb"] > 64
+    assert 0 <= summary["gpu_util_pct"] <= 100 and 0 < summary["gpu_temperature_c"] < 120
 
 
 def test_bench_prints_a_table_by_default(capsys):

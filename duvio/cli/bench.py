@@ -2,8 +2,9 @@
 
 Pose training windows/s (plain fp32 eager path and the default path, at the paper's 512 x 256 and at
 the quickstart's size, and their ratios), dehazer training frames/s, data pipeline windows/s and its
-ratio to the default step, streaming latency per frame (U-VIO, DU-VIO per dehazer backbone), peak
-memory, device and threads. Every rate is a median over ``--repeats`` after ``--warmup``.
+ratio to the default step, streaming latency per frame (U-VIO, DU-VIO per dehazer backbone), what
+streaming costs the machine (``hardware``: CPU time and use, peak RSS; GPU power, use, memory and
+temperature through NVML), peak memory, device and threads. Every rate is a median over ``--repeats`` after ``--warmup``.
 """
 
 from __future__ import annotations
@@ -11,13 +12,14 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import statistics
 import sys
 import tempfile
 from pathlib import Path
 
 import torch
 
-from duvio.benchmark.latency import stream_latency_ms
+from duvio.benchmark.latency import stream_frames, stream_latency_ms
 from duvio.benchmark.pipeline import data_windows_per_s, small_dataset
 from duvio.benchmark.timing import matmul_tflops, peak_rss_mb
 from duvio.benchmark.training import (
@@ -32,7 +34,7 @@ from duvio.cli import user_errors
 from duvio.hardware import auto_precision, device_name
 from duvio.models.backbones import BACKBONES
 
-PARTS = ("pose", "quickstart", "ablation", "compile", "dehazer", "data", "stream")
+PARTS = ("pose", "quickstart", "ablation", "compile", "dehazer", "data", "stream", "hardware")
 DEFAULT_PARTS = ("pose", "quickstart", "dehazer", "data", "stream")
 QUICKSTART = ["experiment=quickstart"]
 
@@ -87,9 +89,24 @@ def run(args: argparse.Namespace) -> dict:
         fastest = min(args.backbones, key=lambda b: report[f"stream_latency_ms_duvio_{b}"])
         report["stream_latency_ms_duvio"], report["stream_backbone"] = report[f"stream_latency_ms_duvio_{fastest}"], fastest
         report["stream_bf16"] = bf16
+    if "hardware" in args.parts:
+        report.update(hardware(paper_overrides(size), args.dehazer_backbone, args.hardware_frames, args.warmup + 1, device,
+                               auto_precision(accelerator) == "bf16-mixed"))
     report["peak_rss_mb"] = peak_rss_mb()
     if device.type == "cuda":
         report["peak_gpu_memory_mb"] = torch.cuda.max_memory_allocated(device) / 2**20
+    return report
+
+
+def hardware(overrides: list[str], backbone: str, frames: int, warmup: int, device: torch.device, bf16: bool) -> dict:
+    """Table IV: U-VIO and DU-VIO (``backbone`` dehazer) streaming ``frames`` frames: time per frame,
+    the whole run's time, and what it cost (CPU time and use, peak RSS; GPU power, use, memory and
+    temperature through NVML on CUDA)."""
+    report: dict = {"hardware_frames": frames - warmup - 1}
+    for name, dehazer in (("uvio", None), ("duvio", backbone)):
+        latencies, cost = stream_frames(overrides, dehazer, frames, warmup, device, bf16)
+        report[f"hardware_{name}_ms_per_frame"] = statistics.median(latencies)
+        report.update({f"hardware_{name}_{key}": value for key, value in cost.items()})
     return report
 
 
@@ -119,6 +136,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--data-batches", type=int, default=8)
     parser.add_argument("--backbones", nargs="+", choices=BACKBONES, default=["mobilenet_v2", "densenet121"], help="dehazers to stream with")
     parser.add_argument("--stream-frames", type=int, default=25)
+    parser.add_argument("--hardware-frames", type=int, default=100, help="frames streamed by the hardware part (Table IV)")
     parser.add_argument("--matmul-size", type=int, default=4096, help="side of the matrices of the peak-rate measure")
     parser.add_argument("--warmup", type=int, default=1)
     parser.add_argument("--repeats", type=int, default=3)
