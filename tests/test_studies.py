@@ -1,0 +1,74 @@
+"""The smallest forms of the paper's studies (experiments/), run end to end on the tiny dataset."""
+
+import json
+import os
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from duvio.models.dehazer import IdentityDehazer, save_dehazer
+from tests.conftest import BIN
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def _study(script: str, *args: str, cwd: Path, **env: str) -> str:
+    """Runs ``experiments/<script>`` with the venv's commands first on PATH; returns its stdout."""
+    environment = {**os.environ, "PATH": f"{BIN}{os.pathsep}{os.environ['PATH']}", **env}
+    result = subprocess.run(["bash", str(REPO / "experiments" / script), *args], cwd=REPO, env=environment,
+                            capture_output=True, text=True, timeout=900)
+    assert result.returncode == 0, result.stderr[-3000:]
+    return result.stdout
+
+
+def _data(root: Path, cache: Path) -> str:
+    return (f"data.root={root} data.cache_dir={cache} data.val_sequences=[7] data.test_sequences=[7] "
+            "data.num_workers=0 data.batch_size=4")
+
+
+@pytest.fixture(scope="module")
+def dehazing_effect(tiny_dataset, tmp_path_factory) -> Path:
+    """U-VIO and DU-VIO (with the identity as its dehazer) fine-tuned from the released checkpoint, two seeds, turbid."""
+    folder = tmp_path_factory.mktemp("dehazing_effect")
+    save_dehazer(folder / "identity.pt", {"name": "identity"}, IdentityDehazer())
+    _study("dehazing_effect/run.sh", str(folder / "identity.pt"), str(folder / "sweep"), cwd=folder,
+           SCENARIOS="turbid", SEEDS="0,1", TRAIN_SEQUENCES="1", FRACTION="1.0",
+           EXTRA=_data(tiny_dataset[0], folder / "cache") + " data.seq_len=5 trainer.limit_val_batches=2")
+    return folder / "sweep"
+
+
+def test_the_dehazing_effect_study_compares_uvio_and_duvio_per_third(dehazing_effect):
+    text = (dehazing_effect / "per_third.md").read_text()
+    rows = [line.split(" | ") for line in text.splitlines() if line.startswith("| trans_rmse_m | turbid | h07 |")]
+    assert [row[3] for row in rows] == ["1", "2", "3"] and all(row[-1] == "2 / 2 |" for row in rows)  # two seeds each
+    # With the identity in front, DU-VIO is U-VIO: same start, same data, same degradations, same numbers.
+    assert all(row[6] == "1.000" for row in rows)
+    report = (dehazing_effect / "report.md").read_text()
+    assert "4 of 4 runs have metrics." in report and report.count("| h07 | turbid | 2 |") == 2
+    for name in ("per_third_trans.png", "per_third_rot.png", "report_ate_rmse_m.png"):
+        assert (dehazing_effect / name).read_bytes()[:4] == b"\x89PNG"
+
+
+def test_the_severity_curve_evaluates_each_model_at_each_severity(dehazing_effect, tiny_dataset, tmp_path):
+    uvio, duvio = (next(p for p in dehazing_effect.iterdir() if p.name == str(n)) / "checkpoints" / "last.ckpt" for n in (0, 1))
+    out = tmp_path / "severity"
+    printed = _study("severity_curve/run.sh", str(out), f"U-VIO={uvio}", f"DU-VIO={duvio}", cwd=tmp_path,
+                     SEVERITIES="0.0 1.0", EXTRA=_data(tiny_dataset[0], tmp_path / "cache"))
+    rows = [line.split(" | ") for line in (out / "severity.md").read_text().splitlines()[2:]]
+    assert sorted((r[0].strip("| "), r[2]) for r in rows) == [("DU-VIO", "0"), ("DU-VIO", "1"), ("U-VIO", "0"), ("U-VIO", "1")]
+    clear, murky = (json.loads((out / f"U-VIO_severity_{s}" / "metrics.json").read_text())["h07"]["turbid"]["model"] for s in ("0.0", "1.0"))
+    assert clear["ate_rmse_m"] != murky["ate_rmse_m"]  # the severity reaches the frames
+    assert f"{clear['ate_rmse_m']:.4f}" in printed and (out / "severity.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_table1_trains_and_evaluates_each_backbone(tiny_dataset, tmp_path):
+    out = tmp_path / "table1"
+    _study("table1_backbones/run.sh", str(out), cwd=tmp_path, BACKBONES="mobilenet_v2,vgg16",
+           EXTRA=f"data.root={tiny_dataset[0]} data.cache_dir={tmp_path / 'cache'} data.val_sequences=[7] data.test_sequences=[7] data.num_workers=0",
+           TRAIN_EXTRA="data.train_sequences=[1] trainer.max_epochs=1 gap_frames=2 dehazer.decoder_channels=[32,16,16,8,8] dehazer.disc_width=8")
+    report = (out / "report.md").read_text()
+    for name in ("0_mobilenet_v2", "1_vgg16", "identity", "dark_channel_prior"):
+        assert f"| {name} | test frames | turbid | " in report, name
+    psnr = json.loads((out / "1_vgg16" / "metrics.json").read_text())["turbid"]["model"]["psnr"]
+    assert f"| 1_vgg16 | test frames | turbid | 1 | {psnr:.4g} ± 0 |" in report
