@@ -313,6 +313,8 @@ class DehazerConfig:
         perceptual_weights_path: local VGG-16 weights for that term.
         lr: Adam learning rate.
         betas: Adam betas.
+        schedule: ``constant`` or ``cosine`` (both networks, per batch, down to ``lr * final_lr_ratio``).
+        final_lr_ratio: end of the cosine schedule, relative to ``lr``.
         output: ``affine`` (a per-pixel gain and offset applied to the input, the inverse of the
             formation model), ``residual`` (an offset only), both starting at the identity so the
             dehazer leaves what it cannot improve alone, or ``sigmoid`` (the pix2pix way).
@@ -329,6 +331,8 @@ class DehazerConfig:
     perceptual_weights_path: str | None = None
     lr: float = 2e-4
     betas: list[float] = field(default_factory=lambda: [0.5, 0.999])
+    schedule: str = "constant"
+    final_lr_ratio: float = 0.01
 
 
 @dataclass

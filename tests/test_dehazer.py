@@ -251,3 +251,17 @@ def test_validation_metrics_are_computed_in_float32_under_bf16_autocast():
     reference.update(degraded * 255, clean * 255)
     for key, value in reference.compute().items():
         assert float(trainer.callback_metrics[f"val/original/{key}"]) == pytest.approx(float(value), rel=1e-5), key
+
+
+def test_a_cosine_schedule_takes_both_learning_rates_to_their_floor_over_the_run():
+    torch.manual_seed(0)
+    gan = DehazeGAN(generator={"backbone": "mobilenet_v2", "decoder_channels": [16, 8, 8, 8, 8]}, disc_width=8,
+                    lr=1e-3, schedule="cosine", final_lr_ratio=0.1)
+    clean = torch.rand(2, 1, 32, 32)
+    batches = [{"degraded": clean * 0.5 + 0.3, "clean": clean}] * 4
+    trainer = L.Trainer(max_epochs=1, logger=False, enable_checkpointing=False, enable_progress_bar=False, accelerator="cpu")
+    trainer.fit(gan, train_dataloaders=DataLoader(batches, batch_size=None))
+    assert [o.param_groups[0]["lr"] for o in gan.optimizers()] == pytest.approx([1e-4, 1e-4])  # cos(pi): the floor
+    assert DehazeGAN(generator={"backbone": "mobilenet_v2"}).configure_optimizers()[0].param_groups[0]["lr"] == 2e-4  # constant
+    with pytest.raises(ValueError, match="unknown schedule 'linear'"):
+        DehazeGAN(generator={"backbone": "mobilenet_v2"}, schedule="linear")

@@ -47,6 +47,8 @@ def build_gan(cfg: DehazeTrainConfig) -> DehazeGAN:
         perceptual_weights_path=d.perceptual_weights_path,
         lr=d.lr,
         betas=tuple(d.betas),
+        schedule=d.schedule,
+        final_lr_ratio=d.final_lr_ratio,
         scenarios=tuple(cfg.scenarios),
     )
 

@@ -17,6 +17,7 @@ from torch import Tensor, nn
 from duvio.evaluation.images import PIXEL_RANGE, image_metrics
 from duvio.models.backbones import create_backbone
 from duvio.models.dehazer import DehazeGenerator, PatchDiscriminator
+from duvio.tasks.pose import SCHEDULES
 from duvio.visualization import restoration_grid
 
 LOG_MSE_FLOOR = 1e-4
@@ -70,6 +71,8 @@ class DehazeGAN(L.LightningModule):
         perceptual_weights_path: local VGG-16 weights for the perceptual term.
         lr: Adam learning rate of both networks.
         betas: Adam betas.
+        schedule: ``constant`` or ``cosine`` (both learning rates, per batch, down to ``lr * final_lr_ratio``).
+        final_lr_ratio: end of the cosine schedule, relative to ``lr``.
         scenarios: names of the scenarios in the batches' ``scenario`` index (for per-scenario metrics).
         frames: ``{"image_size", "cache_size"}`` of the training data, recorded in the dehazer file.
     """
@@ -85,10 +88,14 @@ class DehazeGAN(L.LightningModule):
         perceptual_weights_path: str | None = None,
         lr: float = 2e-4,
         betas: tuple[float, float] = (0.5, 0.999),
+        schedule: str = "constant",
+        final_lr_ratio: float = 0.01,
         scenarios: tuple[str, ...] = ("distortion", "turbid"),
         frames: dict | None = None,
     ) -> None:
         super().__init__()
+        if schedule not in SCHEDULES:
+            raise ValueError(f"unknown schedule {schedule!r}; known: {SCHEDULES}")
         self.save_hyperparameters()
         self.automatic_optimization = False
         self.generator = DehazeGenerator(**generator)
@@ -134,6 +141,9 @@ class DehazeGAN(L.LightningModule):
         self.manual_backward(loss_g)
         opt_g.step()
         self.untoggle_optimizer(opt_g)
+        if self.hparams.schedule == "cosine":
+            for schedule in self.lr_schedulers():
+                schedule.step()
 
         size = degraded.shape[0]
         self.log_dict(
@@ -163,7 +173,9 @@ class DehazeGAN(L.LightningModule):
 
     def configure_optimizers(self):
         betas = tuple(self.hparams.betas)
-        return (
-            torch.optim.Adam(self.generator.parameters(), lr=self.hparams.lr, betas=betas),
-            torch.optim.Adam(self.discriminator.parameters(), lr=self.hparams.lr, betas=betas),
-        )
+        optimizers = [torch.optim.Adam(net.parameters(), lr=self.hparams.lr, betas=betas) for net in (self.generator, self.discriminator)]
+        if self.hparams.schedule == "constant":
+            return optimizers
+        steps = max(1, int(self.trainer.estimated_stepping_batches))
+        floor = self.hparams.lr * self.hparams.final_lr_ratio
+        return optimizers, [torch.optim.lr_scheduler.CosineAnnealingLR(o, steps, eta_min=floor) for o in optimizers]
