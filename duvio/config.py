@@ -305,6 +305,8 @@ class DehazerConfig:
         decoder_channels: channels of the five decoder stages, coarse to fine.
         conditional: the discriminator also sees the degraded input.
         disc_width: channels of the discriminator's first layer.
+        adversarial_weight: weight of the generator's adversarial term (pix2pix: 1; lower favours
+            fidelity to the clean frame over plausible texture).
         l1_weight: weight of the L1 term.
         log_mse_weight: weight of the mean per-image log(MSE), a PSNR loss that counts each frame's
             error relative to its size, so that harming a clean frame costs as much as a large error
@@ -325,6 +327,7 @@ class DehazerConfig:
     output: str = "affine"
     conditional: bool = True
     disc_width: int = 64
+    adversarial_weight: float = 1.0
     l1_weight: float = 100.0
     log_mse_weight: float = 0.0
     perceptual_weight: float = 0.0
@@ -441,7 +444,7 @@ def check_train_dehazer(cfg: DehazeTrainConfig) -> None:
     check_optim(cfg.dehazer.lr, cfg.dehazer.betas, "dehazer")
     _require(0.0 < cfg.train_fraction < 1.0, "train_fraction", cfg.train_fraction, "in (0, 1)")
     _require(cfg.gap_frames >= 0, "gap_frames", cfg.gap_frames, "0 or more")
-    for key in ("l1_weight", "log_mse_weight", "perceptual_weight"):
+    for key in ("adversarial_weight", "l1_weight", "log_mse_weight", "perceptual_weight"):
         _require(getattr(cfg.dehazer, key) >= 0, f"dehazer.{key}", getattr(cfg.dehazer, key), "0 or more")
 
 

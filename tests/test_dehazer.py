@@ -265,3 +265,17 @@ def test_a_cosine_schedule_takes_both_learning_rates_to_their_floor_over_the_run
     assert DehazeGAN(generator={"backbone": "mobilenet_v2"}).configure_optimizers()[0].param_groups[0]["lr"] == 2e-4  # constant
     with pytest.raises(ValueError, match="unknown schedule 'linear'"):
         DehazeGAN(generator={"backbone": "mobilenet_v2"}, schedule="linear")
+
+
+@pytest.mark.parametrize("weight", [0.0, 0.25])
+def test_the_generator_loss_weighs_its_terms_as_configured(weight):
+    torch.manual_seed(0)
+    gan = DehazeGAN(generator={"backbone": "mobilenet_v2", "decoder_channels": [16, 8, 8, 8, 8], "output": "affine"}, disc_width=8,
+                    adversarial_weight=weight, l1_weight=50.0, log_mse_weight=2.0)
+    clean = torch.rand(2, 1, 32, 32)
+    degraded = clean * 0.5 + 0.3
+    trainer = L.Trainer(max_steps=2, logger=False, enable_checkpointing=False, enable_progress_bar=False, accelerator="cpu")
+    trainer.fit(gan, train_dataloaders=DataLoader([{"degraded": degraded, "clean": clean}], batch_size=None))
+    logged = trainer.callback_metrics
+    expected = weight * logged["train/adversarial"] + 50.0 * logged["train/l1"] + 2.0 * log_mse(degraded, clean)  # untrained: the identity
+    assert float(logged["train/loss_g"]) == pytest.approx(float(expected), rel=1e-5)

@@ -50,6 +50,14 @@ def test_the_dehazing_effect_study_compares_uvio_and_duvio_per_third(dehazing_ef
         assert (dehazing_effect / name).read_bytes()[:4] == b"\x89PNG"
 
 
+def test_table3_sets_the_models_beside_the_baselines_and_the_quoted_rows(dehazing_effect):
+    printed = subprocess.run([str(BIN / "python"), str(REPO / "experiments/table3_benchmark/table.py"), str(dehazing_effect)],
+                             capture_output=True, text=True, check=True).stdout
+    for name in ("U-VIO", "DU-VIO", "zero_motion", "mean_motion", "imu_only"):
+        assert f"| turbid | {name} | " in printed, name
+    assert "| ORB-SLAM3 | 0.0198 | 0.0212 |" in printed and (dehazing_effect / "table3.md").read_text() == printed
+
+
 def test_the_severity_curve_evaluates_each_model_at_each_severity(dehazing_effect, tiny_dataset, tmp_path):
     uvio, duvio = (next(p for p in dehazing_effect.iterdir() if p.name == str(n)) / "checkpoints" / "last.ckpt" for n in (0, 1))
     out = tmp_path / "severity"
@@ -72,3 +80,7 @@ def test_table1_trains_and_evaluates_each_backbone(tiny_dataset, tmp_path):
         assert f"| {name} | test frames | turbid | " in report, name
     psnr = json.loads((out / "1_vgg16" / "metrics.json").read_text())["turbid"]["model"]["psnr"]
     assert f"| 1_vgg16 | test frames | turbid | 1 | {psnr:.4g} ± 0 |" in report
+    table2 = subprocess.run([str(BIN / "python"), str(REPO / "experiments/table2_dehazers/table.py"), str(out / "1_vgg16")],
+                            capture_output=True, text=True, check=True).stdout
+    assert "| method | original | distortion | turbid |" in table2 and "| ours | " in table2 and f"{psnr:.2f} / " in table2
+    assert "| FFA-Net | 24.94 |" in table2  # quoted, labelled as such

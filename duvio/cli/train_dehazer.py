@@ -41,6 +41,7 @@ def build_gan(cfg: DehazeTrainConfig) -> DehazeGAN:
         frames=frame_sizes(cfg.data),
         conditional=d.conditional,
         disc_width=d.disc_width,
+        adversarial_weight=d.adversarial_weight,
         l1_weight=d.l1_weight,
         log_mse_weight=d.log_mse_weight,
         perceptual_weight=d.perceptual_weight,

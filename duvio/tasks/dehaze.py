@@ -1,6 +1,6 @@
 """DehazeGAN: the generator and a PatchGAN discriminator trained adversarially (manual optimisation).
 
-Generator loss: adversarial + ``l1_weight`` * L1 + ``log_mse_weight`` * the mean over images of
+Generator loss: ``adversarial_weight`` * adversarial + ``l1_weight`` * L1 + ``log_mse_weight`` * the mean over images of
 log(MSE) (+ optional perceptual term); discriminator loss:
 BCE-with-logits on real and generated pairs. With two optimisers stepped per batch, Lightning's
 ``global_step`` counts both (it advances by two per batch).
@@ -64,6 +64,9 @@ class DehazeGAN(L.LightningModule):
         generator: :class:`~duvio.models.dehazer.DehazeGenerator` arguments (the spec stored in dehazer files).
         conditional: the discriminator also sees the degraded input.
         disc_width: channels of the discriminator's first layer.
+        adversarial_weight: weight of the generator's adversarial term (pix2pix: 1). Lower trades
+            realism for fidelity: an adversarial loss pulls the output towards plausible texture,
+            away from the clean frame's pixels (PSNR).
         l1_weight: weight of the L1 term (pix2pix: 100).
         log_mse_weight: weight of the mean per-image log(MSE) (a PSNR loss: each frame's error counts
             relative to its size, so a small harm to a clean frame costs as much as a large one to a murky frame).
@@ -82,6 +85,7 @@ class DehazeGAN(L.LightningModule):
         generator: dict,
         conditional: bool = True,
         disc_width: int = 64,
+        adversarial_weight: float = 1.0,
         l1_weight: float = 100.0,
         log_mse_weight: float = 0.0,
         perceptual_weight: float = 0.0,
@@ -132,7 +136,7 @@ class DehazeGAN(L.LightningModule):
         self.toggle_optimizer(opt_g)
         adversarial = self._adversarial(self.discriminator(fake, degraded), True)
         l1 = F.l1_loss(fake, clean)
-        loss_g = adversarial + self.hparams.l1_weight * l1
+        loss_g = self.hparams.adversarial_weight * adversarial + self.hparams.l1_weight * l1
         if self.hparams.log_mse_weight > 0:
             loss_g = loss_g + self.hparams.log_mse_weight * log_mse(fake, clean)
         if self.perceptual is not None:

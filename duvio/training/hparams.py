@@ -70,9 +70,11 @@ def dehazer_run_params(cfg: DehazeTrainConfig) -> dict:
         "severity": "default" if cfg.severity is None else cfg.severity,
         "seed": cfg.seed,
         **_data_params(cfg.data),
+        "adversarial_weight": d.adversarial_weight,
         "l1_weight": d.l1_weight,
         "log_mse_weight": d.log_mse_weight,
         "lr": d.lr,
+        "schedule": d.schedule,
         "max_epochs": cfg.trainer.max_epochs,
     }
 
