@@ -8,6 +8,7 @@ import itertools
 import json
 import math
 import statistics
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -170,3 +171,15 @@ def summarise(runs: list[Run], method: str = "model", kind: str = "pose") -> lis
                 row[key] = {"mean": statistics.mean(values), "std": statistics.stdev(values) if spread else 0.0, "values": values}
             rows.append(row)
     return rows
+
+
+def pose_entries(sweep_dir: str | Path) -> Iterator[tuple[str, str, str, dict]]:
+    """(model, sequence, scenario, {method: metrics}) of every finished pose run of a sweep; model is
+    ``DU-VIO`` for runs that set ``dehazer.checkpoint``, else ``U-VIO`` (the studies' scripts group by it)."""
+    for run in read_sweep(sweep_dir)[0]:
+        if run.metrics is None or run.kind != "pose":
+            continue
+        model = "DU-VIO" if run.overrides.get("dehazer.checkpoint", "null") not in ("null", "") else "U-VIO"
+        for sequence, by_scenario in run.metrics.items():
+            for scenario, methods in by_scenario.items():
+                yield model, sequence, scenario, methods

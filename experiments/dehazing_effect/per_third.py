@@ -11,18 +11,14 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from duvio.evaluation.sweep import read_sweep
+from duvio.evaluation.sweep import pose_entries
 
 sweep = Path(sys.argv[1])
-runs = [r for r in read_sweep(sweep)[0] if r.metrics is not None]
 cells: dict = {}
-for run in runs:
-    model = "DU-VIO" if run.overrides.get("dehazer.checkpoint", "null") != "null" else "U-VIO"
-    for sequence, by_scenario in run.metrics.items():
-        for scenario, methods in by_scenario.items():
-            for key in ("trans_rmse_m", "rot_rmse_deg"):
-                for third, value in enumerate(methods["model"][key]):
-                    cells.setdefault((key, scenario, sequence, third, model), []).append(value)
+for model, sequence, scenario, methods in pose_entries(sweep):
+    for key in ("trans_rmse_m", "rot_rmse_deg"):
+        for third, value in enumerate(methods["model"][key]):
+            cells.setdefault((key, scenario, sequence, third, model), []).append(value)
 lines = ["| metric | scenario | sequence | third | U-VIO mean ± sd | DU-VIO mean ± sd | DU-VIO / U-VIO | seeds |", "|---|---|---|---|---|---|---|---|"]
 for key, unit in (("trans_rmse_m", "m"), ("rot_rmse_deg", "deg")):
     cases = sorted({(scenario, sequence, third) for (k, scenario, sequence, third, _) in cells if k == key})

@@ -21,7 +21,7 @@ METHODS = ("model", "vision_only", "inertial_only", "mean_motion", "zero_motion"
 
 def main(scenario: str, runs: list[str]) -> None:
     seeds = [json.loads((Path(r) / "metrics.json").read_text()) for r in runs]
-    print(f"| seq | method | ATE (m) | trans RMSE per third (m) | gain over mean_motion (mean of thirds) | GT-RPE rot (deg) |")
+    print("| seq | method | ATE (m) | trans RMSE per third (m) | gain over mean_motion (mean of thirds) | GT-RPE rot (deg) |")
     print("|---|---|---|---|---|---|")
     for sequence in seeds[0]:
         for method in (*METHODS, "imu_only"):

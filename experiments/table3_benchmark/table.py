@@ -8,23 +8,19 @@ import statistics
 import sys
 from pathlib import Path
 
-from duvio.evaluation.sweep import read_sweep
+from duvio.evaluation.sweep import pose_entries
 
 QUOTED = {"OKVIS": (0.0406, 0.1171), "ORB-SLAM3": (0.0198, 0.0212), "VINet": (0.0497, 0.1495), "DU-VIO (paper)": (0.0111, 0.0188)}
 """The paper's Table III on the real AQUALOC h01 / h07 (its metric is not named; quoted, not measured here)."""
 METHODS = ("model", "zero_motion", "mean_motion", "imu_only")
 
 sweep = Path(sys.argv[1])
-runs = [r for r in read_sweep(sweep)[0] if r.metrics is not None]
 cells: dict = {}
-for run in runs:
-    model = "DU-VIO" if run.overrides.get("dehazer.checkpoint", "null") != "null" else "U-VIO"
-    for sequence, by_scenario in run.metrics.items():
-        for scenario, methods in by_scenario.items():
-            for method in METHODS:
-                name = model if method == "model" else method
-                metrics = methods[method]
-                cells.setdefault((scenario, name, sequence), []).append((statistics.mean(metrics["trans_rmse_m"]), metrics["ate_rmse_m"]))
+for model, sequence, scenario, methods in pose_entries(sweep):
+    for method in METHODS:
+        metrics = methods[method]
+        cells.setdefault((scenario, model if method == "model" else method, sequence), []).append(
+            (statistics.mean(metrics["trans_rmse_m"]), metrics["ate_rmse_m"]))
 scenarios = sorted({k[0] for k in cells})
 sequences = sorted({k[2] for k in cells})
 lines = ["Measured (synthetic test sequences, mean ± sd over seeds; trans = translation RMSE per third, mean, m; ATE m):", "",
