@@ -13,7 +13,7 @@ from duvio.data.sync import IMU_INTERVALS_PER_FRAME, load_sequence
 from duvio.errors import DataFormatError
 from duvio.evaluation.trajectory_files import write_tum
 from duvio.inertial import strapdown
-from duvio.synth.generator import TRUTH_FOLDER, generate_dataset
+from duvio.synth.generator import TRUTH_FOLDER, generate_dataset, recorded_seabed_look
 from duvio.synth.render import FisheyeCamera, render_frame
 from duvio.synth.seabed import SEABEDS, Seabed
 from duvio.synth.trajectory import R_BODY_CAMERA, get_preset, motion_trajectory
@@ -213,6 +213,11 @@ def test_the_held_out_rubble_look_is_another_seabed_with_the_same_motion_and_imu
     }  # same trajectory, IMU, ground truth and calibration: only the seabed differs
     stamp = next((tmp_path / "rubble" / "Harbor_sites_sequences" / TRUTH_FOLDER).glob("*_settings.json")).read_text()
     assert '"seabed_look": "rubble"' in stamp
+    # sequences a command adds to a dataset later take its look
+    assert recorded_seabed_look(tmp_path / "rubble") == "rubble" and recorded_seabed_look(tmp_path / "harbor") == "harbor"
+    generate_dataset(tmp_path / "rubble", [2], seed=0, **kwargs)  # written as harbor into a rubble dataset
+    with pytest.raises(DataFormatError, match=r"different seabed looks \['harbor', 'rubble'\]"):
+        recorded_seabed_look(tmp_path / "rubble")
     with pytest.raises(ValueError, match="unknown seabed_look 'coral'; known: \\['harbor', 'rubble'\\]"):
         generate_dataset(tmp_path / "coral", [1], seabed_look="coral", **kwargs)
     assert not (tmp_path / "coral").exists()

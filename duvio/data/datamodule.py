@@ -30,7 +30,7 @@ from duvio.data.transforms import (
 from duvio.data.windows import Frames, PoseWindows, TrainingOrder
 from duvio.errors import DataFormatError
 from duvio.scenarios import build_scenario
-from duvio.synth.generator import generate_dataset, made_by_duvio, site_folder
+from duvio.synth.generator import generate_dataset, made_by_duvio, recorded_seabed_look, site_folder
 
 log = logging.getLogger(__name__)
 
@@ -71,7 +71,8 @@ class SequenceStore:
                 "data.root at an empty folder to generate synthetic data there"
             )
         log.warning(f"{site_folder(self.root)}: sequences {names} missing: generating them (synthetic, seed {self.data.seed})")
-        generate_dataset(self.root, missing, seed=self.data.seed, progress=self.progress, reuse=True)
+        generate_dataset(self.root, missing, seed=self.data.seed, progress=self.progress, reuse=True,
+                         seabed_look=recorded_seabed_look(self.root))
 
     def load(self, numbers: list[int]) -> list[SyncedSequence]:
         """The sequences, validated and synchronised, with ``data.fraction`` applied."""

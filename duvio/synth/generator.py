@@ -234,6 +234,20 @@ def made_by_duvio(root: Path) -> bool:
     return any((root / TRUTH_FOLDER).glob("*_settings.json"))
 
 
+def recorded_seabed_look(root: Path) -> str:
+    """The seabed look a duvio dataset was written with (``harbor`` where its stamps have no such key),
+    so that sequences added to it later match it.
+
+    Raises:
+        DataFormatError: its sequences were written with different looks.
+    """
+    stamps = sorted((site_folder(root) / TRUTH_FOLDER).glob("*_settings.json"))
+    looks = {json.loads(p.read_text()).get("seabed_look", "harbor") for p in stamps}
+    if len(looks) > 1:
+        raise DataFormatError(f"{site_folder(root)}: its sequences have different seabed looks {sorted(looks)}; add sequences with duvio-synth")
+    return looks.pop() if looks else "harbor"
+
+
 def check_destination(root: Path, numbers: list[int]) -> None:
     """Refuses to write into a folder duvio did not make, or through a link.
 
