@@ -74,7 +74,9 @@ def test_table1_trains_and_evaluates_each_backbone(tiny_dataset, tmp_path):
     out = tmp_path / "table1"
     _study("table1_backbones/run.sh", str(out), cwd=tmp_path, BACKBONES="mobilenet_v2,vgg16",
            EXTRA=f"data.root={tiny_dataset[0]} data.cache_dir={tmp_path / 'cache'} data.val_sequences=[7] data.test_sequences=[7] data.num_workers=0",
-           TRAIN_EXTRA="data.train_sequences=[1] trainer.max_epochs=1 gap_frames=2 dehazer.decoder_channels=[32,16,16,8,8] dehazer.disc_width=8")
+           TRAIN_EXTRA="data.train_sequences=[1] data.image_size=[64,32] data.cache_size=[64,32] trainer.max_epochs=1 "
+                       "trainer.limit_train_batches=2 trainer.limit_val_batches=2 gap_frames=2 dehazer.decoder_channels=[32,16,16,8,8] "
+                       "dehazer.disc_width=8")
     report = (out / "report.md").read_text()
     for name in ("0_mobilenet_v2", "1_vgg16", "identity", "dark_channel_prior"):
         assert f"| {name} | test frames | turbid | " in report, name
