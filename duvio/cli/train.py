@@ -70,7 +70,7 @@ def train(cfg: TrainConfig, run_dir: Path) -> float:
     L.seed_everything(cfg.seed, workers=True)
     module = PoseDataModule(cfg.data, cfg.scenario)
     task = build_task(cfg)
-    summary = HParamsSummary(pose_run_params(cfg), pose_run_metrics(cfg))
+    summary = HParamsSummary(pose_run_params(cfg, task.hparams.dehazer), pose_run_metrics(cfg))
     checkpoints = fit(task, module, cfg, run_dir, cfg.monitor, absolute(cfg.ckpt_path) if cfg.ckpt_path else None, (summary,))
     best = best_score(checkpoints)
     info(f"checkpoints in {run_dir / 'checkpoints'} (best {cfg.monitor} {best:.6f})")

@@ -30,7 +30,12 @@ from duvio.data.transforms import (
 from duvio.data.windows import Frames, PoseWindows, TrainingOrder
 from duvio.errors import DataFormatError
 from duvio.scenarios import build_scenario
-from duvio.synth.generator import generate_dataset, made_by_duvio, recorded_seabed_look, site_folder
+from duvio.synth.generator import (
+    generate_dataset,
+    made_by_duvio,
+    recorded_seabed_look,
+    site_folder,
+)
 
 log = logging.getLogger(__name__)
 

@@ -62,7 +62,7 @@ def predict(
     return {name: np.concatenate(chunks).astype(np.float64) for name, chunks in outputs.items()}
 
 
-def test_tag(sequence: str, scenario: str, method: str, key: str) -> str:
+def metric_tag(sequence: str, scenario: str, method: str, key: str) -> str:
     """The TensorBoard tag under which :func:`evaluate` writes one metric."""
     return f"test/{sequence}/{scenario}/{method}/{key}"
 
@@ -88,7 +88,7 @@ def evaluate(
 ) -> dict:
     """Evaluates ``task`` on ``data.test_sequences`` under each scenario; writes into ``out_dir``.
 
-    With a ``writer``, every metric of every method is also a TensorBoard scalar (:func:`test_tag`)
+    With a ``writer``, every metric of every method is also a TensorBoard scalar (:func:`metric_tag`)
     at ``step`` (the checkpoint's training step), and each trajectory plot a figure.
 
     Returns:
@@ -128,7 +128,7 @@ def evaluate(
                 writer.add_figure(f"trajectory/{sequence.name}_{scenario}", figure, step)
                 for method, metrics in results[sequence.name][scenario].items():
                     for key, value in scalar_metrics(metrics).items():
-                        writer.add_scalar(test_tag(sequence.name, scenario, method, key), value, step)
+                        writer.add_scalar(metric_tag(sequence.name, scenario, method, key), value, step)
             bar.update()
     bar.close()
     write_text_atomic(out_dir / "metrics.json", json.dumps(results, indent=2))

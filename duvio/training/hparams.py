@@ -14,8 +14,7 @@ from torch.utils.tensorboard.summary import hparams
 
 from duvio.config import DataConfig, DehazeTrainConfig, TrainConfig
 from duvio.data.aqualoc import SITES
-from duvio.evaluation.trajectories import test_tag
-from duvio.models.dehazer import read_dehazer
+from duvio.evaluation.trajectories import metric_tag
 
 TEST_KEYS = ("ate_rmse_m", "trans_rmse_m_mean", "rot_rmse_deg_mean", "gt_rpe_trans_m", "gt_rpe_rot_deg")
 """The evaluation's metrics shown in the HParams tab (``_mean``: the mean of the three sub-sequences')."""
@@ -30,10 +29,10 @@ def _data_params(data: DataConfig) -> dict:
     }
 
 
-def pose_run_params(cfg: TrainConfig) -> dict:
-    """The settings of a ``duvio-train`` run that the HParams tab shows."""
+def pose_run_params(cfg: TrainConfig, dehazer_spec: dict | None) -> dict:
+    """The settings of a ``duvio-train`` run that the HParams tab shows (``dehazer_spec``: the task's, ``None`` for U-VIO)."""
     dehazer = cfg.dehazer.checkpoint
-    backbone = read_dehazer(dehazer)[0].get("backbone", "-") if dehazer else "-"
+    backbone = dehazer_spec.get("backbone", "-") if dehazer_spec else "-"
     return {
         "model": "DU-VIO" if dehazer else "U-VIO",
         "scenario": cfg.scenario.train,
@@ -54,7 +53,7 @@ def pose_run_metrics(cfg: TrainConfig) -> list[str]:
     """Validation losses, and the test metrics of the model when the run evaluates itself after training."""
     site = SITES[cfg.data.site]
     tests = [
-        test_tag(site.sequence_name(n), scenario, "model", key)
+        metric_tag(site.sequence_name(n), scenario, "model", key)
         for n in cfg.data.test_sequences for scenario in cfg.test_scenarios for key in TEST_KEYS
     ]
     return list(dict.fromkeys([cfg.monitor, "val/loss", "val/trans_mse", "val/rot_mse", *tests]))
@@ -88,7 +87,7 @@ class HParamsSummary(L.Callback):
     """Writes the run's settings and the tags of its metrics to the HParams tab of every TensorBoard logger.
 
     The columns show each metric's latest value: validation metrics as training logs them, test
-    metrics once the evaluation after training has written them (same tags, :func:`test_tag`).
+    metrics once the evaluation after training has written them (same tags, :func:`metric_tag`).
     The loggers' own hyperparameter summary is off (``default_hp_metric: false``), so there is one.
 
     Args:
