@@ -253,6 +253,26 @@ def test_validation_metrics_are_computed_in_float32_under_bf16_autocast():
         assert float(trainer.callback_metrics[f"val/original/{key}"]) == pytest.approx(float(value), rel=1e-5), key
 
 
+def test_validation_logs_the_gain_over_the_untouched_input_and_the_worst_scenarios_harm():
+    torch.manual_seed(0)
+    gan = DehazeGAN(generator={"backbone": "mobilenet_v2", "decoder_channels": [32, 16, 16, 8, 8], "output": "affine"},
+                    disc_width=8, scenarios=("original", "distortion", "turbid"))
+    with torch.no_grad():
+        gan.generator.head.bias.copy_(torch.tensor([0.0, 0.02]))  # the dehazer adds 0.02 everywhere
+    clean = 0.1 + 0.5 * torch.rand(6, 1, 32, 32)  # no clamping at 0 or 1
+    offsets = torch.tensor([0.0, 0.0, 0.01, 0.01, 0.05, 0.05]).view(6, 1, 1, 1)  # original, distortion, turbid
+    degraded = clean - offsets
+    scenario = torch.tensor([0, 0, 1, 1, 2, 2])
+    trainer = L.Trainer(logger=False, enable_progress_bar=False, accelerator="cpu")
+    trainer.validate(gan, DataLoader([{"degraded": degraded, "clean": clean, "scenario": scenario}], batch_size=None), verbose=False)
+    logged = trainer.callback_metrics
+    psnr = lambda error: 10 * math.log10(1 / error**2)  # noqa: E731  a constant error on [0, 1] frames
+    assert float(logged["val/distortion/gain_db"]) == pytest.approx(psnr(0.01) - psnr(0.01), abs=1e-3)  # 0.01 over, 0.01 under
+    assert float(logged["val/turbid/gain_db"]) == pytest.approx(psnr(0.03) - psnr(0.05), rel=1e-4)
+    assert "val/original/gain_db" not in logged  # the untouched clean frame has no finite PSNR
+    assert float(logged["val/harm_db"]) == pytest.approx(-min(0.0, psnr(0.03) - psnr(0.05)), abs=1e-3)
+
+
 def test_a_cosine_schedule_takes_both_learning_rates_to_their_floor_over_the_run():
     torch.manual_seed(0)
     gan = DehazeGAN(generator={"backbone": "mobilenet_v2", "decoder_channels": [16, 8, 8, 8, 8]}, disc_width=8,

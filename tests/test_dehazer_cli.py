@@ -41,7 +41,7 @@ def test_train_dehazer_leaves_checkpoints_and_a_dehazer_file(dehazer_run):
     settings, columns = hparams_tab(dehazer_run / "tensorboard")
     assert settings["backbone"] == "mobilenet_v2" and settings["output"] == "affine"
     assert settings["scenarios"] == "original,distortion,turbid" and settings["max_epochs"] == 1
-    assert {"val/l1", "val/turbid/psnr", "val/original/ssim"} <= columns
+    assert {"val/l1", "val/harm_db", "val/turbid/psnr", "val/original/ssim"} <= columns
 
 
 def test_eval_dehazer_writes_metrics_for_every_method(dehazer_run, tiny_dataset, tmp_path):

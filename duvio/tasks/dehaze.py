@@ -13,6 +13,7 @@ import torch
 import torch.nn.functional as F
 from lightning.pytorch.loggers import TensorBoardLogger
 from torch import Tensor, nn
+from torchmetrics.image import PeakSignalNoiseRatio
 
 from duvio.evaluation.images import PIXEL_RANGE, image_metrics
 from duvio.models.backbones import create_backbone
@@ -111,6 +112,7 @@ class DehazeGAN(L.LightningModule):
             )
         self.perceptual = PerceptualLoss(weights_path=perceptual_weights_path) if perceptual_weight > 0 else None
         self.metrics = nn.ModuleDict({name: image_metrics() for name in scenarios})
+        self.untouched = nn.ModuleDict({name: PeakSignalNoiseRatio(data_range=PIXEL_RANGE) for name in scenarios})
 
     def forward(self, degraded: Tensor) -> Tensor:
         return self.generator(degraded)
@@ -162,7 +164,9 @@ class DehazeGAN(L.LightningModule):
             for index, name in enumerate(self.hparams.scenarios):
                 members = batch["scenario"] == index
                 if members.any():
-                    self.metrics[name].update(restored[members].float() * PIXEL_RANGE, batch["clean"][members].float() * PIXEL_RANGE)
+                    clean = batch["clean"][members].float() * PIXEL_RANGE
+                    self.metrics[name].update(restored[members].float() * PIXEL_RANGE, clean)
+                    self.untouched[name].update(batch["degraded"][members].float() * PIXEL_RANGE, clean)
         if batch_idx == 0:
             grid = restoration_grid(batch["degraded"], restored, batch["clean"])
             for logger in self.loggers:
@@ -170,10 +174,21 @@ class DehazeGAN(L.LightningModule):
                     logger.experiment.add_image("dehazer/degraded_dehazed_clean", grid, self.global_step)
 
     def on_validation_epoch_end(self) -> None:
+        """Logs each scenario's metrics and ``val/<scenario>/gain_db``, the PSNR gained over the untouched input
+        (where that is finite: not on clean frames), and ``val/harm_db``, the worst scenario's loss (negative: gains everywhere)."""
+        gains = []
         for name, collection in self.metrics.items():
             if collection["psnr"].update_count:
-                self.log_dict({f"val/{name}/{k}": v for k, v in collection.compute().items()}, sync_dist=True)
+                values = collection.compute()
+                self.log_dict({f"val/{name}/{k}": v for k, v in values.items()}, sync_dist=True)
+                untouched = self.untouched[name].compute()
+                if torch.isfinite(untouched):
+                    gains.append(values["psnr"] - untouched)
+                    self.log(f"val/{name}/gain_db", gains[-1], sync_dist=True)
             collection.reset()
+            self.untouched[name].reset()
+        if gains:
+            self.log("val/harm_db", -torch.stack(gains).min(), sync_dist=True)
 
     def configure_optimizers(self):
         betas = tuple(self.hparams.betas)

@@ -79,8 +79,8 @@ def dehazer_run_params(cfg: DehazeTrainConfig) -> dict:
 
 
 def dehazer_run_metrics(cfg: DehazeTrainConfig) -> list[str]:
-    """Validation L1 and the PSNR and SSIM per scenario."""
-    return ["val/l1", *(f"val/{name}/{key}" for name in cfg.scenarios for key in ("psnr", "ssim"))]
+    """Validation L1, the worst scenario's harm, and the PSNR and SSIM per scenario."""
+    return ["val/l1", "val/harm_db", *(f"val/{name}/{key}" for name in cfg.scenarios for key in ("psnr", "ssim"))]
 
 
 class HParamsSummary(L.Callback):
