@@ -1,9 +1,10 @@
 # @package _global_
 # The dehazer in minutes on 2 CPU cores (duvio-train-dehazer experiment=dehazer_quickstart): MobileNet-v2
 # encoder (pick another with dehazer/backbone=NAME), a slim decoder, 128 x 64 frames, bf16 autocast,
-# a higher learning rate decaying on a cosine, the PSNR (log-MSE) loss beside L1, clean frames
-# jittered in appearance (gain, gamma, offset). Four half epochs: the main job's time; the measured
-# recipe of experiments/dehazer_no_harm runs four whole ones (trainer.limit_train_batches=1.0).
+# a higher learning rate decaying on a cosine, the PSNR (log-MSE) loss beside L1, a light adversarial
+# term (0.1: fidelity over plausible texture), clean frames jittered in appearance (gain, gamma,
+# offset). Four half epochs: the main job's time; the measured recipe of experiments/dehazer_no_harm
+# runs four whole ones (trainer.limit_train_batches=1.0).
 defaults:
   - override /dehazer/backbone: mobilenet_v2
 
@@ -18,7 +19,8 @@ dehazer:
   disc_width: 32
   lr: 5e-4
   schedule: cosine
-  log_mse_weight: 10.0
+  log_mse_weight: 30.0
+  adversarial_weight: 0.1
 trainer:
   max_epochs: 4
   limit_train_batches: 0.5

@@ -1,17 +1,35 @@
-"""PSNR of each evaluated dehazer next to identity and dark channel prior, per scenario.
+"""PSNR of each evaluated dehazer next to identity and dark channel prior, per scenario; then, for runs
+named ``<name>_s<seed>_<rest>``, the mean and standard deviation over the seeds.
 
 Usage: python experiments/dehazer_no_harm/summary.py EVAL_DIR [EVAL_DIR ...] (duvio-eval-dehazer run dirs).
 """
 
 import json
+import re
+import statistics
 import sys
 from pathlib import Path
 
+runs = {Path(folder).name: json.loads((Path(folder) / "metrics.json").read_text()) for folder in sys.argv[1:]}
 print("| run | scenario | model PSNR | identity | dark channel prior | model - identity | model - DCP |")
 print("|---|---|---|---|---|---|---|")
-for folder in sys.argv[1:]:
-    metrics = json.loads((Path(folder) / "metrics.json").read_text())
+groups: dict = {}
+for name, metrics in runs.items():
     for scenario, methods in metrics.items():
         model, identity, dcp = (methods[k]["psnr"] for k in ("model", "identity", "dark_channel_prior"))
-        gap = "-" if identity == float("inf") else f"{model - identity:+.2f}"
-        print(f"| {Path(folder).name} | {scenario} | {model:.2f} | {identity:.2f} | {dcp:.2f} | {gap} | {model - dcp:+.2f} |")
+        gap = "-" if identity == float("inf") else f"{model - identity:+.3f}"
+        print(f"| {name} | {scenario} | {model:.2f} | {identity:.2f} | {dcp:.2f} | {gap} | {model - dcp:+.2f} |")
+        group = re.sub(r"_s\d+(_|$)", r"\1", name)
+        if group != name:
+            groups.setdefault((group, scenario), []).append((model, None if gap == "-" else model - identity, model - dcp))
+if groups:
+    print("\n| runs | scenario | seeds | model PSNR | model - identity (min) | model - DCP (min) |")
+    print("|---|---|---|---|---|---|")
+    for (group, scenario), values in groups.items():
+        def spread(column: int) -> str:
+            v = [row[column] for row in values]
+            return f"{statistics.mean(v):+.3f} ± {statistics.stdev(v) if len(v) > 1 else 0:.3f} ({min(v):+.3f})"
+        gain = "-" if values[0][1] is None else spread(1)
+        psnr = [row[0] for row in values]
+        print(f"| {group} | {scenario} | {len(values)} | {statistics.mean(psnr):.2f} ± {statistics.stdev(psnr) if len(psnr) > 1 else 0:.2f} "
+              f"| {gain} | {spread(2)} |")
