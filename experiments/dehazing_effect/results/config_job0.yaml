@@ -52,8 +52,8 @@ data:
   batch_size: 8
   num_workers: 1
 scenario:
-  train: turbid
-  val: turbid
+  train: distortion
+  val: distortion
   test: original
   severity: null
   seed: 0
@@ -147,4 +147,4 @@ callbacks:
     logging_interval: step
 monitor: val/loss
 test_scenarios:
-- turbid
+- distortion

@@ -52,8 +52,8 @@ data:
   batch_size: 8
   num_workers: 1
 scenario:
-  train: turbid
-  val: turbid
+  train: distortion
+  val: distortion
   test: original
   severity: null
   seed: 0
@@ -125,7 +125,7 @@ trainer:
   fast_dev_run: false
   overfit_batches: 0.0
 dehazer:
-  checkpoint: /work/main/outputs/dehazer_no_harm/cosine_e4/dehazer.pt
+  checkpoint: /work/main/outputs/dehazer_no_harm/final_s0/dehazer.pt
 seed: 0
 resume: true
 ckpt_path: null
@@ -147,4 +147,4 @@ callbacks:
     logging_interval: step
 monitor: val/loss
 test_scenarios:
-- turbid
+- distortion
