@@ -268,6 +268,8 @@ class EvalConfig:
         progress: show progress bars.
         carry_state: carry the LSTM state from window to window (VS-VIO, the paper); ``false`` starts
             every window from a zero state, as training does.
+        dehazer_checkpoint: a dehazer file put in front of the encoder instead of the checkpoint's own (or in
+            front of a U-VIO checkpoint): a dehazer's effect on a network that never saw its output.
     """
 
     ckpt_path: str = MISSING
@@ -279,6 +281,7 @@ class EvalConfig:
     bf16: bool = False
     progress: bool = True
     carry_state: bool = True
+    dehazer_checkpoint: str | None = None
 
 
 @dataclass

@@ -115,6 +115,33 @@ def test_evaluating_the_same_checkpoint_twice_gives_the_same_numbers(trained, ti
     assert first == second
 
 
+def test_eval_puts_a_given_dehazer_in_front_of_the_encoder(trained, tiny_dataset, tmp_path):
+    from duvio.cli.eval import run
+    from duvio.models.dehazer import IdentityDehazer, build_dehazer, save_dehazer
+    from tests.conftest import compose_config
+
+    save_dehazer(tmp_path / "identity.pt", {"name": "identity"}, IdentityDehazer())
+    spec = {"name": "generator", "backbone": "mobilenet_v2", "decoder_channels": [16, 8, 8, 8, 8], "output": "affine",
+            "frames": {"image_size": [64, 32], "cache_size": None}}
+    darker = build_dehazer(spec)
+    with torch.no_grad():
+        darker.head.bias.copy_(torch.tensor([np.log(0.5), 0.0]))  # halves every pixel
+    save_dehazer(tmp_path / "darker.pt", spec, darker)
+
+    def evaluate_with(*overrides: str) -> dict:
+        cfg = compose_config("eval", [f"ckpt_path={trained / 'checkpoints' / 'last.ckpt'}", f"data.root={tiny_dataset[0]}",
+                                      f"data.cache_dir={tmp_path / 'cache'}", "data.test_sequences=[7]", "scenarios=[original]",
+                                      "progress=false", *overrides])
+        return run(cfg, tmp_path / f"eval{len(list(tmp_path.glob('eval*')))}")["h07"]["original"]
+
+    own = evaluate_with()
+    assert evaluate_with(f"dehazer_checkpoint={tmp_path / 'identity.pt'}") == own  # nothing in front changes nothing
+    halved = evaluate_with(f"dehazer_checkpoint={tmp_path / 'darker.pt'}")
+    assert halved["model"] != own["model"] and halved["zero_motion"] == own["zero_motion"]
+    with pytest.raises(FileNotFoundError, match="missing.pt"):
+        evaluate_with(f"dehazer_checkpoint={tmp_path / 'missing.pt'}")
+
+
 def test_a_reset_state_per_window_differs_from_the_carried_state(trained, tiny_dataset, tmp_path):
     task = PoseTask.load_from_checkpoint(trained / "checkpoints" / "last.ckpt", map_location="cpu")
     data = OmegaConf.structured(DataConfig(root=str(tiny_dataset[0]), cache_dir=str(tmp_path / "cache"),

@@ -15,6 +15,7 @@ from duvio.config import CONF_DIR, EvalConfig, absolute
 from duvio.errors import DataFormatError, read_torch_file
 from duvio.evaluation.report import compare, format_metrics
 from duvio.evaluation.trajectories import evaluate
+from duvio.models.dehazer import load_dehazer
 from duvio.scenarios import build_scenario
 from duvio.tasks.pose import PoseTask
 
@@ -27,6 +28,10 @@ def run(cfg: EvalConfig, out_dir: Path) -> dict:
     if not isinstance(checkpoint, dict) or "hyper_parameters" not in checkpoint:
         raise DataFormatError(f"{ckpt}: not a duvio-train checkpoint (no hyper_parameters)")
     task = PoseTask.load_from_checkpoint(ckpt, map_location="cpu", weights_only=True)
+    if cfg.dehazer_checkpoint:
+        own = "its own" if task.dehazer is not None else "none"
+        _, task.dehazer = load_dehazer(absolute(cfg.dehazer_checkpoint))
+        print(f"the dehazer {cfg.dehazer_checkpoint} stands in front of the encoder (the checkpoint's: {own})")
     frames = task.hparams.get("frames") or {"image_size": list(task.hparams.model["image_size"])}
     data = OmegaConf.merge(cfg.data, recorded_frames(frames, None, cfg.ckpt_path))
     device = resolve_device(cfg.device)
