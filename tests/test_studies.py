@@ -70,6 +70,21 @@ def test_the_severity_curve_evaluates_each_model_at_each_severity(dehazing_effec
     assert f"{clear['ate_rmse_m']:.4f}" in printed and (out / "severity.png").read_bytes()[:4] == b"\x89PNG"
 
 
+def test_frame_pairs_scores_raw_and_dehazed_pairs_against_the_clean_ones(dehazing_effect, tiny_dataset, tmp_path):
+    uvio = next(p for p in dehazing_effect.iterdir() if p.name == "0") / "checkpoints" / "last.ckpt"
+    printed = subprocess.run(
+        [str(BIN / "python"), str(REPO / "experiments/dehazing_effect/frame_pairs.py"), str(tiny_dataset[0]), str(uvio),
+         str(dehazing_effect.parent / "identity.pt"), "original", "turbid"],
+        cwd=tmp_path, env={**os.environ, "DUVIO_CACHE_DIR": str(tmp_path / "cache")}, capture_output=True, text=True, check=True,
+    ).stdout
+    cells = [line.strip("| ").split(" | ") for line in printed.splitlines()[2:]]
+    rows = {(scenario, frames): (float(psnr), float(unexplained)) for scenario, frames, psnr, unexplained in cells}
+    assert rows[("original", "raw")] == (float("inf"), 0.0)  # the clean frames against themselves
+    assert rows[("turbid", "raw")] == rows[("turbid", "dehazed")]  # the identity dehazes nothing
+    psnr, unexplained = rows[("turbid", "raw")]
+    assert 5 < psnr < 40 and unexplained > 0.05  # the medium, noise and snow reach the frames and their changes
+
+
 def test_table1_trains_and_evaluates_each_backbone(tiny_dataset, tmp_path):
     out = tmp_path / "table1"
     _study("table1_backbones/run.sh", str(out), cwd=tmp_path, BACKBONES="mobilenet_v2,vgg16",
