@@ -3,8 +3,7 @@
 # encoder (pick another with dehazer/backbone=NAME), a slim decoder, 128 x 64 frames, bf16 autocast,
 # a higher learning rate decaying on a cosine, the PSNR (log-MSE) loss beside L1, a light adversarial
 # term (0.1: fidelity over plausible texture), clean frames jittered in appearance (gain, gamma,
-# offset). Four half epochs: the main job's time; the measured recipe of experiments/dehazer_no_harm
-# runs four whole ones (trainer.limit_train_batches=1.0).
+# offset). Four epochs: the measured recipe of experiments/dehazer_no_harm (about 3.5 min here).
 defaults:
   - override /dehazer/backbone: mobilenet_v2
 
@@ -23,6 +22,5 @@ dehazer:
   adversarial_weight: 0.1
 trainer:
   max_epochs: 4
-  limit_train_batches: 0.5
   precision: bf16-mixed
   log_every_n_steps: 5
