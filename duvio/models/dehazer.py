@@ -30,6 +30,8 @@ class IdentityDehazer(nn.Module):
 
 PAD_MULTIPLE = 32
 GENERATOR_OUTPUTS = ("affine", "residual", "sigmoid")
+MAP_OUTPUTS = ("affine", "residual")
+"""Outputs whose maps act on the input: they start at the identity and are computed at the training size."""
 
 
 def _block(in_channels: int, out_channels: int) -> nn.Sequential:
@@ -61,7 +63,7 @@ class DehazeGenerator(nn.Module):
         pretrained: ImageNet weights for the backbone (torchvision).
         weights_path: a local backbone state dict (no network needed).
         decoder_channels: channels of the five decoder stages, coarse to fine.
-        output: ``residual`` or ``sigmoid`` (:data:`GENERATOR_OUTPUTS`).
+        output: ``affine``, ``residual`` or ``sigmoid`` (:data:`GENERATOR_OUTPUTS`).
         work_size: (W, H) at which an affine or residual generator computes its maps (the size it
             was trained at); frames of another size are resized to it and the maps resized back and
             applied at full size, so fine detail is kept. ``None``: at the frames' own size.
@@ -81,7 +83,7 @@ class DehazeGenerator(nn.Module):
         if output not in GENERATOR_OUTPUTS:
             raise ValueError(f"unknown generator output {output!r}; known: {GENERATOR_OUTPUTS}")
         self.output = output
-        self.work_size = (int(work_size[0]), int(work_size[1])) if work_size and output != "sigmoid" else None
+        self.work_size = (int(work_size[0]), int(work_size[1])) if work_size and output in MAP_OUTPUTS else None
         self.encoder = create_backbone(backbone, in_channels, pretrained, weights_path)
         skips = list(self.encoder.channels[:-1])[::-1] + [in_channels]  # strides 16, 8, 4, 2, then the image
         previous = self.encoder.channels[-1]
@@ -92,7 +94,7 @@ class DehazeGenerator(nn.Module):
             self.fuse.append(_block(out + skip, out))
             previous = out
         self.head = nn.Conv2d(previous, in_channels * (2 if output == "affine" else 1), 3, padding=1)
-        if output != "sigmoid":
+        if output in MAP_OUTPUTS:
             nn.init.zeros_(self.head.weight)
             nn.init.zeros_(self.head.bias)
         self.to(memory_format=torch.channels_last)  # oneDNN's bf16 convolutions: 59 -> 43 ms a 512 x 256 frame (MobileNet-v2)
@@ -166,7 +168,7 @@ def build_dehazer(spec: dict) -> nn.Module:
     kwargs = dict(spec)
     frames = kwargs.pop("frames", None)  # what it was trained on
     name = kwargs.pop("name", None)
-    if name == "generator" and kwargs.get("output") in ("affine", "residual") and frames:
+    if name == "generator" and kwargs.get("output") in MAP_OUTPUTS and frames:
         kwargs.setdefault("work_size", frames["image_size"])  # the correction is computed at the training size
     if name not in DEHAZERS:
         raise ValueError(f"unknown dehazer {name!r}; known: {sorted(DEHAZERS)}")

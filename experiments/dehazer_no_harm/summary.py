@@ -26,10 +26,9 @@ if groups:
     print("\n| runs | scenario | seeds | model PSNR | model - identity (min) | model - DCP (min) |")
     print("|---|---|---|---|---|---|")
     for (group, scenario), values in groups.items():
-        def spread(column: int) -> str:
+        def spread(column: int, sign: str = "+", digits: int = 3, smallest: bool = True) -> str:
             v = [row[column] for row in values]
-            return f"{statistics.mean(v):+.3f} ± {statistics.stdev(v) if len(v) > 1 else 0:.3f} ({min(v):+.3f})"
+            text = f"{statistics.mean(v):{sign}.{digits}f} ± {statistics.stdev(v) if len(v) > 1 else 0:.{digits}f}"
+            return text + (f" ({min(v):+.{digits}f})" if smallest else "")
         gain = "-" if values[0][1] is None else spread(1)
-        psnr = [row[0] for row in values]
-        print(f"| {group} | {scenario} | {len(values)} | {statistics.mean(psnr):.2f} ± {statistics.stdev(psnr) if len(psnr) > 1 else 0:.2f} "
-              f"| {gain} | {spread(2)} |")
+        print(f"| {group} | {scenario} | {len(values)} | {spread(0, '', 2, False)} | {gain} | {spread(2)} |")

@@ -40,18 +40,21 @@ def main(root: str, checkpoint: str, dehazer_file: str, scenarios: list[str]) ->
     _, dehazer = load_dehazer(dehazer_file)
     print("| scenario | frames | PSNR (dB) | change the gain cannot explain (x clean change) |")
     print("|---|---|---|---|")
+    def test_module(scenario: str) -> PoseDataModule:
+        module = PoseDataModule(data, ScenarioConfig(test=scenario), progress=False, splits=("test",))
+        module.prepare_data()
+        module.setup("test")
+        return module
+
+    original = test_module("original")
+    dataset = original.datasets["test"]
     for scenario in scenarios:
-        modules = {}
-        for name in ("original", scenario):
-            modules[name] = PoseDataModule(data, ScenarioConfig(test=name), progress=False, splits=("test",))
-            modules[name].prepare_data()
-            modules[name].setup("test")
+        degrading = test_module(scenario)
         scores: dict = {"raw": ([], []), "dehazed": ([], [])}
-        dataset = modules[scenario].datasets["test"]
         for item in range(len(dataset)):
             batch = default_collate([dataset[item]])
-            clean = modules["original"].prepare_batch(dict(batch), "test")["frames"][0]
-            raw = modules[scenario].prepare_batch(dict(batch), "test")["frames"][0]
+            clean = original.prepare_batch(dict(batch), "test")["frames"][0]
+            raw = degrading.prepare_batch(dict(batch), "test")["frames"][0]
             for name, frames in (("raw", raw), ("dehazed", dehazer(raw))):
                 psnr, residual = pair_scores(frames, clean)
                 scores[name][0].append(psnr)
