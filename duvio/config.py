@@ -270,6 +270,8 @@ class EvalConfig:
             every window from a zero state, as training does.
         dehazer_checkpoint: a dehazer file put in front of the encoder instead of the checkpoint's own (or in
             front of a U-VIO checkpoint): a dehazer's effect on a network that never saw its output.
+        time_symmetric: also play each sequence backwards and average each frame pair's two motion
+            estimates (twice the compute; cancels a constant bias, :func:`duvio.evaluation.trajectories.predict`).
     """
 
     ckpt_path: str = MISSING
@@ -282,6 +284,7 @@ class EvalConfig:
     progress: bool = True
     carry_state: bool = True
     dehazer_checkpoint: str | None = None
+    time_symmetric: bool = False
 
 
 @dataclass

@@ -90,6 +90,16 @@ def vector_to_pose(vector: np.ndarray) -> np.ndarray:
     return make_pose(rotation, flat[:, TRANSLATION]).reshape(*vector.shape[:-1], 4, 4)
 
 
+def halfway_motion(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The mean of two (..., 6) pose vectors: the translations' mean and the rotation halfway between
+    (on the geodesic from ``a``'s rotation to ``b``'s)."""
+    ra = Rotation.from_euler(EULER_SEQUENCE, a.reshape(-1, 6)[:, ROTATION])
+    rb = Rotation.from_euler(EULER_SEQUENCE, b.reshape(-1, 6)[:, ROTATION])
+    halfway = ra * Rotation.from_rotvec((ra.inv() * rb).as_rotvec() / 2.0)
+    translation = (a.reshape(-1, 6)[:, TRANSLATION] + b.reshape(-1, 6)[:, TRANSLATION]) / 2.0
+    return np.concatenate([translation, halfway.as_euler(EULER_SEQUENCE)], axis=1).reshape(a.shape)
+
+
 def poses_from_quaternions(positions: np.ndarray, quat_xyzw: np.ndarray) -> np.ndarray:
     """(N, 3) positions and (N, 4) Hamilton quaternions (scalar last) -> (N, 4, 4) poses."""
     return make_pose(Rotation.from_quat(quat_xyzw).as_matrix(), positions)

@@ -94,3 +94,16 @@ def test_make_pose_broadcasts_rotations_against_translations():
     np.testing.assert_allclose(poses[:, :3, 3], np.tile([1.0, 2.0, 3.0], (5, 1)))
     np.testing.assert_allclose(poses[:, 3], np.tile([0.0, 0.0, 0.0, 1.0], (5, 1)))
     assert geometry.make_pose(np.eye(3), np.zeros((4, 3))).shape == (4, 4, 4)
+
+
+def test_the_halfway_motion_averages_translations_and_halves_the_rotation_between():
+    a = np.array([[0.1, 0.0, -0.2, 0.0, 0.0, 0.1], [1.0, 2.0, 3.0, 0.3, -0.2, 0.1]])
+    b = np.array([[0.3, 0.2, 0.0, 0.0, 0.0, 0.5], [1.0, 2.0, 3.0, -0.1, 0.4, 0.2]])
+    halfway = geometry.halfway_motion(a, b)
+    np.testing.assert_allclose(halfway[:, :3], (a[:, :3] + b[:, :3]) / 2)
+    np.testing.assert_allclose(halfway[0, 3:], [0.0, 0.0, 0.3], atol=1e-12)  # about one axis: the mean angle
+    np.testing.assert_allclose(geometry.halfway_motion(a, a), a, atol=1e-12)
+    r_a, r_b, r_h = (Rotation.from_euler("xyz", v[:, 3:]) for v in (a, b, halfway))
+    half = (r_a.inv() * r_h).magnitude()  # as far from either end, half the way between them
+    np.testing.assert_allclose(half, (r_h.inv() * r_b).magnitude(), atol=1e-12)
+    np.testing.assert_allclose(2 * half, (r_a.inv() * r_b).magnitude(), atol=1e-12)

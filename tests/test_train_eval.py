@@ -115,7 +115,7 @@ def test_evaluating_the_same_checkpoint_twice_gives_the_same_numbers(trained, ti
     assert first == second
 
 
-def test_eval_puts_a_given_dehazer_in_front_of_the_encoder(trained, tiny_dataset, tmp_path):
+def test_eval_dehazer_checkpoint_and_time_symmetric_change_only_the_networks_motions(trained, tiny_dataset, tmp_path):
     from duvio.cli.eval import run
     from duvio.models.dehazer import IdentityDehazer, build_dehazer, save_dehazer
     from tests.conftest import compose_config
@@ -138,6 +138,8 @@ def test_eval_puts_a_given_dehazer_in_front_of_the_encoder(trained, tiny_dataset
     assert evaluate_with(f"dehazer_checkpoint={tmp_path / 'identity.pt'}") == own  # nothing in front changes nothing
     halved = evaluate_with(f"dehazer_checkpoint={tmp_path / 'darker.pt'}")
     assert halved["model"] != own["model"] and halved["zero_motion"] == own["zero_motion"]
+    symmetric = evaluate_with("time_symmetric=true")  # the network's motions only, baselines as they were
+    assert symmetric["model"] != own["model"] and all(symmetric[k] == own[k] for k in ("zero_motion", "mean_motion", "imu_only"))
     with pytest.raises(FileNotFoundError, match="missing.pt"):
         evaluate_with(f"dehazer_checkpoint={tmp_path / 'missing.pt'}")
 
@@ -362,6 +364,38 @@ def test_streaming_frames_and_imu_gives_the_evaluations_motions(trained, tiny_da
     assert all(s.latency_ms > 0 for s in steps[1:])
     with pytest.raises(ValueError, match="does not follow"):
         stream.add_frame(int(sequence.timestamps_ns[0]), np.asarray(cached[0]))
+
+
+class _ConstantTranslation(torch.nn.Module):
+    """A pose network that moves by a fixed translation with the gyro's rotation, whatever it sees."""
+
+    translation = torch.tensor([0.01, -0.02, 0.03])
+
+    def forward(self, frames, imu, state, modality, gyro_rotation):
+        translation = self.translation.expand(*gyro_rotation.shape[:2], 3)
+        return torch.cat([translation, gyro_rotation], dim=-1), state
+
+
+def test_the_time_symmetric_estimate_cancels_a_constant_bias_and_keeps_the_gyros_rotation(trained, tiny_dataset, tmp_path):
+    from duvio.evaluation.trajectories import predict
+
+    task = PoseTask.load_from_checkpoint(trained / "checkpoints" / "last.ckpt", map_location="cpu").eval()
+    task.net = _ConstantTranslation()
+    data = OmegaConf.structured(DataConfig(root=str(tiny_dataset[0]), cache_dir=str(tmp_path / "cache"), test_sequences=[7],
+                                           image_size=[64, 32], cache_size=[64, 32], seq_len=5, num_workers=0))
+    module = PoseDataModule(data, OmegaConf.structured(ScenarioConfig()), progress=False, splits=("test",))
+    module.prepare_data()
+    module.setup("test")
+    run = {"runs": {"model": "both"}}
+    forward = predict(task, module, 0, torch.device("cpu"), bf16=False, **run)["model"]
+    symmetric = predict(task, module, 0, torch.device("cpu"), bf16=False, time_symmetric=True, **run)["model"]
+    assert len(symmetric) == len(load_sequence(tiny_dataset[0], 7).poses) - 1
+    np.testing.assert_allclose(symmetric[:, 3:], forward[:, 3:], atol=1e-6)  # each pair's own gyro rotation, in order
+    # Backwards the network again says +c, i.e. -R c forwards: the mean keeps only (c - R c) / 2, zero without rotation.
+    rotation = geometry.vector_to_pose(forward)[:, :3, :3]
+    c = _ConstantTranslation.translation.double().numpy()
+    np.testing.assert_allclose(symmetric[:, :3], (c - rotation @ c) / 2, atol=1e-6)
+    assert np.abs(symmetric[:, :3]).max() < 0.1 * np.abs(c).min()
 
 
 def test_the_exported_step_and_dehazer_agree_with_pytorch_over_carried_states(trained, tmp_path):

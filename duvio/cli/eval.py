@@ -38,7 +38,8 @@ def run(cfg: EvalConfig, out_dir: Path) -> dict:
     writer = SummaryWriter(str(out_dir / "tensorboard"))
     try:
         results = evaluate(task, data, list(cfg.scenarios), out_dir, cfg.severity, cfg.seed, device, cfg.bf16, writer,
-                           cfg.progress, cfg.carry_state, step=int(checkpoint.get("global_step", 0)))
+                           cfg.progress, cfg.carry_state, step=int(checkpoint.get("global_step", 0)),
+                           time_symmetric=cfg.time_symmetric)
     finally:
         writer.close()
     print(format_metrics(results))

@@ -24,6 +24,7 @@ from tqdm import tqdm
 from duvio import geometry
 from duvio.config import DataConfig, ScenarioConfig
 from duvio.data.datamodule import PoseDataModule
+from duvio.data.windows import inverse_motion, reverse_in_time
 from duvio.errors import write_text_atomic
 from duvio.evaluation import baselines
 from duvio.evaluation.metrics import trajectory_metrics
@@ -35,31 +36,59 @@ NETWORK_RUNS = {"model": "both", "vision_only": "vision", "inertial_only": "iner
 BASELINES = ("zero_motion", "mean_motion", "imu_only", "vision_only", "inertial_only")
 
 
-@torch.no_grad()
-def predict(
-    task: PoseTask, module: PoseDataModule, sequence: int, device: torch.device, bf16: bool, carry_state: bool = True,
-    runs: dict[str, str] = NETWORK_RUNS,
-) -> dict[str, np.ndarray]:
-    """Runs the network over one test sequence, window after window, carrying the LSTM state
-    (or starting every window afresh, as in training, without ``carry_state``).
-
-    Returns:
-        (N-1, 6) relative poses for each of ``runs`` (name: modality; default :data:`NETWORK_RUNS`).
-    """
+def _run_windows(
+    task: PoseTask, module: PoseDataModule, items: list[int], device: torch.device, bf16: bool, carry_state: bool,
+    runs: dict[str, str], backwards: bool,
+) -> dict[str, list[np.ndarray]]:
+    """The network over ``items`` in the order given, each window's (T-1, 6) motions per run; ``backwards``
+    plays every prepared (degraded, dehazed) window backwards and returns the motions it implies for the
+    forward pairs (inverted, in forward order)."""
     dataset = module.datasets["test"]
     states = dict.fromkeys(runs)
     outputs: dict[str, list[np.ndarray]] = {name: [] for name in runs}
     autocast = torch.autocast(device.type, dtype=torch.bfloat16) if bf16 else nullcontext()
-    for item in (i for i, (s, _, _) in enumerate(dataset.index) if s == sequence):
+    for item in items:
         batch = {k: v.to(device) if torch.is_tensor(v) else v for k, v in default_collate([dataset[item]]).items()}
         batch = module.prepare_batch(batch, "test")
         with autocast:
             frames = task.dehaze(batch["frames"])  # once for all runs
+        imu, gyro_rotation = batch["imu"], batch["gyro_rotation"]
+        if backwards:
+            window = (t[0].float().cpu().numpy() for t in (frames, imu, batch["target"], gyro_rotation))
+            frames, imu, _, gyro_rotation = (torch.from_numpy(a)[None].to(device) for a in reverse_in_time(*window))
+        with autocast:
             for name, modality in runs.items():
                 state = states[name] if carry_state else None
-                prediction, states[name] = task.net(frames, batch["imu"], state, modality, batch["gyro_rotation"])
-                outputs[name].append(prediction[0].float().cpu().numpy())
-    return {name: np.concatenate(chunks).astype(np.float64) for name, chunks in outputs.items()}
+                prediction, states[name] = task.net(frames, imu, state, modality, gyro_rotation)
+                motion = prediction[0].float().cpu().numpy().astype(np.float64)
+                outputs[name].append(inverse_motion(motion)[::-1] if backwards else motion)
+    return outputs
+
+
+@torch.no_grad()
+def predict(
+    task: PoseTask, module: PoseDataModule, sequence: int, device: torch.device, bf16: bool, carry_state: bool = True,
+    runs: dict[str, str] = NETWORK_RUNS, time_symmetric: bool = False,
+) -> dict[str, np.ndarray]:
+    """Runs the network over one test sequence, window after window, carrying the LSTM state
+    (or starting every window afresh, as in training, without ``carry_state``).
+
+    With ``time_symmetric`` the sequence is also played backwards (the last window first, each window
+    reversed as :func:`~duvio.data.windows.reverse_in_time` does in training) and each frame pair's motion
+    is the mean of the forward estimate and the inverse of the backward one (:func:`geometry.halfway_motion`):
+    an error the network makes whichever way the frames run, such as a constant bias, cancels.
+
+    Returns:
+        (N-1, 6) relative poses for each of ``runs`` (name: modality; default :data:`NETWORK_RUNS`).
+    """
+    items = [i for i, (s, _, _) in enumerate(module.datasets["test"].index) if s == sequence]
+    forward = _run_windows(task, module, items, device, bf16, carry_state, runs, backwards=False)
+    result = {name: np.concatenate(chunks) for name, chunks in forward.items()}
+    if time_symmetric:
+        backward = _run_windows(task, module, items[::-1], device, bf16, carry_state, runs, backwards=True)
+        for name, chunks in backward.items():
+            result[name] = geometry.halfway_motion(result[name], np.concatenate(chunks[::-1]))
+    return result
 
 
 def metric_tag(sequence: str, scenario: str, method: str, key: str) -> str:
@@ -85,6 +114,7 @@ def evaluate(
     progress: bool = True,
     carry_state: bool = True,
     step: int = 0,
+    time_symmetric: bool = False,
 ) -> dict:
     """Evaluates ``task`` on ``data.test_sequences`` under each scenario; writes into ``out_dir``.
 
@@ -107,7 +137,7 @@ def evaluate(
         module.prepare_data()
         module.setup("test")
         for index, sequence in enumerate(module.store.load(list(data.test_sequences))):
-            relative = predict(task, module, index, device, bf16, carry_state)
+            relative = predict(task, module, index, device, bf16, carry_state, time_symmetric=time_symmetric)
             relative["zero_motion"] = baselines.zero_motion(sequence)
             relative["mean_motion"] = baselines.mean_motion(sequence, mean_translation)
             relative["imu_only"] = baselines.imu_only(sequence)
