@@ -101,3 +101,21 @@ def test_table1_trains_and_evaluates_each_backbone(tiny_dataset, tmp_path):
                             capture_output=True, text=True, check=True).stdout
     assert "| method | original | distortion | turbid |" in table2 and "| ours | " in table2 and f"{psnr:.2f} / " in table2
     assert "| FFA-Net | 24.94 |" in table2  # quoted, labelled as such
+
+
+def test_the_motion_summary_says_where_the_model_beats_both_trivial_answers(tmp_path):
+    def methods(model_thirds: list[float], model_ate: float) -> dict:
+        trivial = {"trans_rmse_m": [0.002, 0.004, 0.004], "ate_rmse_m": 0.2, "gt_rpe_rot_deg": 1.0}
+        model = {"trans_rmse_m": model_thirds, "ate_rmse_m": model_ate, "gt_rpe_rot_deg": 1.0}
+        return {"model": model, "vision_only": model, "inertial_only": model, "imu_only": trivial,
+                "mean_motion": trivial, "zero_motion": trivial}
+
+    cases = {"h08": methods([0.001, 0.002, 0.002], 0.1),  # every third and the ATE
+             "h10": methods([0.0025, 0.003, 0.0035], 0.1),  # the first third lost, the whole sequence won
+             "h01": methods([0.001, 0.002, 0.002], 0.3)}  # the ATE lost
+    (tmp_path / "seed0").mkdir()
+    (tmp_path / "seed0" / "metrics.json").write_text(json.dumps({s: {"original": m} for s, m in cases.items()}))
+    printed = subprocess.run([str(BIN / "python"), str(REPO / "experiments/motion_from_images/summary.py"), "original",
+                              str(tmp_path / "seed0")], capture_output=True, text=True, check=True).stdout
+    verdicts = dict(line.strip("| ").split(" | ") for line in printed.splitlines()[-3:])
+    assert verdicts == {"h08": "50 %, all, rot 1.00", "h10": "4 %, whole, rot 1.00", "h01": "50 %, no, rot 1.00"}

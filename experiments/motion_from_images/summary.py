@@ -5,7 +5,8 @@ Usage: python experiments/motion_from_images/summary.py SCENARIO EVAL_DIR [EVAL_
 ``vision_only``, ``mean_motion`` and ``zero_motion``, the model's gain over ``mean_motion``, and the
 rotation between measured poses against ``imu_only`` (median over seeds, with the range); then,
 per seed, the model's gain over ``mean_motion``, whether it beats both ``mean_motion`` and
-``zero_motion`` in every third and on ATE, and its rotation over ``imu_only``'s.
+``zero_motion`` in every third and on ATE (``all``) or on the whole sequence's translation RMSE and ATE
+(``whole``), and its rotation over ``imu_only``'s.
 """
 
 from __future__ import annotations
@@ -42,17 +43,22 @@ def main(scenario: str, runs: list[str]) -> None:
         print(f"| {sequence} | " + " | ".join(_verdict(s[sequence][scenario]) for s in seeds) + " |")
 
 
+def whole_rmse(thirds: list[float]) -> float:
+    """The whole sequence's translation RMSE from its thirds' (which differ in length by at most one frame)."""
+    return float(np.sqrt(np.mean(np.square(thirds))))
+
+
 def _verdict(methods: dict) -> str:
-    """``gain %, all|no, rot ratio`` of one seed on one sequence."""
+    """``gain %, all|whole|no, rot ratio`` of one seed on one sequence."""
     model = methods["model"]
     thirds = np.array(model["trans_rmse_m"])
     gain = (1 - thirds / np.array(methods["mean_motion"]["trans_rmse_m"])).mean() * 100
-    beats = all(
-        (thirds < np.array(methods[b]["trans_rmse_m"])).all() and model["ate_rmse_m"] < methods[b]["ate_rmse_m"]
-        for b in ("mean_motion", "zero_motion")
-    )
+    baselines = [methods[b] for b in ("mean_motion", "zero_motion")]
+    on_ate = all(model["ate_rmse_m"] < b["ate_rmse_m"] for b in baselines)
+    every_third = on_ate and all((thirds < np.array(b["trans_rmse_m"])).all() for b in baselines)
+    whole = on_ate and all(whole_rmse(thirds) < whole_rmse(b["trans_rmse_m"]) for b in baselines)
     rotation = model["gt_rpe_rot_deg"] / methods["imu_only"]["gt_rpe_rot_deg"]
-    return f"{gain:.0f} %, {'all' if beats else 'no'}, rot {rotation:.2f}"
+    return f"{gain:.0f} %, {'all' if every_third else 'whole' if whole else 'no'}, rot {rotation:.2f}"
 
 
 if __name__ == "__main__":
