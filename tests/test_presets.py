@@ -16,7 +16,7 @@ from duvio.data.datamodule import PoseDataModule
 from duvio.models.dehazer import IdentityDehazer, save_dehazer
 from tests.conftest import compose_config, run_cli
 
-POSE_PRESETS = ["quickstart", "paper_uvio", "paper_duvio"]
+POSE_PRESETS = ["quickstart", "motion", "paper_uvio", "paper_duvio"]
 DEHAZER_PRESETS = ["dehazer_quickstart", "dehazer_paper"]
 
 

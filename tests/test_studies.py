@@ -29,7 +29,7 @@ def _data(root: Path, cache: Path) -> str:
 
 @pytest.fixture(scope="module")
 def dehazing_effect(tiny_dataset, tmp_path_factory) -> Path:
-    """U-VIO and DU-VIO (with the identity as its dehazer) fine-tuned from the released checkpoint, two seeds, turbid."""
+    """U-VIO and DU-VIO (with the identity as its dehazer) fine-tuned from the study's starting checkpoint, two seeds, turbid."""
     folder = tmp_path_factory.mktemp("dehazing_effect")
     save_dehazer(folder / "identity.pt", {"name": "identity"}, IdentityDehazer())
     _study("dehazing_effect/run.sh", str(folder / "identity.pt"), str(folder / "sweep"), cwd=folder,
