@@ -93,10 +93,10 @@ def vector_to_pose(vector: np.ndarray) -> np.ndarray:
 def halfway_motion(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """The mean of two (..., 6) pose vectors: the translations' mean and the rotation halfway between
     (on the geodesic from ``a``'s rotation to ``b``'s)."""
-    ra = Rotation.from_euler(EULER_SEQUENCE, a.reshape(-1, 6)[:, ROTATION])
-    rb = Rotation.from_euler(EULER_SEQUENCE, b.reshape(-1, 6)[:, ROTATION])
+    flat_a, flat_b = a.reshape(-1, 6), b.reshape(-1, 6)
+    ra, rb = (Rotation.from_euler(EULER_SEQUENCE, v[:, ROTATION]) for v in (flat_a, flat_b))
     halfway = ra * Rotation.from_rotvec((ra.inv() * rb).as_rotvec() / 2.0)
-    translation = (a.reshape(-1, 6)[:, TRANSLATION] + b.reshape(-1, 6)[:, TRANSLATION]) / 2.0
+    translation = (flat_a[:, TRANSLATION] + flat_b[:, TRANSLATION]) / 2.0
     return np.concatenate([translation, halfway.as_euler(EULER_SEQUENCE)], axis=1).reshape(a.shape)
 
 

@@ -335,16 +335,22 @@ def test_checkpoints_can_be_chosen_by_the_validation_sequences_trajectory_error(
         train(compose_config("train", [*overrides[:-2], "monitor=val/ate_m"]), tmp_path / "refused")
 
 
-def test_streaming_frames_and_imu_gives_the_evaluations_motions(trained, tiny_dataset, tmp_path):
-    from duvio.evaluation.trajectories import predict
-    from duvio.streaming import StreamingVIO
-
-    task = PoseTask.load_from_checkpoint(trained / "checkpoints" / "last.ckpt", map_location="cpu").eval()
+def _h07_test_module(tiny_dataset, tmp_path: Path) -> PoseDataModule:
+    """The tiny dataset's h07 as a prepared test split (64 x 32 frames, five-frame windows)."""
     data = OmegaConf.structured(DataConfig(root=str(tiny_dataset[0]), cache_dir=str(tmp_path / "cache"), test_sequences=[7],
                                            image_size=[64, 32], cache_size=[64, 32], seq_len=5, num_workers=0))
     module = PoseDataModule(data, OmegaConf.structured(ScenarioConfig()), progress=False, splits=("test",))
     module.prepare_data()
     module.setup("test")
+    return module
+
+
+def test_streaming_frames_and_imu_gives_the_evaluations_motions(trained, tiny_dataset, tmp_path):
+    from duvio.evaluation.trajectories import predict
+    from duvio.streaming import StreamingVIO
+
+    task = PoseTask.load_from_checkpoint(trained / "checkpoints" / "last.ckpt", map_location="cpu").eval()
+    module = _h07_test_module(tiny_dataset, tmp_path)
     expected = predict(task, module, 0, torch.device("cpu"), bf16=False, runs={"model": "both"})["model"]
     sequence = load_sequence(tiny_dataset[0], 7)
     raw = aqualoc.read_imu_csv(aqualoc.locate_sequence(tiny_dataset[0], 7).imu_csv)
@@ -381,11 +387,7 @@ def test_the_time_symmetric_estimate_cancels_a_constant_bias_and_keeps_the_gyros
 
     task = PoseTask.load_from_checkpoint(trained / "checkpoints" / "last.ckpt", map_location="cpu").eval()
     task.net = _ConstantTranslation()
-    data = OmegaConf.structured(DataConfig(root=str(tiny_dataset[0]), cache_dir=str(tmp_path / "cache"), test_sequences=[7],
-                                           image_size=[64, 32], cache_size=[64, 32], seq_len=5, num_workers=0))
-    module = PoseDataModule(data, OmegaConf.structured(ScenarioConfig()), progress=False, splits=("test",))
-    module.prepare_data()
-    module.setup("test")
+    module = _h07_test_module(tiny_dataset, tmp_path)
     run = {"runs": {"model": "both"}}
     forward = predict(task, module, 0, torch.device("cpu"), bf16=False, **run)["model"]
     symmetric = predict(task, module, 0, torch.device("cpu"), bf16=False, time_symmetric=True, **run)["model"]

@@ -33,6 +33,14 @@ def pair_scores(frames: torch.Tensor, clean: torch.Tensor) -> tuple[torch.Tensor
     return psnr, residual
 
 
+def test_module(data: DataConfig, scenario: str) -> PoseDataModule:
+    """The test split of ``data`` under ``scenario``, prepared."""
+    module = PoseDataModule(data, ScenarioConfig(test=scenario), progress=False, splits=("test",))
+    module.prepare_data()
+    module.setup("test")
+    return module
+
+
 @torch.no_grad()
 def main(root: str, checkpoint: str, dehazer_file: str, scenarios: list[str]) -> None:
     task = PoseTask.load_from_checkpoint(checkpoint, map_location="cpu", weights_only=True)
@@ -40,16 +48,10 @@ def main(root: str, checkpoint: str, dehazer_file: str, scenarios: list[str]) ->
     _, dehazer = load_dehazer(dehazer_file)
     print("| scenario | frames | PSNR (dB) | change the gain cannot explain (x clean change) |")
     print("|---|---|---|---|")
-    def test_module(scenario: str) -> PoseDataModule:
-        module = PoseDataModule(data, ScenarioConfig(test=scenario), progress=False, splits=("test",))
-        module.prepare_data()
-        module.setup("test")
-        return module
-
-    original = test_module("original")
+    original = test_module(data, "original")
     dataset = original.datasets["test"]
     for scenario in scenarios:
-        degrading = test_module(scenario)
+        degrading = test_module(data, scenario)
         scores: dict = {"raw": ([], []), "dehazed": ([], [])}
         for item in range(len(dataset)):
             batch = default_collate([dataset[item]])
