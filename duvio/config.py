@@ -13,9 +13,16 @@ from hydra.core.config_store import ConfigStore
 from hydra.utils import to_absolute_path
 from omegaconf import MISSING
 
-CONF_DIR = str(Path(__file__).resolve().parents[1] / "conf")
-"""The repository's ``conf/`` folder (the package is installed in editable mode): the one config root
-of every command; presets are YAML files in its groups."""
+def _conf_dir() -> Path:
+    """The configs inside the installed package (``duvio/conf``, shipped in the wheel), or the
+    repository's top-level ``conf/`` in a source checkout or an editable install."""
+    package = Path(__file__).resolve().parent
+    shipped = package / "conf"
+    return shipped if (shipped / "train.yaml").is_file() else package.parent / "conf"
+
+
+CONF_DIR = str(_conf_dir())
+"""The one config root of every command; presets are YAML files in its groups."""
 ALL_SEQUENCES = [1, 2, 3, 4, 5, 6, 7]
 
 

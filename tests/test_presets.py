@@ -37,6 +37,13 @@ def test_every_experiment_file_is_covered_here():
     assert _experiments() == set(POSE_PRESETS) | set(DEHAZER_PRESETS)
 
 
+@pytest.mark.parametrize(("command", "preset"), [("train", p) for p in POSE_PRESETS] + [("train_dehazer", p) for p in DEHAZER_PRESETS])
+def test_no_preset_pins_the_precision(command, preset):
+    """``auto`` decides per machine: bf16 is emulated, about 7x slower than fp32, on AVX2-only CPUs."""
+    for overrides in ([f"experiment={preset}"], [f"experiment={preset}", "trainer=ddp"]):
+        assert compose_config(command, overrides).trainer.precision == "auto"
+
+
 @pytest.mark.parametrize("preset", POSE_PRESETS)
 def test_pose_preset_runs_a_fast_dev_run(preset, tiny_dataset, tmp_path):
     overrides = [f"experiment={preset}", *_tiny(tiny_dataset[0], tmp_path)]
@@ -96,7 +103,7 @@ def test_logger_presets(logger, names):
 
 def test_ddp_preset_trains_with_two_processes_each_taking_its_share(tiny_dataset, tmp_path):
     trainer = compose_config("train", ["trainer=ddp"]).trainer
-    assert trainer.strategy == "ddp" and trainer.accelerator == "gpu" and trainer.precision == "bf16-mixed"
+    assert trainer.strategy == "ddp" and trainer.accelerator == "gpu" and trainer.precision == "auto"
     # The same strategy on two CPU processes (gloo), as a user runs it: each rank takes half the windows.
     data = [o for o in _tiny(tiny_dataset[0], tmp_path) if o.startswith("data.")] + ["data.image_size=[64,32]"]
     ddp = ["trainer=ddp", "trainer.accelerator=cpu", "trainer.devices=2", "trainer.precision=32-true", "trainer.max_epochs=1",

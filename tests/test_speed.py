@@ -102,8 +102,10 @@ def test_bench_measures_every_part_on_a_tiny_input(tiny_dataset, capsys):
                 "pose_train_windows_per_s_bf16_channels_last", "pose_train_windows_per_s_plain_quickstart",
                 "pose_train_windows_per_s_default_quickstart", "dehazer_train_frames_per_s", "data_windows_per_s",
                 "stream_latency_ms_uvio", "stream_latency_ms_duvio_mobilenet_v2", "stream_latency_ms_duvio_vgg16", "peak_rss_mb",
-                "matmul_tflops_fp32", "matmul_tflops_bf16", "pose_train_windows_per_s_default_compiled"):
+                "matmul_tflops_fp32", "pose_train_windows_per_s_default_compiled"):
         assert report[key] > 0, key
+    native_bf16 = hardware.auto_precision("cpu") == "bf16-mixed"
+    assert report["matmul_tflops_bf16"] > 0 if native_bf16 else report["matmul_tflops_bf16"].startswith("skipped")
     assert report["pose_train_speedup"] == pytest.approx(report["pose_train_windows_per_s_default"] / report["pose_train_windows_per_s_plain"])
     assert report["pose_train_speedup_quickstart"] == pytest.approx(
         report["pose_train_windows_per_s_default_quickstart"] / report["pose_train_windows_per_s_plain_quickstart"])
@@ -152,10 +154,12 @@ def test_the_resource_monitor_reads_the_gpu_through_nvml():
     assert 0 <= summary["gpu_util_pct"] <= 100 and 0 < summary["gpu_temperature_c"] < 120
 
 
-def test_bench_prints_a_table_by_default(capsys):
+def test_bench_prints_a_table_by_default_and_skips_an_emulated_bf16_ceiling(capsys, monkeypatch):
     from duvio.cli import bench
 
+    monkeypatch.setattr(bench, "auto_precision", lambda accelerator: "32-true")  # an AVX2-only CPU
     assert bench.main(["--parts", "stream", "--size", "64", "32", "--warmup", "0", "--stream-frames", "3", "--backbones", "mobilenet_v2",
                        "--matmul-size", "64"]) == 0
     out = capsys.readouterr().out
     assert out.startswith("| measure | value |") and "| stream_backbone | mobilenet_v2 |" in out
+    assert "| matmul_tflops_bf16 | skipped: bf16 is emulated on this device |" in out

@@ -1,6 +1,6 @@
 # @package _global_
 # The dehazer in minutes on 2 CPU cores (duvio-train-dehazer experiment=dehazer_quickstart): MobileNet-v2
-# encoder (pick another with dehazer/backbone=NAME), a slim decoder, 128 x 64 frames, bf16 autocast,
+# encoder (pick another with dehazer/backbone=NAME), a slim decoder, 128 x 64 frames, bf16 autocast where the CPU computes in bf16 (precision auto),
 # a higher learning rate decaying on a cosine, the PSNR (log-MSE) loss beside L1, a light adversarial
 # term (0.1: fidelity over plausible texture), clean frames jittered in appearance (gain, gamma,
 # offset). Four epochs: the measured recipe of experiments/dehazer_no_harm (about 3.5 min here).
@@ -22,5 +22,4 @@ dehazer:
   adversarial_weight: 0.1
 trainer:
   max_epochs: 4
-  precision: bf16-mixed
   log_every_n_steps: 5

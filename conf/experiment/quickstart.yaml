@@ -1,5 +1,5 @@
 # @package _global_
-# U-VIO in minutes on 2 CPU cores: small network, 128 x 64 frames, bf16 autocast, and the rotation
+# U-VIO in minutes on 2 CPU cores: small network, 128 x 64 frames (bf16 autocast where the CPU computes in bf16: trainer.precision=auto), and the rotation
 # taken from the gyro wherever the IMU is in (model.gyro_prior without gyro_correction, not in the
 # paper: a correction learned against the interpolated reference made the rotation worse).
 # Learning motion from the images needs a gentle learning rate (2e-3 left the translation at the
@@ -28,5 +28,4 @@ optim:
   schedule: cosine
 trainer:
   max_epochs: 6
-  precision: bf16-mixed
   log_every_n_steps: 5

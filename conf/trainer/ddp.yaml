@@ -1,4 +1,4 @@
-# All GPUs of a node with Lightning DDP and bf16 mixed precision (add trainer.num_nodes=N for several nodes).
+# All GPUs of a node with Lightning DDP (precision: auto, bf16-mixed where the GPU computes in bf16) (add trainer.num_nodes=N for several nodes).
 defaults:
   - schema
   - _self_
@@ -6,4 +6,3 @@ defaults:
 accelerator: gpu
 devices: auto
 strategy: ddp
-precision: bf16-mixed

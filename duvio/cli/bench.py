@@ -55,8 +55,11 @@ def run(args: argparse.Namespace) -> dict:
     size = tuple(args.size)
     timing = {"warmup": args.warmup, "repeats": args.repeats, "accelerator": accelerator}
     report: dict = {"device": device_name(device), "torch_threads": torch.get_num_threads(), "precision_default": auto_precision(accelerator)}
-    for dtype, name in ((torch.float32, "fp32"), (torch.bfloat16, "bf16")):
-        report[f"matmul_tflops_{name}"] = matmul_tflops(dtype, device, args.matmul_size)
+    report["matmul_tflops_fp32"] = matmul_tflops(torch.float32, device, args.matmul_size)
+    if auto_precision(accelerator) == "bf16-mixed":
+        report["matmul_tflops_bf16"] = matmul_tflops(torch.bfloat16, device, args.matmul_size)
+    else:  # emulated bf16 (an AVX2-only CPU) is no ceiling and takes over half an hour at 4096^3
+        report["matmul_tflops_bf16"] = "skipped: bf16 is emulated on this device"
     if {"pose", "ablation", "compile"} & set(args.parts):
         paths = (*(ABLATION if "ablation" in args.parts else (PLAIN, DEFAULT)), *((COMPILED,) if "compile" in args.parts else ()))
         for path in paths:

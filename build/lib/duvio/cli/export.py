@@ -1,0 +1,28 @@
+"""``duvio-export CKPT OUT [--format onnx torchscript]``: the pose network's streaming step and the dehazer for a vehicle."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from duvio.cli import user_errors
+from duvio.deploy import FORMATS, export_task
+from duvio.tasks.pose import PoseTask
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="duvio-export", description=__doc__)
+    parser.add_argument("checkpoint", type=Path, help="a duvio-train checkpoint (or a released one)")
+    parser.add_argument("out", type=Path, help="folder that receives the exported files")
+    parser.add_argument("--format", nargs="+", choices=FORMATS, default=list(FORMATS))
+    args = parser.parse_args(argv)
+    with user_errors("duvio-export"):
+        task = PoseTask.load_from_checkpoint(args.checkpoint, map_location="cpu", weights_only=True)
+        for path in export_task(task, args.out, tuple(args.format)):
+            print(f"wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

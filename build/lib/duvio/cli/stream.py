@@ -1,0 +1,70 @@
+"""``duvio-stream CKPT ROOT --sequence N [--realtime] [--out EST.tum]``: replays a recorded sequence
+through :class:`duvio.streaming.StreamingVIO` (frames decoded as they come, IMU samples in time order)
+and reports the latency per frame."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from duvio.cli import user_errors
+from duvio.data import aqualoc
+from duvio.data.cache import decode_frame
+from duvio.evaluation.trajectory_files import write_tum
+from duvio.streaming import StreamingVIO
+
+
+def replay(stream: StreamingVIO, files: aqualoc.SequenceFiles, realtime: bool, progress: bool = True) -> list:
+    """Feeds a sequence's frames and IMU samples in the order of their times on the IMU clock."""
+    images = aqualoc.read_image_csv(files.image_csv, files.image_dir)
+    imu = aqualoc.read_imu_csv(files.imu_csv)
+    frame_on_imu_clock = images.timestamps_ns + stream.shift_ns
+    events = sorted([(int(t), 0, k) for k, t in enumerate(imu.timestamps_ns)] + [(int(t), 1, k) for k, t in enumerate(frame_on_imu_clock)])
+    start_wall, start_data, steps = time.perf_counter(), events[0][0], []
+    paths = images.paths()
+    for stamp, kind, k in tqdm(events, desc=f"stream {files.name}", disable=not progress, mininterval=1.0):
+        if realtime:
+            time.sleep(max(0.0, (stamp - start_data) / 1e9 - (time.perf_counter() - start_wall)))
+        if kind == 0:
+            steps += stream.add_imu(int(imu.timestamps_ns[k]), imu.gyro[k], imu.accel[k])
+        else:
+            steps += stream.add_frame(int(images.timestamps_ns[k]), decode_frame(paths[k], None))
+    return steps
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="duvio-stream", description=__doc__)
+    parser.add_argument("checkpoint", type=Path)
+    parser.add_argument("root", type=Path, help="the AQUALOC folder")
+    parser.add_argument("--sequence", type=int, required=True)
+    parser.add_argument("--site", default="harbor", choices=sorted(aqualoc.SITES))
+    parser.add_argument("--realtime", action="store_true", help="wait for each sample's time, as on the vehicle")
+    parser.add_argument("--device", default="cpu")
+    parser.add_argument("--bf16", action="store_true", help="bfloat16 autocast (faster on CUDA and CPUs with bf16 units)")
+    parser.add_argument("--out", type=Path, help="a TUM file for the streamed trajectory (camera clock)")
+    args = parser.parse_args(argv)
+    with user_errors("duvio-stream"):
+        files = aqualoc.locate_sequence(args.root, args.sequence, aqualoc.get_site(args.site))
+        calibration = aqualoc.read_calibration(files.camera_yaml, files.imu_camera_yaml)
+        stream = StreamingVIO.from_checkpoint(args.checkpoint, calibration, device=args.device, bf16=args.bf16)
+        steps = replay(stream, files, args.realtime)
+    latency = np.array([s.latency_ms for s in steps[1:]])
+    if not len(latency):
+        sys.exit("duvio-stream: error: fewer than two frames were streamed")
+    report = {"frames": len(steps), "latency_ms_median": float(np.median(latency)), "latency_ms_p95": float(np.percentile(latency, 95)),
+              "latency_ms_max": float(latency.max()), "realtime": args.realtime, "device": args.device, "bf16": args.bf16}
+    print(json.dumps(report, indent=2))
+    if args.out:
+        write_tum(args.out, np.array([s.stamp_ns for s in steps]) / 1e9, np.stack([s.pose for s in steps]))
+        print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,483 @@
+"""Typed configuration schemas, registered in Hydra's ConfigStore so that a wrong key fails fast.
+
+Relative paths in configs are resolved against the directory the command was started from.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from hydra.core.config_store import ConfigStore
+from hydra.utils import to_absolute_path
+from omegaconf import MISSING
+
+def _conf_dir() -> Path:
+    """The configs inside the installed package (``duvio/conf``, shipped in the wheel), or the
+    repository's top-level ``conf/`` in a source checkout or an editable install."""
+    package = Path(__file__).resolve().parent
+    shipped = package / "conf"
+    return shipped if (shipped / "train.yaml").is_file() else package.parent / "conf"
+
+
+CONF_DIR = str(_conf_dir())
+"""The one config root of every command; presets are YAML files in its groups."""
+ALL_SEQUENCES = [1, 2, 3, 4, 5, 6, 7]
+
+
+@dataclass
+class SynthConfig:
+    """``duvio-synth``: write a synthetic harbor dataset in the AQUALOC layout.
+
+    Attributes:
+        out_dir: parent folder of ``Harbor_sites_sequences``.
+        sequences: sequence numbers to write: 1-7 surveys of increasing difficulty, 8-99 randomised
+            motion (8 lateral, 9 backwards, 10 hovering with turns, 11 and up mixed).
+        num_frames: frames per sequence; ``None`` takes each preset's own count.
+        seed: fixes everything; the same seed gives the same bytes.
+        trajectory: optional TUM file (camera-to-world, world z up, seabed z = 0) driving the camera.
+        imu_noise: white noise and random-walk biases on the IMU.
+        gt_gaps: leave the presets' gaps in the ground truth.
+        seabed_texels: side of the periodic seabed tile, 4 mm texels.
+        seabed_look: ``harbor`` (the presets') or ``rubble`` (dark cobbles and weed, lit from another
+            side: a look to hold out from training, for generalisation checks).
+        workers: rendering threads.
+        progress: show progress bars.
+        reuse: keep sequences already written with the same settings instead of rewriting them.
+    """
+
+    out_dir: str = "${oc.env:DUVIO_DATA_DIR,data}/synthetic"
+    sequences: list[int] = field(default_factory=lambda: list(ALL_SEQUENCES))
+    num_frames: int | None = None
+    seed: int = 0
+    trajectory: str | None = None
+    imu_noise: bool = True
+    gt_gaps: bool = True
+    seabed_texels: int = 4096
+    seabed_look: str = "harbor"
+    workers: int = 2
+    progress: bool = True
+    reuse: bool = True
+
+
+@dataclass
+class DataConfig:
+    """The dataset every training and evaluation command reads.
+
+    Attributes:
+        root: the ``Harbor_sites_sequences`` folder or its parent.
+        site: ``harbor`` (or ``archaeo``).
+        train_sequences: sequence numbers for training (paper: h02, h04, h06).
+        val_sequences: for validation (paper: h03, h05).
+        test_sequences: for testing (paper: h01, h07).
+        fraction: leading fraction of each sequence used (paper: one third).
+        cache_dir: where decoded frames are cached.
+        synthesize_if_missing: generate the default synthetic dataset when ``root`` has none.
+        seed: seed of that generation.
+        seq_len: frames per training window (paper: 11).
+        stride: frames between the starts of training windows.
+        time_reversal: probability that a training window is played backwards (frames reversed,
+            targets inverted, gyro negated: :func:`duvio.data.windows.reverse_in_time`).
+        appearance: strength in [0, 1] of the training windows' random gamma, gain and offset
+            (:func:`duvio.data.transforms.appearance_jitter`; 0 is off).
+        image_size: (W, H) the network sees, resized on the device (paper: 512 x 256).
+        cache_size: (W, H) of the frame cache; ``None`` caches the native frames.
+        batch_size: windows (pose) or frames (dehazer) per batch.
+        num_workers: DataLoader worker processes.
+    """
+
+    root: str = MISSING
+    site: str = "harbor"
+    train_sequences: list[int] = field(default_factory=lambda: [2, 4, 6])
+    val_sequences: list[int] = field(default_factory=lambda: [3, 5])
+    test_sequences: list[int] = field(default_factory=lambda: [1, 7])
+    fraction: float = 1.0
+    cache_dir: str = "${oc.env:DUVIO_CACHE_DIR,data/cache}"
+    synthesize_if_missing: bool = True
+    seed: int = 0
+    seq_len: int = 11
+    stride: int = 1
+    time_reversal: float = 0.0
+    appearance: float = 0.0
+    image_size: list[int] = field(default_factory=lambda: [512, 256])
+    cache_size: list[int] | None = None
+    batch_size: int = 16
+    num_workers: int = 2
+
+
+@dataclass
+class ScenarioConfig:
+    """Which disturbance each split sees (names of :func:`duvio.scenarios.build_scenario`).
+
+    Attributes:
+        train: scenario of the training batches.
+        val: scenario of the validation batches.
+        test: scenario of the test batches.
+        severity: in [0, 1] for all of them; ``None`` takes each scenario's paper default.
+        seed: seeds the validation and test degradations, so that every evaluation sees the same frames.
+    """
+
+    train: str = "original"
+    val: str = "original"
+    test: str = "original"
+    severity: float | None = None
+    seed: int = 0
+
+
+@dataclass
+class ModelConfig:
+    """Widths, resolution and dropout of the pose network; defaults are the paper's.
+
+    Attributes:
+        image_size: (W, H) of the input frames (paper: 512 x 256).
+        encoder_channels: output channels of the nine FlowNetS layers.
+        encoder_dropout: dropout after each FlowNetS layer.
+        visual_dim: visual feature size.
+        inertial_channels: channels of the three Conv1d layers.
+        inertial_dim: inertial feature size.
+        lstm_hidden: LSTM units.
+        lstm_layers: LSTM layers.
+        lstm_dropout: dropout between LSTM layers.
+        head_hidden: hidden width of the output MLP.
+        head_dropout: dropout before the MLP.
+        flownets_checkpoint: optional local FlowNetS ``.pth.tar`` to start the encoder from.
+        gyro_prior: regress the rotation as a correction to the gyro-integrated rotation of each
+            frame pair (not in the paper; off in its presets).
+        gyro_correction: with ``gyro_prior``, learn that correction; ``False`` takes the gyro's
+            rotation as it is whenever the IMU is in, and learns the rotation only for windows
+            without it (modality dropout, ``vision_only``).
+        modality_dropout: probability, per training window, that one modality (chosen at random) is
+            switched off, so that ``vision_only`` and ``inertial_only`` are inputs the network trained on.
+    """
+
+    image_size: list[int] = field(default_factory=lambda: [512, 256])
+    encoder_channels: list[int] = field(default_factory=lambda: [64, 128, 256, 256, 512, 512, 512, 512, 1024])
+    encoder_dropout: list[float] = field(default_factory=lambda: [0.2] * 8 + [0.5])
+    visual_dim: int = 512
+    inertial_channels: list[int] = field(default_factory=lambda: [64, 128, 256])
+    inertial_dim: int = 256
+    lstm_hidden: int = 1024
+    lstm_layers: int = 2
+    lstm_dropout: float = 0.2
+    head_hidden: int = 128
+    head_dropout: float = 0.2
+    flownets_checkpoint: str | None = None
+    gyro_prior: bool = False
+    gyro_correction: bool = True
+    modality_dropout: float = 0.0
+
+
+@dataclass
+class OptimConfig:
+    """Adam, its schedule and the loss weight (paper: lr 1e-6, betas (0.9, 0.999), alpha 100, constant).
+
+    Attributes:
+        schedule: ``constant`` or ``cosine`` (decay to ``lr * final_lr_ratio`` over the run).
+        target: ``per_frame`` (the reference on every frame, interpolated between AQUALOC's measured
+            poses) or ``measured`` (the chained prediction against the measured motion between
+            consecutive ground-truth frames of a window).
+    """
+
+    lr: float = 1e-6
+    betas: list[float] = field(default_factory=lambda: [0.9, 0.999])
+    weight_decay: float = 0.0
+    alpha: float = 100.0
+    schedule: str = "constant"
+    final_lr_ratio: float = 0.01
+    target: str = "per_frame"
+
+
+@dataclass
+class TrainerConfig:
+    """Lightning Trainer settings (see ``lightning.Trainer``); scale out with ``strategy=ddp``.
+
+    ``precision: auto`` (the default) trains in ``bf16-mixed`` where the device computes in bf16
+    (CUDA, or a CPU with AMX / AVX-512 BF16) and in ``32-true`` elsewhere.
+    """
+
+    max_epochs: int = 20
+    max_steps: int = -1
+    accelerator: str = "auto"
+    devices: str = "auto"
+    strategy: str = "auto"
+    num_nodes: int = 1
+    precision: str = "auto"
+    limit_train_batches: float = 1.0
+    limit_val_batches: float = 1.0
+    val_check_interval: float = 1.0
+    log_every_n_steps: int = 10
+    gradient_clip_val: float | None = None
+    detect_anomaly: bool = False
+    deterministic: bool = False
+    enable_progress_bar: bool = True
+    fast_dev_run: bool = False
+    overfit_batches: float = 0.0
+
+
+@dataclass
+class DehazerRef:
+    """A trained dehazer to put, frozen, in front of the pose network (DU-VIO); ``None``: U-VIO."""
+
+    checkpoint: str | None = None
+
+
+@dataclass
+class TrainConfig:
+    """``duvio-train``: the pose network on the embedded synthetic dataset or AQUALOC.
+
+    Attributes:
+        seed: fixes data order, degradations and initialisation.
+        resume: continue from the run dir's ``checkpoints/last.ckpt`` when it exists.
+        ckpt_path: explicit checkpoint to resume from (weights, optimiser, schedule, epoch).
+        init_from: a PoseTask checkpoint whose weights start this run; its optimiser, schedule and
+            epoch are not taken (fine-tuning, e.g. on AQUALOC after synthetic pretraining).
+        require_dehazer: refuse to start without ``dehazer.checkpoint`` (DU-VIO presets).
+        logger: Lightning loggers by name, each built by ``hydra.utils.instantiate`` with
+            ``save_dir=<run dir>`` (group ``logger/``).
+        callbacks: Lightning callbacks by name, built by ``hydra.utils.instantiate`` (group ``callbacks/``).
+        monitor: the validation metric whose best checkpoint is kept and returned to sweepers:
+            ``val/loss``, or ``val/ate_m`` / ``val/trans_rmse_m`` with ``callbacks=trajectory``.
+        test_scenarios: after training, evaluate the best checkpoint on the test sequences under these
+            scenarios as ``duvio-eval`` does, into the run dir (``metrics.json``, ``trajectories/``,
+            TensorBoard scalars): what ``duvio-report`` reads from a sweep. Empty: no evaluation.
+    """
+
+    data: DataConfig = field(default_factory=DataConfig)
+    scenario: ScenarioConfig = field(default_factory=ScenarioConfig)
+    model: ModelConfig = field(default_factory=ModelConfig)
+    optim: OptimConfig = field(default_factory=OptimConfig)
+    trainer: TrainerConfig = field(default_factory=TrainerConfig)
+    dehazer: DehazerRef = field(default_factory=DehazerRef)
+    seed: int = 0
+    resume: bool = True
+    ckpt_path: str | None = None
+    init_from: str | None = None
+    require_dehazer: bool = False
+    logger: dict[str, Any] = field(default_factory=dict)
+    callbacks: dict[str, Any] = field(default_factory=dict)
+    monitor: str = "val/loss"
+    test_scenarios: list[str] = field(default_factory=list)
+
+
+@dataclass
+class EvalConfig:
+    """``duvio-eval``: a checkpoint over whole test sequences under several scenarios.
+
+    Attributes:
+        ckpt_path: the PoseTask checkpoint.
+        data: the data (its ``image_size`` and ``cache_size`` are taken from the checkpoint).
+        scenarios: one evaluation per scenario.
+        severity: their severity (``None``: paper defaults).
+        seed: seeds the degradations (the same seed gives the same frames).
+        device: ``auto``, ``cpu`` or ``cuda``.
+        bf16: bfloat16 autocast.
+        progress: show progress bars.
+        carry_state: carry the LSTM state from window to window (VS-VIO, the paper); ``false`` starts
+            every window from a zero state, as training does.
+        dehazer_checkpoint: a dehazer file put in front of the encoder instead of the checkpoint's own (or in
+            front of a U-VIO checkpoint): a dehazer's effect on a network that never saw its output.
+        time_symmetric: also play each sequence backwards and average each frame pair's two motion
+            estimates (twice the compute; cancels a constant bias, :func:`duvio.evaluation.trajectories.predict`).
+    """
+
+    ckpt_path: str = MISSING
+    data: DataConfig = field(default_factory=DataConfig)
+    scenarios: list[str] = field(default_factory=lambda: ["original", "distortion", "turbid"])
+    severity: float | None = None
+    seed: int = 0
+    device: str = "auto"
+    bf16: bool = False
+    progress: bool = True
+    carry_state: bool = True
+    dehazer_checkpoint: str | None = None
+    time_symmetric: bool = False
+
+
+@dataclass
+class BackboneConfig:
+    """The generator's encoder (``dehazer/backbone=<name>``).
+
+    Attributes:
+        name: densenet121, resnet50, mobilenet_v2, vgg16 or vit_b_16.
+        pretrained: torchvision ImageNet weights (needs network access or torch's hub cache).
+        weights_path: a local torchvision state dict instead.
+    """
+
+    name: str = "densenet121"
+    pretrained: bool = False
+    weights_path: str | None = None
+
+
+@dataclass
+class DehazerConfig:
+    """The GAN dehazer (pix2pix conventions by default).
+
+    Attributes:
+        backbone: the generator's encoder.
+        decoder_channels: channels of the five decoder stages, coarse to fine.
+        conditional: the discriminator also sees the degraded input.
+        disc_width: channels of the discriminator's first layer.
+        adversarial_weight: weight of the generator's adversarial term (pix2pix: 1; lower favours
+            fidelity to the clean frame over plausible texture).
+        l1_weight: weight of the L1 term.
+        log_mse_weight: weight of the mean per-image log(MSE), a PSNR loss that counts each frame's
+            error relative to its size, so that harming a clean frame costs as much as a large error
+            on a murky one (0: off, pix2pix).
+        perceptual_weight: weight of the VGG-16 perceptual term (0: off).
+        perceptual_weights_path: local VGG-16 weights for that term.
+        lr: Adam learning rate.
+        betas: Adam betas.
+        schedule: ``constant`` or ``cosine`` (both networks, per batch, down to ``lr * final_lr_ratio``).
+        final_lr_ratio: end of the cosine schedule, relative to ``lr``.
+        output: ``affine`` (a per-pixel gain and offset applied to the input, the inverse of the
+            formation model), ``residual`` (an offset only), both starting at the identity so the
+            dehazer leaves what it cannot improve alone, or ``sigmoid`` (the pix2pix way).
+    """
+
+    backbone: BackboneConfig = field(default_factory=BackboneConfig)
+    decoder_channels: list[int] = field(default_factory=lambda: [256, 128, 64, 32, 16])
+    output: str = "affine"
+    conditional: bool = True
+    disc_width: int = 64
+    adversarial_weight: float = 1.0
+    l1_weight: float = 100.0
+    log_mse_weight: float = 0.0
+    perceptual_weight: float = 0.0
+    perceptual_weights_path: str | None = None
+    lr: float = 2e-4
+    betas: list[float] = field(default_factory=lambda: [0.5, 0.999])
+    schedule: str = "constant"
+    final_lr_ratio: float = 0.01
+
+
+@dataclass
+class DehazeTrainConfig:
+    """``duvio-train-dehazer``: the GAN dehazer on (degraded, clean) pairs.
+
+    Attributes:
+        scenarios: the disturbances it learns to undo (``original``: clean frames, which it must leave alone).
+        severity: their severity (``None``: paper defaults).
+        train_fraction: share of each sequence used for training (paper: 80 % of the images).
+        gap_frames: frames left out between the training and validation parts of a sequence.
+        seed: fixes data order, degradations and initialisation.
+        resume: continue from the run dir's ``checkpoints/last.ckpt`` when it exists.
+        logger: as in :class:`TrainConfig`.
+        callbacks: as in :class:`TrainConfig`.
+    """
+
+    data: DataConfig = field(default_factory=DataConfig)
+    trainer: TrainerConfig = field(default_factory=TrainerConfig)
+    dehazer: DehazerConfig = field(default_factory=DehazerConfig)
+    scenarios: list[str] = field(default_factory=lambda: ["original", "distortion", "turbid"])
+    severity: float | None = None
+    train_fraction: float = 0.8
+    gap_frames: int = 10
+    seed: int = 0
+    resume: bool = True
+    logger: dict[str, Any] = field(default_factory=dict)
+    callbacks: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class DehazeEvalConfig:
+    """``duvio-eval-dehazer``: a dehazer and the classical baselines on the test sequences' frames.
+
+    Attributes:
+        ckpt_path: a dehazer file or a ``duvio-train-dehazer`` checkpoint.
+        data: the data (its ``image_size`` and ``cache_size`` are taken from the dehazer file).
+        image_size: (W, H) to evaluate at instead of the size the dehazer was trained at.
+        scenarios: one evaluation per scenario.
+        severity: their severity (``None``: paper defaults).
+        seed: seeds the degradations.
+        test_every: frame step on the test sequences.
+        device: ``auto``, ``cpu`` or ``cuda``.
+    """
+
+    ckpt_path: str = MISSING
+    data: DataConfig = field(default_factory=DataConfig)
+    image_size: list[int] | None = None
+    scenarios: list[str] = field(default_factory=lambda: ["original", "distortion", "turbid"])
+    severity: float | None = None
+    seed: int = 0
+    test_every: int = 5
+    device: str = "auto"
+
+
+def _require(ok: bool, key: str, value: Any, allowed: str) -> None:
+    if not ok:
+        raise ValueError(f"{key}={value!r} is out of range: allowed {allowed}")
+
+
+def _check_size(key: str, size: Any) -> None:
+    ok = size is not None and len(size) == 2 and all(isinstance(v, int) and v >= 32 and v % 32 == 0 for v in size)
+    _require(ok, key, None if size is None else list(size), "[W, H], each a multiple of 32 (the encoders halve the frames 5-6 times)")
+
+
+def check_data(data: DataConfig) -> None:
+    """Fails in one line naming the key when a data value is out of range, before any data is read."""
+    _require(data.seq_len >= 2, "data.seq_len", data.seq_len, "2 or more (a window needs one frame pair)")
+    _require(data.stride >= 1, "data.stride", data.stride, "1 or more")
+    _require(data.batch_size >= 1, "data.batch_size", data.batch_size, "1 or more")
+    _require(data.num_workers >= 0, "data.num_workers", data.num_workers, "0 or more")
+    _require(0.0 < data.fraction <= 1.0, "data.fraction", data.fraction, "in (0, 1]")
+    _require(0.0 <= data.time_reversal <= 1.0, "data.time_reversal", data.time_reversal, "in [0, 1]")
+    _require(0.0 <= data.appearance <= 1.0, "data.appearance", data.appearance, "in [0, 1]")
+    _check_size("data.image_size", data.image_size)
+    if data.cache_size is not None:
+        _check_size("data.cache_size", data.cache_size)
+    for split in ("train", "val", "test"):
+        numbers = list(getattr(data, f"{split}_sequences"))
+        _require(bool(numbers) and all(n >= 1 for n in numbers), f"data.{split}_sequences", numbers, "a non-empty list of sequence numbers (1 or more)")
+
+
+def check_optim(lr: float, betas: list[float], prefix: str, weight_decay: float = 0.0) -> None:
+    """Fails in one line naming the key when an optimiser value is out of range."""
+    _require(lr > 0, f"{prefix}.lr", lr, "above 0")
+    _require(len(betas) == 2 and all(0.0 <= b < 1.0 for b in betas), f"{prefix}.betas", list(betas), "two values in [0, 1)")
+    _require(weight_decay >= 0, f"{prefix}.weight_decay", weight_decay, "0 or more")
+
+
+def check_train(cfg: TrainConfig) -> None:
+    """Every value of a ``duvio-train`` config that can be checked without data."""
+    check_data(cfg.data)
+    check_optim(cfg.optim.lr, cfg.optim.betas, "optim", cfg.optim.weight_decay)
+    _require(cfg.optim.alpha >= 0, "optim.alpha", cfg.optim.alpha, "0 or more")
+    _require(0.0 <= cfg.optim.final_lr_ratio <= 1.0, "optim.final_lr_ratio", cfg.optim.final_lr_ratio, "in [0, 1]")
+    _require(list(cfg.model.image_size) == list(cfg.data.image_size), "model.image_size", list(cfg.model.image_size), f"data.image_size {list(cfg.data.image_size)}")
+    _require(0.0 <= cfg.model.modality_dropout <= 1.0, "model.modality_dropout", cfg.model.modality_dropout, "in [0, 1]")
+    sequence_validation = any("SequenceValidation" in str(c.get("_target_", "")) for c in cfg.callbacks.values() if c)
+    monitors = ("val/loss", "val/ate_m", "val/trans_rmse_m") if sequence_validation else ("val/loss",)
+    _require(cfg.monitor in monitors, "monitor", cfg.monitor, f"one of {monitors} (val/ate_m and val/trans_rmse_m need callbacks=trajectory)")
+
+
+def check_train_dehazer(cfg: DehazeTrainConfig) -> None:
+    """Every value of a ``duvio-train-dehazer`` config that can be checked without data."""
+    check_data(cfg.data)
+    check_optim(cfg.dehazer.lr, cfg.dehazer.betas, "dehazer")
+    _require(0.0 < cfg.train_fraction < 1.0, "train_fraction", cfg.train_fraction, "in (0, 1)")
+    _require(cfg.gap_frames >= 0, "gap_frames", cfg.gap_frames, "0 or more")
+    for key in ("adversarial_weight", "l1_weight", "log_mse_weight", "perceptual_weight"):
+        _require(getattr(cfg.dehazer, key) >= 0, f"dehazer.{key}", getattr(cfg.dehazer, key), "0 or more")
+
+
+def absolute(path: str) -> Path:
+    """A config path resolved against the launch directory (Hydra may have changed the cwd)."""
+    return Path(to_absolute_path(str(Path(path).expanduser())))
+
+
+def register_configs() -> None:
+    """Stores every schema under the name its YAML files extend."""
+    store = ConfigStore.instance()
+    store.store(name="synth_schema", node=SynthConfig)
+    store.store(group="data", name="schema", node=DataConfig)
+    store.store(group="scenario", name="schema", node=ScenarioConfig)
+    store.store(group="model", name="schema", node=ModelConfig)
+    store.store(group="trainer", name="schema", node=TrainerConfig)
+    store.store(name="train_schema", node=TrainConfig)
+    store.store(name="eval_schema", node=EvalConfig)
+    store.store(name="train_dehazer_schema", node=DehazeTrainConfig)
+    store.store(name="eval_dehazer_schema", node=DehazeEvalConfig)
+
+
+register_configs()

@@ -1,0 +1,59 @@
+"""The trivial answers a learned model must beat, as (N-1, 6) relative poses of one sequence.
+
+* ``zero_motion``: no motion at all;
+* ``mean_motion``: every frame pair gets the training split's mean translation per frame and the
+  gyro-integrated rotation (what a network that ignored the images could learn);
+* ``imu_only``: strapdown integration of the raw IMU from the true initial state.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from duvio import geometry
+from duvio.data.sync import IMU_INTERVALS_PER_FRAME, SyncedSequence
+from duvio.geometry import ROTATION, TRANSLATION
+from duvio.inertial import InertialState, strapdown
+
+
+def zero_motion(sequence: SyncedSequence) -> np.ndarray:
+    """(N-1, 6) zeros."""
+    return np.zeros((len(sequence.poses) - 1, 6))
+
+
+def mean_translation(sequences: list[SyncedSequence]) -> np.ndarray:
+    """(3,) mean relative translation per frame pair (camera frame) over ``sequences``."""
+    if not sequences:
+        raise ValueError("mean_motion needs at least one training sequence")
+    return np.concatenate([s.relative_poses()[:, TRANSLATION] for s in sequences]).mean(axis=0)
+
+
+def mean_motion(sequence: SyncedSequence, translation: np.ndarray) -> np.ndarray:
+    """(N-1, 6): ``translation`` (from :func:`mean_translation`) and the gyro's rotation for every pair."""
+    motion = np.zeros((len(sequence.poses) - 1, 6))
+    motion[:, TRANSLATION] = translation
+    motion[:, ROTATION] = sequence.gyro_rotations()
+    return motion
+
+
+def imu_only(sequence: SyncedSequence) -> np.ndarray:
+    """(N-1, 6) relative poses from strapdown integration of the raw IMU, started from the truth.
+
+    The initial attitude and position are the first ground-truth pose; the initial velocity is the one
+    that takes the integrated path through the next measured pose (the position is linear in it), so
+    that on an exact IMU the estimate follows the truth, not the interpolation between measurements.
+    """
+    t_ci = sequence.calibration.T_cam_imu
+    imu_poses = sequence.poses @ t_ci  # T_wi = T_wc T_ci
+    times = (sequence.imu_timestamps_ns - sequence.imu_timestamps_ns[0]) / 1e9
+    gyro, accel = sequence.imu[:, :3], sequence.imu[:, 3:]
+    start = InertialState(imu_poses[0, :3, :3], np.zeros(3), imu_poses[0, :3, 3])
+    measured = np.flatnonzero(sequence.has_groundtruth)
+    target = int(measured[1]) if len(measured) > 1 and measured[0] == 0 else 1
+    at_target = IMU_INTERVALS_PER_FRAME * target
+    resting = strapdown(times[: at_target + 1], gyro[: at_target + 1], accel[: at_target + 1], start)
+    velocity = (imu_poses[target, :3, 3] - resting.position[-1]) / times[at_target]
+    states = strapdown(times, gyro, accel, InertialState(start.rotation, velocity, start.position))
+    at_frames = slice(None, None, IMU_INTERVALS_PER_FRAME)
+    camera = geometry.make_pose(states.rotation[at_frames], states.position[at_frames]) @ geometry.invert_pose(t_ci)
+    return geometry.pose_to_vector(geometry.consecutive_relative_poses(camera))

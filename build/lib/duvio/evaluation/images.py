@@ -1,0 +1,91 @@
+"""Dehazer evaluation: the generator and the classical baselines on the test sequences' frames."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import torch
+from torch import nn
+from torchmetrics import MeanSquaredError, MetricCollection
+from torchmetrics.image import PeakSignalNoiseRatio, StructuralSimilarityIndexMeasure
+from tqdm import tqdm
+
+from duvio.config import DataConfig
+from duvio.data.datamodule import DehazeDataModule
+from duvio.errors import write_text_atomic
+from duvio.evaluation.classical_dehazers import BASELINES
+
+PIXEL_RANGE = 255.0
+"""Metrics are computed on the 0-255 scale (as the paper's MSE of 150-260 implies)."""
+
+
+def image_metrics() -> MetricCollection:
+    """PSNR, SSIM, MSE and RMSE of images on the 0-255 scale."""
+    return MetricCollection(
+        {
+            "psnr": PeakSignalNoiseRatio(data_range=PIXEL_RANGE),
+            "ssim": StructuralSimilarityIndexMeasure(data_range=PIXEL_RANGE),
+            "mse": MeanSquaredError(),
+            "rmse": MeanSquaredError(squared=False),
+        }
+    )
+
+
+
+def _sync(device: torch.device) -> None:
+    if device.type == "cuda":
+        torch.cuda.synchronize(device)
+
+
+@torch.no_grad()
+def evaluate_dehazer(
+    generator: nn.Module,
+    data: DataConfig,
+    scenarios: list[str],
+    out_dir: Path,
+    severity: float | None = None,
+    seed: int = 0,
+    test_every: int = 5,
+    device: torch.device = torch.device("cpu"),
+    progress: bool = True,
+) -> dict:
+    """PSNR, SSIM, MSE, RMSE (0-255) and latency per frame of every method under every scenario.
+
+    Every ``test_every``-th frame of ``data.test_sequences`` is degraded by each scenario (seeded per
+    frame) and restored by the model and by each of :data:`duvio.evaluation.classical_dehazers.BASELINES`.
+
+    Returns:
+        ``{scenario: {method: {"psnr", "ssim", "mse", "rmse", "latency_ms"}}}``, also in ``metrics.json``.
+    """
+    generator = generator.to(device).eval()
+    methods = {"model": generator, **BASELINES}
+    results: dict = {}
+    for scenario in scenarios:
+        module = DehazeDataModule(data, [scenario], severity, seed, test_every=test_every, progress=progress)
+        module.prepare_data()
+        module.setup("test")
+        metrics = {name: image_metrics().to(device) for name in methods}
+        seconds = dict.fromkeys(methods, 0.0)
+        frames = dict.fromkeys(methods, 0)
+        for k, raw in enumerate(tqdm(module.test_dataloader(), desc=f"evaluate dehazers ({scenario})", disable=not progress)):
+            batch = module.prepare_batch({key: v.to(device) for key, v in raw.items()}, "test")
+            for name, method in methods.items():
+                _sync(device)
+                started = time.perf_counter()
+                restored = method(batch["degraded"])
+                _sync(device)
+                if k > 0:  # the first batch warms up
+                    seconds[name] += time.perf_counter() - started
+                    frames[name] += len(restored)
+                metrics[name].update(restored.clamp(0, 1) * PIXEL_RANGE, batch["clean"] * PIXEL_RANGE)
+        results[scenario] = {
+            name: {
+                **{key: float(value) for key, value in metrics[name].compute().items()},
+                "latency_ms": 1000.0 * seconds[name] / frames[name] if frames[name] else float("nan"),
+            }
+            for name in methods
+        }
+    write_text_atomic(out_dir / "metrics.json", json.dumps(results, indent=2))
+    return results

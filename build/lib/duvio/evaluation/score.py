@@ -1,0 +1,87 @@
+"""Scoring an estimated trajectory of any system against a sequence's ground truth (``duvio-score``).
+
+The estimate is associated with the reference by timestamp (nearest, within a tolerance), then
+scored with :func:`duvio.evaluation.metrics.pose_metrics`, the code ``duvio-eval`` uses: so an
+``_est.tum`` of ``duvio-eval`` scores exactly as ``duvio-eval`` reported it.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from duvio import geometry
+from duvio.data import aqualoc
+from duvio.data.sync import load_sequence
+from duvio.errors import DataFormatError
+from duvio.evaluation.metrics import pose_metrics
+from duvio.evaluation.trajectory_files import read_tum
+
+MAX_DIFF_S = 0.01
+"""Largest time difference of an associated pair (evo's default)."""
+
+
+@dataclass(frozen=True)
+class Reference:
+    """Ground truth to score against: (N,) times (s), (N, 4, 4) poses, (N,) measured (not interpolated)."""
+
+    name: str
+    times_s: np.ndarray
+    poses: np.ndarray
+    measured: np.ndarray
+
+
+def reference_from_dataset(root: str | os.PathLike, number: int, site: str = "harbor") -> Reference:
+    """A sequence's ground truth on every kept frame (camera clock), as ``duvio-eval`` writes it."""
+    sequence = load_sequence(root, number, aqualoc.get_site(site), check_files=False)
+    return Reference(sequence.name, sequence.timestamps_ns / 1e9, sequence.poses, sequence.has_groundtruth)
+
+
+def reference_from_tum(path: str | os.PathLike) -> Reference:
+    """A TUM file of ground truth; every pose counts as measured."""
+    times, poses = read_tum(Path(path))
+    return Reference(Path(path).stem, times, poses, np.ones(len(times), dtype=bool))
+
+
+def associate(times_s: np.ndarray, reference_s: np.ndarray, max_diff_s: float = MAX_DIFF_S) -> tuple[np.ndarray, np.ndarray]:
+    """Pairs ``(estimate index, reference index)``: each reference time with its nearest estimate time
+    within ``max_diff_s``, one reference time per estimate (the closest)."""
+    right = np.clip(np.searchsorted(times_s, reference_s), 1, len(times_s) - 1)
+    nearest = np.where(np.abs(times_s[right - 1] - reference_s) <= np.abs(times_s[right] - reference_s), right - 1, right)
+    gap = np.abs(times_s[nearest] - reference_s)
+    order = np.lexsort((gap, nearest))  # by estimate index, closest first
+    first = order[np.r_[True, np.diff(nearest[order]) != 0]]
+    keep = np.sort(first[gap[first] <= max_diff_s])
+    return nearest[keep], keep
+
+
+def score(
+    times_s: np.ndarray, poses: np.ndarray, reference: Reference, alignment: str = "se3", max_diff_s: float = MAX_DIFF_S
+) -> tuple[dict, int]:
+    """Metrics of an estimate against ``reference``, and the number of associated poses.
+
+    With ``se3`` the estimate is first anchored at the reference's first associated pose (as
+    ``duvio-eval`` chains its estimates), so that the drift means something for a system that starts
+    in its own frame. ``gt_rpe_*`` are NaN when fewer than two measured poses are associated.
+
+    Raises:
+        DataFormatError: fewer than two poses associate.
+    """
+    mine, theirs = associate(times_s, reference.times_s, max_diff_s)
+    if len(mine) < 2:
+        raise DataFormatError(
+            f"the estimate ({times_s[0]:.3f} to {times_s[-1]:.3f} s) and the ground truth {reference.name} "
+            f"({reference.times_s[0]:.3f} to {reference.times_s[-1]:.3f} s) share {len(mine)} poses within "
+            f"{max_diff_s} s: are both on the same clock (seconds)?"
+        )
+    estimate, truth = poses[mine], reference.poses[theirs]
+    if alignment == "se3":
+        estimate = truth[0] @ geometry.invert_pose(estimate[0]) @ estimate
+    measured = np.flatnonzero(reference.measured[theirs])
+    metrics = pose_metrics(estimate, truth, measured if len(measured) >= 2 else None, alignment)
+    if len(measured) < 2:
+        metrics["gt_rpe_trans_m"] = metrics["gt_rpe_rot_deg"] = float("nan")
+    return metrics, len(mine)

@@ -1,0 +1,165 @@
+"""Whole-sequence evaluation: the network with its LSTM state carried across windows, and baselines.
+
+For every (test sequence, scenario) it writes TUM trajectories (evo-readable, the estimate starting
+at the first ground-truth pose), a trajectory plot, and the metrics of :mod:`duvio.evaluation.metrics` for the
+model and each baseline:
+
+* the trivial answers of :mod:`duvio.evaluation.baselines`: ``zero_motion``, ``mean_motion`` (the
+  training split's mean translation, recorded in the checkpoint, with the gyro's rotation) and
+  ``imu_only``;
+* ``vision_only`` / ``inertial_only``: the network with the other modality's features masked.
+"""
+
+from __future__ import annotations
+
+import json
+from contextlib import nullcontext
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch.utils.data import default_collate
+from tqdm import tqdm
+
+from duvio import geometry
+from duvio.config import DataConfig, ScenarioConfig
+from duvio.data.datamodule import PoseDataModule
+from duvio.data.windows import inverse_motion, reverse_in_time
+from duvio.errors import write_text_atomic
+from duvio.evaluation import baselines
+from duvio.evaluation.metrics import trajectory_metrics
+from duvio.evaluation.trajectory_files import write_tum
+from duvio.tasks.pose import PoseTask
+from duvio.visualization import plot_trajectories
+
+NETWORK_RUNS = {"model": "both", "vision_only": "vision", "inertial_only": "inertial"}
+BASELINES = ("zero_motion", "mean_motion", "imu_only", "vision_only", "inertial_only")
+
+
+def _run_windows(
+    task: PoseTask, module: PoseDataModule, items: list[int], device: torch.device, bf16: bool, carry_state: bool,
+    runs: dict[str, str], backwards: bool,
+) -> dict[str, list[np.ndarray]]:
+    """The network over ``items`` in the order given, each window's (T-1, 6) motions per run; ``backwards``
+    plays every prepared (degraded, dehazed) window backwards and returns the motions it implies for the
+    forward pairs (inverted, in forward order)."""
+    dataset = module.datasets["test"]
+    states = dict.fromkeys(runs)
+    outputs: dict[str, list[np.ndarray]] = {name: [] for name in runs}
+    autocast = torch.autocast(device.type, dtype=torch.bfloat16) if bf16 else nullcontext()
+    for item in items:
+        batch = {k: v.to(device) if torch.is_tensor(v) else v for k, v in default_collate([dataset[item]]).items()}
+        batch = module.prepare_batch(batch, "test")
+        with autocast:
+            frames = task.dehaze(batch["frames"])  # once for all runs
+        imu, gyro_rotation = batch["imu"], batch["gyro_rotation"]
+        if backwards:
+            window = (t[0].float().cpu().numpy() for t in (frames, imu, batch["target"], gyro_rotation))
+            frames, imu, _, gyro_rotation = (torch.from_numpy(a)[None].to(device) for a in reverse_in_time(*window))
+        with autocast:
+            for name, modality in runs.items():
+                state = states[name] if carry_state else None
+                prediction, states[name] = task.net(frames, imu, state, modality, gyro_rotation)
+                motion = prediction[0].float().cpu().numpy().astype(np.float64)
+                outputs[name].append(inverse_motion(motion)[::-1] if backwards else motion)
+    return outputs
+
+
+@torch.no_grad()
+def predict(
+    task: PoseTask, module: PoseDataModule, sequence: int, device: torch.device, bf16: bool, carry_state: bool = True,
+    runs: dict[str, str] = NETWORK_RUNS, time_symmetric: bool = False,
+) -> dict[str, np.ndarray]:
+    """Runs the network over one test sequence, window after window, carrying the LSTM state
+    (or starting every window afresh, as in training, without ``carry_state``).
+
+    With ``time_symmetric`` the sequence is also played backwards (the last window first, each window
+    reversed as :func:`~duvio.data.windows.reverse_in_time` does in training) and each frame pair's motion
+    is the mean of the forward estimate and the inverse of the backward one (:func:`geometry.halfway_motion`):
+    an error the network makes whichever way the frames run, such as a constant bias, cancels.
+
+    Returns:
+        (N-1, 6) relative poses for each of ``runs`` (name: modality; default :data:`NETWORK_RUNS`).
+    """
+    items = [i for i, (s, _, _) in enumerate(module.datasets["test"].index) if s == sequence]
+    forward = _run_windows(task, module, items, device, bf16, carry_state, runs, backwards=False)
+    result = {name: np.concatenate(chunks) for name, chunks in forward.items()}
+    if time_symmetric:
+        backward = _run_windows(task, module, items[::-1], device, bf16, carry_state, runs, backwards=True)
+        for name, chunks in backward.items():
+            result[name] = geometry.halfway_motion(result[name], np.concatenate(chunks[::-1]))
+    return result
+
+
+def metric_tag(sequence: str, scenario: str, method: str, key: str) -> str:
+    """The TensorBoard tag under which :func:`evaluate` writes one metric."""
+    return f"test/{sequence}/{scenario}/{method}/{key}"
+
+
+def scalar_metrics(metrics: dict) -> dict[str, float]:
+    """One method's metrics as scalars: per-sub-sequence lists become their mean (``<key>_mean``)."""
+    return {f"{k}_mean" if isinstance(v, list) else k: float(np.mean(v)) for k, v in metrics.items()}
+
+
+def evaluate(
+    task: PoseTask,
+    data: DataConfig,
+    scenarios: list[str],
+    out_dir: Path,
+    severity: float | None = None,
+    seed: int = 0,
+    device: torch.device = torch.device("cpu"),
+    bf16: bool = False,
+    writer=None,
+    progress: bool = True,
+    carry_state: bool = True,
+    step: int = 0,
+    time_symmetric: bool = False,
+) -> dict:
+    """Evaluates ``task`` on ``data.test_sequences`` under each scenario; writes into ``out_dir``.
+
+    With a ``writer``, every metric of every method is also a TensorBoard scalar (:func:`metric_tag`)
+    at ``step`` (the checkpoint's training step), and each trajectory plot a figure.
+
+    Returns:
+        ``{sequence: {scenario: {"model": metrics, baseline: metrics, ...}}}``, also in ``metrics.json``.
+    """
+    task = task.to(device).eval()
+    mean_translation = task.train_mean_translation.double().cpu().numpy()
+    results: dict = {}
+    trajectories = out_dir / "trajectories"
+    plots = out_dir / "plots"
+    plots.mkdir(parents=True, exist_ok=True)
+    jobs = [(scenario, n) for scenario in scenarios for n in data.test_sequences]
+    bar = tqdm(total=len(jobs), desc="evaluate", disable=not progress)
+    for scenario in scenarios:
+        module = PoseDataModule(data, ScenarioConfig(test=scenario, severity=severity, seed=seed), progress, splits=("test",))
+        module.prepare_data()
+        module.setup("test")
+        for index, sequence in enumerate(module.store.load(list(data.test_sequences))):
+            relative = predict(task, module, index, device, bf16, carry_state, time_symmetric=time_symmetric)
+            relative["zero_motion"] = baselines.zero_motion(sequence)
+            relative["mean_motion"] = baselines.mean_motion(sequence, mean_translation)
+            relative["imu_only"] = baselines.imu_only(sequence)
+            reference, measured = sequence.poses, np.flatnonzero(sequence.has_groundtruth)
+            results.setdefault(sequence.name, {})[scenario] = {
+                name: trajectory_metrics(relative[name], reference, measured) for name in ("model", *BASELINES)
+            }
+            times = sequence.timestamps_ns / 1e9
+            chained = {name: geometry.chain(reference[0], geometry.vector_to_pose(r)) for name, r in relative.items()}
+            write_tum(trajectories / f"{sequence.name}_{scenario}_gt.tum", times, reference)
+            write_tum(trajectories / f"{sequence.name}_{scenario}_gt_measured.tum", times[measured], reference[measured])
+            write_tum(trajectories / f"{sequence.name}_{scenario}_est.tum", times, chained["model"])
+            for name in BASELINES:
+                write_tum(trajectories / f"{sequence.name}_{scenario}_{name}.tum", times, chained[name])
+            figure = plot_trajectories(reference, chained, f"{sequence.name}, {scenario}")
+            figure.savefig(plots / f"{sequence.name}_{scenario}.png", dpi=100)
+            if writer is not None:
+                writer.add_figure(f"trajectory/{sequence.name}_{scenario}", figure, step)
+                for method, metrics in results[sequence.name][scenario].items():
+                    for key, value in scalar_metrics(metrics).items():
+                        writer.add_scalar(metric_tag(sequence.name, scenario, method, key), value, step)
+            bar.update()
+    bar.close()
+    write_text_atomic(out_dir / "metrics.json", json.dumps(results, indent=2))
+    return results

@@ -1,0 +1,111 @@
+"""Trajectory files in the field's formats: read and checked, and TUM written (as evo reads it).
+
+* ``tum``: ``t x y z qx qy qz qw`` per line, seconds (evo, ORB-SLAM3's ``CameraTrajectory.txt``);
+* ``kitti``: 12 numbers per line, the 3 x 4 pose row by row, with the times (seconds, one per
+  line) in a separate file;
+* ``euroc``: CSV ``timestamp [ns], p_x, p_y, p_z, q_w, q_x, q_y, q_z[, ...]`` (the ASL
+  ``state_groundtruth_estimate0`` layout; further columns are ignored).
+
+Every reader returns (N,) strictly increasing times in seconds and (N, 4, 4) poses, and names the
+file and line of anything it cannot use.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from duvio import geometry
+from duvio.errors import DataFormatError, write_text_atomic
+
+FORMATS = ("tum", "kitti", "euroc")
+
+
+def _rows(
+    path: Path, columns: int, what: str, separator: str | None = None, at_least: bool = False, min_rows: int = 2
+) -> tuple[np.ndarray, list[int]]:
+    """(N, columns) numbers of a text file and their line numbers; ``#`` and empty lines are skipped."""
+    if not path.is_file():
+        raise DataFormatError(f"{path}: file not found")
+    rows, line_nos = [], []
+    for line_no, line in enumerate(path.read_text().splitlines(), start=1):
+        if not line.strip() or line.lstrip().startswith("#"):
+            continue
+        fields = [f for f in line.split(separator) if f.strip()] if separator else line.split()
+        if len(fields) < columns if at_least else len(fields) != columns:
+            raise DataFormatError(f"{path}:{line_no}: expected {'at least ' if at_least else ''}{columns} columns ({what}), found {len(fields)}")
+        try:
+            values = [float(f) for f in fields[:columns]]
+        except ValueError:
+            raise DataFormatError(f"{path}:{line_no}: not a number in {line.strip()!r}") from None
+        if not np.all(np.isfinite(values)):
+            raise DataFormatError(f"{path}:{line_no}: not a finite number in {line.strip()!r}")
+        rows.append(values)
+        line_nos.append(line_no)
+    if len(rows) < min_rows:
+        raise DataFormatError(f"{path}: at least {min_rows} rows are needed, found {len(rows)}")
+    return np.array(rows), line_nos
+
+
+def check_increasing(path: Path, times_s: np.ndarray, line_nos: list[int]) -> None:
+    """Raises on the first time that repeats or goes back, naming its line."""
+    bad = np.flatnonzero(np.diff(times_s) <= 0)
+    if bad.size:
+        k = bad[0] + 1
+        kind = "repeats" if times_s[k] == times_s[k - 1] else "goes back"
+        raise DataFormatError(f"{path}:{line_nos[k]}: timestamp {times_s[k]!r} {kind} (line {line_nos[k - 1]} has {times_s[k - 1]!r})")
+
+
+def read_tum(path: Path, min_poses: int = 2) -> tuple[np.ndarray, np.ndarray]:
+    """Reads a TUM file -> (N,) times in seconds, (N, 4, 4) poses; ``#`` lines are skipped."""
+    array, line_nos = _rows(Path(path), 8, "t x y z qx qy qz qw", min_rows=min_poses)
+    check_increasing(Path(path), array[:, 0], line_nos)
+    return array[:, 0], geometry.poses_from_quaternions(array[:, 1:4], array[:, 4:8])
+
+
+def read_kitti(path: Path, times_path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """KITTI poses (3 x 4 row-major per line) with their times file (seconds, one per line)."""
+    values, _ = _rows(path, 12, "a 3 x 4 pose, row by row")
+    times, line_nos = _rows(times_path, 1, "a time in seconds")
+    if len(times) != len(values):
+        raise DataFormatError(f"{times_path}: {len(times)} times for the {len(values)} poses of {path}")
+    check_increasing(times_path, times[:, 0], line_nos)
+    matrices = values.reshape(-1, 3, 4)
+    return times[:, 0], geometry.make_pose(matrices[:, :, :3], matrices[:, :, 3])
+
+
+def read_euroc(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """EuRoC ASL CSV: nanosecond timestamps, position, quaternion ``w x y z`` (scalar first)."""
+    values, line_nos = _rows(path, 8, "timestamp [ns], p_x, p_y, p_z, q_w, q_x, q_y, q_z", separator=",", at_least=True)
+    times = values[:, 0] / 1e9
+    check_increasing(path, times, line_nos)
+    quat_xyzw = values[:, [5, 6, 7, 4]]
+    return times, geometry.poses_from_quaternions(values[:, 1:4], quat_xyzw)
+
+
+def guess_format(path: Path) -> str:
+    """``euroc`` for ``.csv`` files, else ``tum``."""
+    return "euroc" if Path(path).suffix.lower() == ".csv" else "tum"
+
+
+def read_estimate(path: Path, fmt: str | None = None, times_path: Path | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Reads an estimated trajectory in any of :data:`FORMATS` (default: from the extension)."""
+    path = Path(path)
+    fmt = fmt or guess_format(path)
+    if fmt not in FORMATS:
+        raise ValueError(f"unknown trajectory format {fmt!r}; known: {FORMATS}")
+    if fmt == "kitti":
+        if times_path is None:
+            raise ValueError(f"{path}: KITTI poses carry no times: give the times file (--times)")
+        return read_kitti(path, Path(times_path))
+    if fmt == "euroc":
+        return read_euroc(path)
+    return read_tum(path)
+
+
+def write_tum(path: Path, times_s: np.ndarray, poses: np.ndarray) -> None:
+    """Writes (N,) times in seconds (ns resolution) and (N, 4, 4) poses (12 decimals) as a TUM file, atomically."""
+    quat = geometry.quaternions_from_poses(poses)
+    lines = [f"{t:.9f} " + " ".join(f"{v:.12f}" for v in (*pose[:3, 3], *q)) for t, pose, q in zip(times_s, poses, quat)]
+    write_text_atomic(path, "\n".join(lines) + "\n")

@@ -1,0 +1,200 @@
+"""DehazeGAN: the generator and a PatchGAN discriminator trained adversarially (manual optimisation).
+
+Generator loss: ``adversarial_weight`` * adversarial + ``l1_weight`` * L1 + ``log_mse_weight`` * the mean over images of
+log(MSE) (+ optional perceptual term); discriminator loss:
+BCE-with-logits on real and generated pairs. With two optimisers stepped per batch, Lightning's
+``global_step`` counts both (it advances by two per batch).
+"""
+
+from __future__ import annotations
+
+import lightning as L
+import torch
+import torch.nn.functional as F
+from lightning.pytorch.loggers import TensorBoardLogger
+from torch import Tensor, nn
+from torchmetrics.image import PeakSignalNoiseRatio
+
+from duvio.evaluation.images import PIXEL_RANGE, image_metrics
+from duvio.models.backbones import create_backbone
+from duvio.models.dehazer import DehazeGenerator, PatchDiscriminator
+from duvio.tasks.pose import SCHEDULES
+from duvio.visualization import restoration_grid
+
+LOG_MSE_FLOOR = 1e-4
+"""Added to each image's MSE before the log (40 dB): past it a frame is left alone enough (the
+no-harm floor is 35 dB), so the loss turns to the murky frames."""
+
+
+def log_mse(output: Tensor, target: Tensor) -> Tensor:
+    """Mean over images of log(MSE + :data:`LOG_MSE_FLOOR`), in float32.
+
+    Shape:
+        output, target: (B, C, H, W) in [0, 1] -> a scalar.
+    """
+    mse = (output.float() - target.float()).square().flatten(1).mean(1)
+    return (mse + LOG_MSE_FLOOR).log().mean()
+
+
+class PerceptualLoss(nn.Module):
+    """L1 between VGG-16 features (strides 2 to 8) of two grayscale images, with ImageNet weights.
+
+    Args:
+        weights_path: a local torchvision VGG-16 state dict (the term means nothing with random weights).
+    """
+
+    def __init__(self, weights_path: str) -> None:
+        super().__init__()
+        self.features = create_backbone("vgg16", 1, weights_path=weights_path)
+        self.features.stages = self.features.stages[:3]
+        for parameter in self.parameters():
+            parameter.requires_grad_(False)
+        self.eval()
+
+    def train(self, mode: bool = True) -> PerceptualLoss:
+        return super().train(False)
+
+    def forward(self, output: Tensor, target: Tensor) -> Tensor:
+        return sum(F.l1_loss(a, b) for a, b in zip(self.features(output), self.features(target)))
+
+
+class DehazeGAN(L.LightningModule):
+    """The dehazer and its adversarial training.
+
+    Args:
+        generator: :class:`~duvio.models.dehazer.DehazeGenerator` arguments (the spec stored in dehazer files).
+        conditional: the discriminator also sees the degraded input.
+        disc_width: channels of the discriminator's first layer.
+        adversarial_weight: weight of the generator's adversarial term (pix2pix: 1). Lower trades
+            realism for fidelity: an adversarial loss pulls the output towards plausible texture,
+            away from the clean frame's pixels (PSNR).
+        l1_weight: weight of the L1 term (pix2pix: 100).
+        log_mse_weight: weight of the mean per-image log(MSE) (a PSNR loss: each frame's error counts
+            relative to its size, so a small harm to a clean frame costs as much as a large one to a murky frame).
+        perceptual_weight: weight of the perceptual term (0: off).
+        perceptual_weights_path: local VGG-16 weights for the perceptual term.
+        lr: Adam learning rate of both networks.
+        betas: Adam betas.
+        schedule: ``constant`` or ``cosine`` (both learning rates, per batch, down to ``lr * final_lr_ratio``).
+        final_lr_ratio: end of the cosine schedule, relative to ``lr``.
+        scenarios: names of the scenarios in the batches' ``scenario`` index (for per-scenario metrics).
+        frames: ``{"image_size", "cache_size"}`` of the training data, recorded in the dehazer file.
+    """
+
+    def __init__(
+        self,
+        generator: dict,
+        conditional: bool = True,
+        disc_width: int = 64,
+        adversarial_weight: float = 1.0,
+        l1_weight: float = 100.0,
+        log_mse_weight: float = 0.0,
+        perceptual_weight: float = 0.0,
+        perceptual_weights_path: str | None = None,
+        lr: float = 2e-4,
+        betas: tuple[float, float] = (0.5, 0.999),
+        schedule: str = "constant",
+        final_lr_ratio: float = 0.01,
+        scenarios: tuple[str, ...] = ("distortion", "turbid"),
+        frames: dict | None = None,
+    ) -> None:
+        super().__init__()
+        if schedule not in SCHEDULES:
+            raise ValueError(f"unknown schedule {schedule!r}; known: {SCHEDULES}")
+        self.save_hyperparameters()
+        self.automatic_optimization = False
+        self.generator = DehazeGenerator(**generator)
+        self.discriminator = PatchDiscriminator(generator.get("in_channels", 1), conditional, disc_width)
+        if perceptual_weight > 0 and not perceptual_weights_path:
+            raise ValueError(
+                "dehazer.perceptual_weight > 0 needs dehazer.perceptual_weights_path (a local torchvision VGG-16 "
+                "state dict, vgg16-397923af.pth): with random weights the perceptual term means nothing"
+            )
+        self.perceptual = PerceptualLoss(weights_path=perceptual_weights_path) if perceptual_weight > 0 else None
+        self.metrics = nn.ModuleDict({name: image_metrics() for name in scenarios})
+        self.untouched = nn.ModuleDict({name: PeakSignalNoiseRatio(data_range=PIXEL_RANGE) for name in scenarios})
+
+    def forward(self, degraded: Tensor) -> Tensor:
+        return self.generator(degraded)
+
+    def _adversarial(self, logits: Tensor, real: bool) -> Tensor:
+        return F.binary_cross_entropy_with_logits(logits, torch.full_like(logits, 1.0 if real else 0.0))
+
+    def training_step(self, batch: dict, batch_idx: int) -> None:
+        degraded, clean = batch["degraded"], batch["clean"]
+        opt_g, opt_d = self.optimizers()
+        fake = self.generator(degraded)
+
+        self.toggle_optimizer(opt_d)
+        loss_d = 0.5 * (
+            self._adversarial(self.discriminator(clean, degraded), True)
+            + self._adversarial(self.discriminator(fake.detach(), degraded), False)
+        )
+        opt_d.zero_grad()
+        self.manual_backward(loss_d)
+        opt_d.step()
+        self.untoggle_optimizer(opt_d)
+
+        self.toggle_optimizer(opt_g)
+        adversarial = self._adversarial(self.discriminator(fake, degraded), True)
+        l1 = F.l1_loss(fake, clean)
+        loss_g = self.hparams.adversarial_weight * adversarial + self.hparams.l1_weight * l1
+        if self.hparams.log_mse_weight > 0:
+            loss_g = loss_g + self.hparams.log_mse_weight * log_mse(fake, clean)
+        if self.perceptual is not None:
+            loss_g = loss_g + self.hparams.perceptual_weight * self.perceptual(fake, clean)
+        opt_g.zero_grad()
+        self.manual_backward(loss_g)
+        opt_g.step()
+        self.untoggle_optimizer(opt_g)
+        if self.hparams.schedule == "cosine":
+            for schedule in self.lr_schedulers():
+                schedule.step()
+
+        size = degraded.shape[0]
+        self.log_dict(
+            {"train/loss_g": loss_g, "train/loss_d": loss_d, "train/l1": l1, "train/adversarial": adversarial},
+            prog_bar=True, batch_size=size,
+        )
+
+    def validation_step(self, batch: dict, batch_idx: int) -> None:
+        restored = self.generator(batch["degraded"])
+        self.log("val/l1", F.l1_loss(restored, batch["clean"]), batch_size=len(restored), prog_bar=True, sync_dist=True)
+        with torch.autocast(restored.device.type, enabled=False):  # SSIM in bf16 came out above 1
+            for index, name in enumerate(self.hparams.scenarios):
+                members = batch["scenario"] == index
+                if members.any():
+                    clean = batch["clean"][members].float() * PIXEL_RANGE
+                    self.metrics[name].update(restored[members].float() * PIXEL_RANGE, clean)
+                    self.untouched[name].update(batch["degraded"][members].float() * PIXEL_RANGE, clean)
+        if batch_idx == 0:
+            grid = restoration_grid(batch["degraded"], restored, batch["clean"])
+            for logger in self.loggers:
+                if isinstance(logger, TensorBoardLogger):
+                    logger.experiment.add_image("dehazer/degraded_dehazed_clean", grid, self.global_step)
+
+    def on_validation_epoch_end(self) -> None:
+        """Logs each scenario's metrics and ``val/<scenario>/gain_db``, the PSNR gained over the untouched input
+        (where that is finite: not on clean frames), and ``val/harm_db``, the worst scenario's loss (negative: gains everywhere)."""
+        gains = []
+        for name, collection in self.metrics.items():
+            if collection["psnr"].update_count:
+                values = collection.compute()
+                self.log_dict({f"val/{name}/{k}": v for k, v in values.items()}, sync_dist=True)
+                untouched = self.untouched[name].compute()
+                if torch.isfinite(untouched):
+                    gains.append(values["psnr"] - untouched)
+                    self.log(f"val/{name}/gain_db", gains[-1], sync_dist=True)
+            collection.reset()
+            self.untouched[name].reset()
+        if gains:
+            self.log("val/harm_db", -torch.stack(gains).min(), sync_dist=True)
+
+    def configure_optimizers(self):
+        betas = tuple(self.hparams.betas)
+        optimizers = [torch.optim.Adam(net.parameters(), lr=self.hparams.lr, betas=betas) for net in (self.generator, self.discriminator)]
+        if self.hparams.schedule == "constant":
+            return optimizers
+        steps = max(1, int(self.trainer.estimated_stepping_batches))
+        floor = self.hparams.lr * self.hparams.final_lr_ratio
+        return optimizers, [torch.optim.lr_scheduler.CosineAnnealingLR(o, steps, eta_min=floor) for o in optimizers]

@@ -1,0 +1,193 @@
+"""PoseTask: trains the DU-VIO network (U-VIO without a dehazer, DU-VIO with a frozen one)."""
+
+from __future__ import annotations
+
+import lightning as L
+import numpy as np
+import torch
+from torch import Tensor
+
+from duvio.config import ModelConfig
+from duvio.geometry import ROTATION, TRANSLATION
+from duvio.models.dehazer import build_dehazer, frozen
+from duvio.models.vio import DUVIONet
+
+DEFAULT_ROTATION_WEIGHT = 100.0
+SCHEDULES = ("constant", "cosine")
+TARGETS = ("per_frame", "measured")
+"""What the loss compares with: the per-frame reference (interpolated between AQUALOC's measured
+poses), or the measured motions between consecutive ground-truth frames."""
+
+
+def pose_loss(prediction: Tensor, target: Tensor, alpha: float = DEFAULT_ROTATION_WEIGHT) -> tuple[Tensor, Tensor, Tensor]:
+    """Mean over steps of ``|v_hat - v|^2 + alpha |phi_hat - phi|^2`` (metres, radians).
+
+    Args:
+        prediction: (B, T-1, 6) relative poses.
+        target: (B, T-1, 6) relative poses.
+        alpha: weight of the rotation term.
+
+    Returns:
+        The loss and its translation and rotation terms (before weighting).
+    """
+    translation = ((prediction[..., TRANSLATION] - target[..., TRANSLATION]) ** 2).sum(-1).mean()
+    rotation = ((prediction[..., ROTATION] - target[..., ROTATION]) ** 2).sum(-1).mean()
+    return translation + alpha * rotation, translation, rotation
+
+
+def vector_to_matrix(vector: Tensor) -> Tensor:
+    """(..., 6) pose vectors -> (..., 4, 4) poses, the convention of :mod:`duvio.geometry` (differentiable)."""
+    rx, ry, rz = vector[..., 3], vector[..., 4], vector[..., 5]
+    cx, sx, cy, sy, cz, sz = rx.cos(), rx.sin(), ry.cos(), ry.sin(), rz.cos(), rz.sin()
+    rotation = torch.stack(
+        [
+            cz * cy, cz * sy * sx - sz * cx, cz * sy * cx + sz * sx,
+            sz * cy, sz * sy * sx + cz * cx, sz * sy * cx - cz * sx,
+            -sy, cy * sx, cy * cx,
+        ],
+        dim=-1,
+    ).unflatten(-1, (3, 3))
+    pose = torch.zeros(*vector.shape[:-1], 4, 4, dtype=vector.dtype, device=vector.device)
+    pose[..., :3, :3] = rotation
+    pose[..., :3, 3] = vector[..., TRANSLATION]
+    pose[..., 3, 3] = 1.0
+    return pose
+
+
+def _frame_poses(steps: Tensor) -> Tensor:
+    """(B, T-1, 4, 4) consecutive relative poses -> (B, T, 4, 4) poses of every frame in the first one's frame."""
+    poses = [torch.eye(4, dtype=steps.dtype, device=steps.device).expand(steps.shape[0], 4, 4)]
+    for k in range(steps.shape[1]):
+        poses.append(poses[-1] @ steps[:, k])
+    return torch.stack(poses, dim=1)
+
+
+def measured_pose_loss(
+    prediction: Tensor, target: Tensor, measured: Tensor, alpha: float = DEFAULT_ROTATION_WEIGHT
+) -> tuple[Tensor, Tensor, Tensor]:
+    """The predictions chained between consecutive measured frames of each window, against the measured motion.
+
+    The per-frame targets chain exactly to the measured relative pose between two ground-truth frames
+    (the interpolated reference passes through the measured poses), so the in-between interpolation
+    never enters the loss. Rotation error: ``|R_hat - R|_F^2 / 2`` (the squared angle for small angles).
+
+    Args:
+        prediction: (B, T-1, 6) relative poses.
+        target: (B, T-1, 6) per-frame relative poses.
+        measured: (B, T) True on frames with a measured pose.
+        alpha: weight of the rotation term.
+
+    Returns:
+        The loss and its translation and rotation terms, means over the measured intervals (zero
+        when a batch has none).
+    """
+    pairs = []
+    for b in range(prediction.shape[0]):
+        frames = measured[b].nonzero().flatten().tolist()
+        pairs += [(b, i, j) for i, j in zip(frames[:-1], frames[1:])]
+    if not pairs:
+        zero = prediction.sum() * 0.0
+        return zero, zero, zero
+    batch, start, end = (torch.tensor(column, device=prediction.device) for column in zip(*pairs))
+    motions = []
+    for poses in (_frame_poses(vector_to_matrix(prediction)), _frame_poses(vector_to_matrix(target))):
+        motions.append(torch.linalg.inv(poses[batch, start]) @ poses[batch, end])  # frame i -> frame j
+    estimate, reference = motions
+    translation = ((estimate[:, :3, 3] - reference[:, :3, 3]) ** 2).sum(-1).mean()
+    rotation = ((estimate[:, :3, :3] - reference[:, :3, :3]) ** 2).sum((-2, -1)).mean() / 2
+    return translation + alpha * rotation, translation, rotation
+
+
+class PoseTask(L.LightningModule):
+    """The pose network, its loss and optimiser.
+
+    Args:
+        model: :class:`~duvio.config.ModelConfig` fields.
+        lr: Adam learning rate (paper: 1e-6).
+        betas: Adam betas (paper: 0.9, 0.999).
+        weight_decay: Adam weight decay.
+        alpha: rotation weight of the loss (VS-VIO: 100).
+        schedule: ``constant`` or ``cosine`` (per step, down to ``lr * final_lr_ratio``).
+        final_lr_ratio: end of the cosine schedule, relative to ``lr``.
+        dehazer: spec of a frozen dehazer in front of the encoder (``None``: U-VIO); its weights
+            come with the checkpoint, or from :func:`duvio.models.dehazer.load_dehazer` for a new run.
+        frames: ``{"image_size", "cache_size"}`` of the training data (:func:`duvio.data.transforms.frame_sizes`),
+            so that evaluation prepares frames alike.
+        target: one of :data:`TARGETS` for training (validation always uses ``per_frame``, so that
+            runs with either target are compared on one loss).
+    """
+
+    def __init__(
+        self,
+        model: dict,
+        lr: float = 1e-6,
+        betas: tuple[float, float] = (0.9, 0.999),
+        weight_decay: float = 0.0,
+        alpha: float = DEFAULT_ROTATION_WEIGHT,
+        dehazer: dict | None = None,
+        schedule: str = "constant",
+        final_lr_ratio: float = 0.01,
+        frames: dict | None = None,
+        target: str = "per_frame",
+    ) -> None:
+        super().__init__()
+        if schedule not in SCHEDULES:
+            raise ValueError(f"unknown schedule {schedule!r}; known: {SCHEDULES}")
+        if target not in TARGETS:
+            raise ValueError(f"unknown optim.target {target!r}; known: {TARGETS}")
+        self.save_hyperparameters()
+        self.net = DUVIONet(ModelConfig(**model))
+        self.dehazer = frozen(build_dehazer(dehazer)) if dehazer else None
+        self.register_buffer("train_mean_translation", torch.zeros(3))
+
+    def on_fit_start(self) -> None:
+        """Records the training split's mean translation per frame pair (the ``mean_motion`` baseline)."""
+        train = getattr(self.trainer.datamodule, "datasets", {}).get("train")
+        if train is not None and hasattr(train, "targets"):
+            targets = torch.from_numpy(np.concatenate([t[:, TRANSLATION] for t in train.targets]))
+            self.train_mean_translation.copy_(targets.double().mean(0).to(self.train_mean_translation))
+
+    def train(self, mode: bool = True) -> PoseTask:
+        super().train(mode)
+        if self.dehazer is not None:
+            self.dehazer.eval()
+        return self
+
+    def dehaze(self, frames: Tensor) -> Tensor:
+        """(B, T, 1, H, W) -> the frames the encoder sees (through the frozen dehazer, if any)."""
+        if self.dehazer is None:
+            return frames
+        with torch.no_grad():
+            return self.dehazer(frames.flatten(0, 1)).view_as(frames)
+
+    def forward(self, frames: Tensor, imu: Tensor, state=None, modality: str = "both", gyro_rotation: Tensor | None = None):
+        """See :meth:`duvio.models.vio.DUVIONet.forward`."""
+        return self.net(self.dehaze(frames), imu, state, modality, gyro_rotation)
+
+    def _step(self, batch: dict, split: str) -> Tensor:
+        prediction, _ = self(batch["frames"], batch["imu"], gyro_rotation=batch.get("gyro_rotation"))
+        if split == "train" and self.hparams.target == "measured":
+            loss, translation, rotation = measured_pose_loss(prediction.float(), batch["target"], batch["measured"], self.hparams.alpha)
+        else:
+            loss, translation, rotation = pose_loss(prediction.float(), batch["target"], self.hparams.alpha)
+        size = batch["frames"].shape[0]
+        self.log(f"{split}/loss", loss, prog_bar=True, batch_size=size, sync_dist=split != "train")
+        self.log(f"{split}/trans_mse", translation, batch_size=size, sync_dist=split != "train")
+        self.log(f"{split}/rot_mse", rotation, batch_size=size, sync_dist=split != "train")
+        return loss
+
+    def training_step(self, batch: dict, batch_idx: int) -> Tensor:
+        return self._step(batch, "train")
+
+    def validation_step(self, batch: dict, batch_idx: int) -> Tensor:
+        return self._step(batch, "val")
+
+    def configure_optimizers(self):
+        optimizer = torch.optim.Adam(
+            self.net.parameters(), lr=self.hparams.lr, betas=tuple(self.hparams.betas), weight_decay=self.hparams.weight_decay
+        )
+        if self.hparams.schedule == "constant":
+            return optimizer
+        steps = max(1, int(self.trainer.estimated_stepping_batches))
+        schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimizer, steps, eta_min=self.hparams.lr * self.hparams.final_lr_ratio)
+        return {"optimizer": optimizer, "lr_scheduler": {"scheduler": schedule, "interval": "step"}}

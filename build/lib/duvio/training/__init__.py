@@ -1,0 +1,1 @@
+"""Training: the one Lightning fit helper and the callbacks of a run."""

@@ -1,0 +1,100 @@
+"""Pictures of a run: the scenario preview grid, the dehazer's restorations, trajectory plots."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import cv2
+import numpy as np
+import torch
+import torchvision
+from matplotlib.figure import Figure
+from torch import Tensor
+
+from duvio.data.transforms import seeded
+from duvio.scenarios import build_scenario
+
+
+def scenario_grid(
+    window: Tensor,
+    names: Sequence[str] = ("original", "distortion", "turbid"),
+    severity: float | None = None,
+    seed: int = 0,
+    frames_shown: int = 3,
+) -> Tensor:
+    """Side-by-side view of scenarios on one window, with a header naming each column.
+
+    Args:
+        window: (T, 1, H, W) float frames in [0, 1].
+        names: one column per scenario (``original`` is labelled ``clean``).
+        severity: for every scenario (``None``: defaults).
+        seed: seeds every column alike.
+        frames_shown: rows: frames picked evenly from the window.
+
+    Returns:
+        (1, 24 + rows * H, columns * W) float image in [0, 1].
+    """
+    height, width = window.shape[-2:]
+    picks = sorted({int(round(t)) for t in np.linspace(0, window.shape[0] - 1, frames_shown)})
+    columns = []
+    for name in names:
+        degraded = seeded(build_scenario(name, severity), window[None].float(), seed)[0]
+        columns.append(torch.cat([degraded[t] for t in picks], dim=1))
+    header = np.zeros((24, width * len(names)), np.uint8)
+    for k, name in enumerate(names):
+        label = "clean" if name == "original" else name
+        cv2.putText(header, label, (k * width + 8, 17), cv2.FONT_HERSHEY_SIMPLEX, 0.55, 255, 1, cv2.LINE_AA)
+    top = torch.from_numpy(header).float().div(255.0)[None].to(window.device)
+    return torch.cat([top, torch.cat(columns, dim=2)], dim=1)
+
+
+def restoration_grid(degraded: Tensor, restored: Tensor, clean: Tensor, shown: int = 4) -> Tensor:
+    """Rows of degraded | dehazed | clean for the first ``shown`` frames.
+
+    Shape:
+        - Inputs: (N, 1, H, W) in [0, 1].
+        - Output: (1, rows, 3 * W + padding) on the CPU.
+    """
+    rows = torch.cat([degraded[:shown], restored[:shown], clean[:shown]], dim=3)
+    return torchvision.utils.make_grid(rows.float().cpu(), nrow=1, padding=2)
+
+
+def plot_trajectories(reference: np.ndarray, estimates: dict[str, np.ndarray], title: str) -> Figure:
+    """Top view (x, y) of the reference and the chained estimates, scaled to the reference."""
+    figure = Figure(figsize=(6, 6))
+    axes = figure.add_subplot()
+    axes.plot(reference[:, 0, 3], reference[:, 1, 3], "k-", lw=2, label="ground truth")
+    for name, poses in estimates.items():
+        axes.plot(poses[:, 0, 3], poses[:, 1, 3], lw=1, label=name)
+    span = np.ptp(reference[:, :2, 3], axis=0).max() or 1.0
+    centre = reference[:, :2, 3].mean(0)
+    axes.set_xlim(centre[0] - span, centre[0] + span)
+    axes.set_ylim(centre[1] - span, centre[1] + span)
+    axes.set_aspect("equal")
+    axes.set_xlabel("x (m)")
+    axes.set_ylabel("y (m)")
+    axes.set_title(title)
+    axes.legend(loc="best", fontsize=8)
+    figure.tight_layout()
+    return figure
+
+
+def grouped_bars(rows: list[dict], metric: str, label: str) -> Figure:
+    """Bars of ``metric``'s mean (error bars: standard deviation over seeds) per configuration, grouped
+    by (sequence, scenario), as :func:`duvio.evaluation.sweep.summarise` rows give them."""
+    cases = sorted({(r["sequence"], r["scenario"]) for r in rows})
+    groups = sorted({r["group"] for r in rows})
+    by_key = {(r["group"], r["sequence"], r["scenario"]): r[metric] for r in rows}
+    figure = Figure(figsize=(max(6.0, 1.2 * len(cases) * max(1, len(groups)) / 2), 4.0))
+    axes = figure.subplots()
+    width = 0.8 / max(1, len(groups))
+    for k, group in enumerate(groups):
+        stats = [by_key.get((group, *case)) for case in cases]
+        x = np.arange(len(cases)) + (k - (len(groups) - 1) / 2) * width
+        axes.bar(x, [s["mean"] if s and np.isfinite(s["mean"]) else np.nan for s in stats], width, yerr=[s["std"] if s else 0.0 for s in stats],
+                 capsize=3, label=group)
+    axes.set_xticks(np.arange(len(cases)), [f"{seq}\n{scen}" for seq, scen in cases])
+    axes.set_ylabel(label)
+    axes.legend(fontsize=7)
+    figure.tight_layout()
+    return figure
