@@ -1,2 +1,0 @@
-# Generator encoder: torchvision densenet121 (weights: pretrained=true or weights_path=FILE).
-name: densenet121

@@ -1,9 +1,0 @@
-# duvio-eval: a checkpoint over whole test sequences (schema: duvio.config.EvalConfig).
-defaults:
-  - eval_schema
-  - data: synthetic
-  - _self_
-
-hydra:
-  run:
-    dir: outputs/eval/${now:%Y-%m-%d}/${now:%H-%M-%S}

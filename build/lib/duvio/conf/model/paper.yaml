@@ -1,6 +1,0 @@
-# The paper's network (SPEC §1): FlowNetS to conv6, 512 + 256 features, LSTM 2 x 1024, MLP 128. ~48 M parameters.
-defaults:
-  - schema
-  - _self_
-
-image_size: ${data.image_size}

@@ -1,1 +1,0 @@
-"""Training: the one Lightning fit helper and the callbacks of a run."""
