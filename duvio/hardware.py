@@ -32,3 +32,10 @@ def device_name(device: torch.device) -> str:
     capabilities = torch.cpu.get_capabilities() if hasattr(torch.cpu, "get_capabilities") else {}
     name = capabilities.get("cpu_name") or platform.processor() or "CPU"
     return f"{name} ({platform.machine()}, {cpu_bf16() or 'no bf16'})"
+
+
+def resolve_device(name: str) -> torch.device:
+    """``auto`` -> ``cuda`` when available, else ``cpu``; any other name as given."""
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    return torch.device(name)

@@ -9,7 +9,7 @@ import torchvision.models as tvm
 from torch.utils.data import DataLoader
 
 from duvio.evaluation.classical_dehazers import BASELINES, clahe, dark_channel_prior
-from duvio.evaluation.images import image_metrics
+from duvio.image_metrics import image_metrics
 from duvio.models import backbones
 from duvio.models.backbones import BACKBONES, create_backbone
 from duvio.models.dehazer import (
@@ -198,10 +198,10 @@ def test_a_dehazer_file_without_an_output_key_is_rebuilt_as_it_was_written():
 
 
 def test_the_dehazer_config_builds_an_affine_generator_by_default():
-    from duvio.cli.train_dehazer import build_gan
+    from duvio.tasks.dehaze import DehazeGAN
     from tests.conftest import compose_config
 
-    gan = build_gan(compose_config("train_dehazer", ["dehazer/backbone=mobilenet_v2", "data.root=unused"]))
+    gan = DehazeGAN.from_config(compose_config("train_dehazer", ["dehazer/backbone=mobilenet_v2", "data.root=unused"]))
     assert gan.generator.output == "affine" and gan.hparams.generator["output"] == "affine"
     assert gan.generator.head.out_channels == 2  # log gain and offset of the one gray channel
 

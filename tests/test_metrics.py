@@ -15,7 +15,7 @@ from duvio.evaluation.metrics import (
     trajectory_metrics,
     umeyama_alignment,
 )
-from duvio.evaluation.trajectory_files import read_tum, write_tum
+from duvio.data.trajectory_files import read_tum, write_tum
 
 
 def _line(n: int = 30, step: float = 0.1) -> np.ndarray:

@@ -111,19 +111,18 @@ def test_measured_loss_sees_only_the_motion_between_measured_frames():
 
 
 def test_init_from_takes_the_weights_but_not_the_optimiser(tmp_path, tiny_dataset):
-    from duvio.cli.train import load_weights
 
     model = {**SMALL}
     source = PoseTask(model=model)
     torch.save({"state_dict": source.state_dict(), "optimizer_states": [{"junk": 1}]}, tmp_path / "source.ckpt")
     task = PoseTask(model=model)
-    load_weights(task, tmp_path / "source.ckpt")
+    task.load_network_weights(tmp_path / "source.ckpt")
     for key, value in source.net.state_dict().items():
         torch.testing.assert_close(task.net.state_dict()[key], value)
     with pytest.raises(ValueError, match="does not match"):
-        load_weights(PoseTask(model={**SMALL, "visual_dim": 8}), tmp_path / "source.ckpt")
+        PoseTask(model={**SMALL, "visual_dim": 8}).load_network_weights(tmp_path / "source.ckpt")
     with pytest.raises(FileNotFoundError, match="init_from"):
-        load_weights(task, tmp_path / "missing.ckpt")
+        task.load_network_weights(tmp_path / "missing.ckpt")
 
 
 def test_a_released_checkpoint_keeps_weights_and_hyperparameters_only(tmp_path):

@@ -9,8 +9,8 @@ import pytest
 import torch
 from omegaconf import OmegaConf
 
-from duvio.cli.train import train
-from duvio.cli.train_dehazer import train_dehazer
+from duvio.training.runs import train_dehazer
+from duvio.training.runs import train_pose as train
 from duvio.config import CONF_DIR
 from duvio.data.datamodule import PoseDataModule
 from duvio.models.dehazer import IdentityDehazer, save_dehazer
@@ -124,7 +124,7 @@ import lightning as L
 import torch
 from hydra import compose, initialize_config_dir
 
-from duvio.cli.train import build_task
+from duvio.tasks.pose import PoseTask
 from duvio.config import CONF_DIR
 from duvio.data.datamodule import PoseDataModule
 
@@ -132,7 +132,7 @@ out, overrides = sys.argv[1], sys.argv[2:]
 with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
     cfg = compose(config_name="train", overrides=overrides)
 L.seed_everything(0)
-task = build_task(cfg)
+task = PoseTask.from_config(cfg)
 torch.save(dict(task.net.named_parameters()), f"{out}/initial.pt")
 trainer = L.Trainer(strategy="ddp", accelerator="cpu", devices=2, max_steps=3, limit_val_batches=0, logger=False,
                     enable_checkpointing=False, enable_progress_bar=False, enable_model_summary=False)

@@ -11,7 +11,7 @@ from duvio import geometry
 from duvio.data.aqualoc import HARBOR, HARBOR_CALIBRATION, read_sensor_csv
 from duvio.data.sync import IMU_INTERVALS_PER_FRAME, load_sequence
 from duvio.errors import DataFormatError
-from duvio.evaluation.trajectory_files import write_tum
+from duvio.data.trajectory_files import write_tum
 from duvio.inertial import strapdown
 from duvio.synth.generator import TRUTH_FOLDER, generate_dataset, recorded_seabed_look
 from duvio.synth.render import FisheyeCamera, render_frame

@@ -20,7 +20,7 @@ from duvio.data.datamodule import PoseDataModule
 from duvio.data.sync import load_sequence
 from duvio.evaluation.metrics import ate_rmse, rpe
 from duvio.evaluation.trajectories import evaluate
-from duvio.evaluation.trajectory_files import read_tum, write_tum
+from duvio.data.trajectory_files import read_tum, write_tum
 from duvio.tasks.pose import PoseTask
 from tests.conftest import BIN, run_cli
 
@@ -116,7 +116,7 @@ def test_evaluating_the_same_checkpoint_twice_gives_the_same_numbers(trained, ti
 
 
 def test_eval_dehazer_checkpoint_and_time_symmetric_change_only_the_networks_motions(trained, tiny_dataset, tmp_path):
-    from duvio.cli.eval import run
+    from duvio.evaluation.runs import evaluate_checkpoint as run
     from duvio.models.dehazer import IdentityDehazer, build_dehazer, save_dehazer
     from tests.conftest import compose_config
 
@@ -314,7 +314,7 @@ def test_evo_computes_the_same_ate_and_rpe_from_our_files(evaluated, tmp_path):
 
 
 def test_checkpoints_can_be_chosen_by_the_validation_sequences_trajectory_error(tiny_dataset, tmp_path):
-    from duvio.cli.train import train
+    from duvio.training.runs import train_pose as train
     from tests.conftest import compose_config
 
     overrides = ["experiment=quickstart", "trainer.max_epochs=2", *_tiny_overrides(tiny_dataset[0], tmp_path / "cache"),

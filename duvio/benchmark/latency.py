@@ -11,10 +11,10 @@ import torch
 
 from duvio.benchmark.resources import ResourceMonitor
 from duvio.benchmark.training import compose_preset
-from duvio.cli.train import build_task
 from duvio.data.aqualoc import HARBOR_CALIBRATION
 from duvio.models.dehazer import build_dehazer, frozen
 from duvio.streaming import StreamingVIO
+from duvio.tasks.pose import PoseTask
 
 FRAME_PERIOD_NS = 50_000_000
 IMU_PERIOD_NS = 5_000_000
@@ -29,7 +29,7 @@ def stream_frames(
         raise ValueError(f"stream {frames} frames: more than warmup + 1 = {warmup + 1} are needed")
     cfg = compose_preset("train", overrides)
     torch.manual_seed(seed)
-    task = build_task(cfg)
+    task = PoseTask.from_config(cfg)
     if backbone is not None:
         task.dehazer = frozen(build_dehazer({"name": "generator", "backbone": backbone, "in_channels": 1}))
     stream = StreamingVIO(task, HARBOR_CALIBRATION, device=str(device), bf16=bf16)

@@ -15,12 +15,12 @@ from torch import nn
 from torch.utils.data import DataLoader
 
 from duvio.benchmark.timing import BatchTimer
-from duvio.cli.train import build_task
-from duvio.cli.train_dehazer import build_gan
 from duvio.config import CONF_DIR
 from duvio.data.sync import IMU_WINDOW_SAMPLES
 from duvio.hardware import auto_precision
 from duvio.models.dropout import ByteDropout
+from duvio.tasks.dehaze import DehazeGAN
+from duvio.tasks.pose import PoseTask
 
 
 @dataclass(frozen=True)
@@ -103,7 +103,7 @@ def pose_windows_per_s(
     """Training windows per second of the ``duvio-train`` preset that ``overrides`` compose."""
     cfg = compose_preset("train", [*overrides, f"data.batch_size={batch_size}"])
     torch.manual_seed(seed)
-    task = build_task(cfg)
+    task = PoseTask.from_config(cfg)
     follow_path(task, path)
     (width, height), frames = cfg.data.image_size, cfg.data.seq_len
 
@@ -129,4 +129,4 @@ def dehazer_frames_per_s(
     def batch() -> dict:
         return {"degraded": torch.rand(batch_size, 1, height, width), "clean": torch.rand(batch_size, 1, height, width)}
 
-    return _items_per_s(build_gan(cfg), batch, batch_size, path, warmup, repeats, accelerator)
+    return _items_per_s(DehazeGAN.from_config(cfg), batch, batch_size, path, warmup, repeats, accelerator)

@@ -23,7 +23,7 @@ from duvio.evaluation.score import (
     reference_from_tum,
     score,
 )
-from duvio.evaluation.trajectory_files import FORMATS, read_estimate
+from duvio.data.trajectory_files import FORMATS, read_estimate
 
 ROWS = (
     ("ATE (m)", "ate_rmse_m"),

@@ -16,7 +16,7 @@ from tqdm import tqdm
 from duvio.cli import user_errors
 from duvio.data import aqualoc
 from duvio.data.cache import decode_frame
-from duvio.evaluation.trajectory_files import write_tum
+from duvio.data.trajectory_files import write_tum
 from duvio.streaming import StreamingVIO
 
 

@@ -3,6 +3,7 @@ seeded degradations."""
 
 from __future__ import annotations
 
+import logging
 import math
 import zlib
 
@@ -10,6 +11,8 @@ import kornia.augmentation as K
 import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
+
+log = logging.getLogger(__name__)
 
 
 def to_network_input(frames: Tensor, size: tuple[int, int]) -> Tensor:
@@ -54,6 +57,15 @@ def frame_sizes(data) -> dict:
         "image_size": [int(v) for v in data.image_size],
         "cache_size": None if cache is None else [int(v) for v in cache],
     }
+
+
+def recorded_frames(frames: dict | None, image_size: list[int] | None, source: str) -> dict:
+    """Data overrides that prepare frames as the checkpoint ``source`` was trained (``frames``), or at
+    ``image_size`` when given (logged, since the network then sees frames it never trained on)."""
+    if image_size is not None:
+        log.warning(f"evaluating at {list(image_size)} instead of the size {source} records ({frames})")
+        return {"image_size": list(image_size), "cache_size": list(image_size)}
+    return dict(frames) if frames else {}
 
 
 def degradation_seed(seed: int, scenario: str, sequence: str, index: int) -> int:

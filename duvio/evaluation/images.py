@@ -8,31 +8,13 @@ from pathlib import Path
 
 import torch
 from torch import nn
-from torchmetrics import MeanSquaredError, MetricCollection
-from torchmetrics.image import PeakSignalNoiseRatio, StructuralSimilarityIndexMeasure
 from tqdm import tqdm
 
 from duvio.config import DataConfig
 from duvio.data.datamodule import DehazeDataModule
 from duvio.errors import write_text_atomic
 from duvio.evaluation.classical_dehazers import BASELINES
-
-PIXEL_RANGE = 255.0
-"""Metrics are computed on the 0-255 scale (as the paper's MSE of 150-260 implies)."""
-
-
-def image_metrics() -> MetricCollection:
-    """PSNR, SSIM, MSE and RMSE of images on the 0-255 scale."""
-    return MetricCollection(
-        {
-            "psnr": PeakSignalNoiseRatio(data_range=PIXEL_RANGE),
-            "ssim": StructuralSimilarityIndexMeasure(data_range=PIXEL_RANGE),
-            "mse": MeanSquaredError(),
-            "rmse": MeanSquaredError(squared=False),
-        }
-    )
-
-
+from duvio.image_metrics import PIXEL_RANGE, image_metrics
 
 def _sync(device: torch.device) -> None:
     if device.type == "cuda":

@@ -28,7 +28,7 @@ from duvio.data.windows import inverse_motion, reverse_in_time
 from duvio.errors import write_text_atomic
 from duvio.evaluation import baselines
 from duvio.evaluation.metrics import trajectory_metrics
-from duvio.evaluation.trajectory_files import write_tum
+from duvio.data.trajectory_files import write_tum
 from duvio.tasks.pose import PoseTask
 from duvio.visualization import plot_trajectories
 

@@ -12,13 +12,16 @@ import lightning as L
 import torch
 import torch.nn.functional as F
 from lightning.pytorch.loggers import TensorBoardLogger
+from omegaconf import OmegaConf
 from torch import Tensor, nn
 from torchmetrics.image import PeakSignalNoiseRatio
 
-from duvio.evaluation.images import PIXEL_RANGE, image_metrics
+from duvio.config import DehazeTrainConfig
+from duvio.data.transforms import frame_sizes
+from duvio.image_metrics import PIXEL_RANGE, image_metrics
 from duvio.models.backbones import create_backbone
 from duvio.models.dehazer import DehazeGenerator, PatchDiscriminator
-from duvio.tasks.pose import SCHEDULES
+from duvio.tasks.schedule import check_schedule, cosine_schedules
 from duvio.visualization import restoration_grid
 
 LOG_MSE_FLOOR = 1e-4
@@ -99,8 +102,7 @@ class DehazeGAN(L.LightningModule):
         frames: dict | None = None,
     ) -> None:
         super().__init__()
-        if schedule not in SCHEDULES:
-            raise ValueError(f"unknown schedule {schedule!r}; known: {SCHEDULES}")
+        check_schedule(schedule)
         self.save_hyperparameters()
         self.automatic_optimization = False
         self.generator = DehazeGenerator(**generator)
@@ -113,6 +115,16 @@ class DehazeGAN(L.LightningModule):
         self.perceptual = PerceptualLoss(weights_path=perceptual_weights_path) if perceptual_weight > 0 else None
         self.metrics = nn.ModuleDict({name: image_metrics() for name in scenarios})
         self.untouched = nn.ModuleDict({name: PeakSignalNoiseRatio(data_range=PIXEL_RANGE) for name in scenarios})
+
+    @classmethod
+    def from_config(cls, cfg: DehazeTrainConfig) -> DehazeGAN:
+        """The GAN of a ``duvio-train-dehazer`` config: the generator's part of ``dehazer`` as its spec,
+        the rest (losses, optimiser) as they are."""
+        d = OmegaConf.to_container(cfg.dehazer, resolve=True)
+        backbone = d.pop("backbone")
+        generator = {"backbone": backbone["name"], "in_channels": 1, "pretrained": backbone["pretrained"],
+                     "weights_path": backbone["weights_path"], "decoder_channels": d.pop("decoder_channels"), "output": d.pop("output")}
+        return cls(generator=generator, frames=frame_sizes(cfg.data), scenarios=tuple(cfg.scenarios), **{**d, "betas": tuple(d["betas"])})
 
     def forward(self, degraded: Tensor) -> Tensor:
         return self.generator(degraded)
@@ -195,6 +207,5 @@ class DehazeGAN(L.LightningModule):
         optimizers = [torch.optim.Adam(net.parameters(), lr=self.hparams.lr, betas=betas) for net in (self.generator, self.discriminator)]
         if self.hparams.schedule == "constant":
             return optimizers
-        steps = max(1, int(self.trainer.estimated_stepping_batches))
-        floor = self.hparams.lr * self.hparams.final_lr_ratio
-        return optimizers, [torch.optim.lr_scheduler.CosineAnnealingLR(o, steps, eta_min=floor) for o in optimizers]
+        steps = int(self.trainer.estimated_stepping_batches)
+        return optimizers, cosine_schedules(optimizers, steps, self.hparams.lr, self.hparams.final_lr_ratio)

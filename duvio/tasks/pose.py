@@ -2,18 +2,26 @@
 
 from __future__ import annotations
 
+import logging
+from pathlib import Path
+
 import lightning as L
 import numpy as np
 import torch
+from omegaconf import OmegaConf
 from torch import Tensor
 
-from duvio.config import ModelConfig
+from duvio.config import ModelConfig, TrainConfig, absolute
+from duvio.data.transforms import frame_sizes
+from duvio.errors import DataFormatError, read_torch_file
 from duvio.geometry import ROTATION, TRANSLATION
-from duvio.models.dehazer import build_dehazer, frozen
+from duvio.models.dehazer import build_dehazer, frozen, load_dehazer
 from duvio.models.vio import DUVIONet
+from duvio.tasks.schedule import check_schedule, cosine_schedules
+
+log = logging.getLogger(__name__)
 
 DEFAULT_ROTATION_WEIGHT = 100.0
-SCHEDULES = ("constant", "cosine")
 TARGETS = ("per_frame", "measured")
 """What the loss compares with: the per-frame reference (interpolated between AQUALOC's measured
 poses), or the measured motions between consecutive ground-truth frames."""
@@ -131,14 +139,42 @@ class PoseTask(L.LightningModule):
         target: str = "per_frame",
     ) -> None:
         super().__init__()
-        if schedule not in SCHEDULES:
-            raise ValueError(f"unknown schedule {schedule!r}; known: {SCHEDULES}")
+        check_schedule(schedule)
         if target not in TARGETS:
             raise ValueError(f"unknown optim.target {target!r}; known: {TARGETS}")
         self.save_hyperparameters()
         self.net = DUVIONet(ModelConfig(**model))
         self.dehazer = frozen(build_dehazer(dehazer)) if dehazer else None
         self.register_buffer("train_mean_translation", torch.zeros(3))
+
+    @classmethod
+    def from_config(cls, cfg: TrainConfig) -> PoseTask:
+        """The task of a ``duvio-train`` config: ``model`` and ``optim`` as they are, the data's frame
+        sizes, the dehazer's weights loaded when one is given, and ``init_from``'s network weights."""
+        if cfg.require_dehazer and not cfg.dehazer.checkpoint:
+            raise ValueError("this preset trains DU-VIO: pass dehazer.checkpoint=FILE (a duvio-train-dehazer output)")
+        spec, dehazer = load_dehazer(absolute(cfg.dehazer.checkpoint)) if cfg.dehazer.checkpoint else (None, None)
+        optim = OmegaConf.to_container(cfg.optim, resolve=True)
+        task = cls(model=OmegaConf.to_container(cfg.model, resolve=True), dehazer=spec,
+                   frames=frame_sizes(cfg.data), **{**optim, "betas": tuple(optim["betas"])})
+        if dehazer is not None:
+            task.dehazer.load_state_dict(dehazer.state_dict())
+        if cfg.init_from:
+            task.load_network_weights(absolute(cfg.init_from))
+        return task
+
+    def load_network_weights(self, path: Path) -> None:
+        """Starts from the network weights of another run's checkpoint (nothing else of it)."""
+        checkpoint = read_torch_file(path, "init_from checkpoint")
+        if not isinstance(checkpoint, dict) or not isinstance(checkpoint.get("state_dict"), dict):
+            raise DataFormatError(f"{path}: not a Lightning checkpoint (no state_dict)")
+        weights = {k: v for k, v in checkpoint["state_dict"].items() if k.startswith("net.")}
+        own = self.state_dict()
+        mismatched = [k for k, v in weights.items() if k not in own or own[k].shape != v.shape]
+        if mismatched or not weights:
+            raise ValueError(f"{path}: its network does not match this config's model (first mismatch: {(mismatched or ['no net.* weights'])[0]})")
+        self.load_state_dict(weights, strict=False)
+        log.info(f"started from the weights of {path} (optimiser and schedule start afresh)")
 
     def on_fit_start(self) -> None:
         """Records the training split's mean translation per frame pair (the ``mean_motion`` baseline)."""
@@ -188,6 +224,5 @@ class PoseTask(L.LightningModule):
         )
         if self.hparams.schedule == "constant":
             return optimizer
-        steps = max(1, int(self.trainer.estimated_stepping_batches))
-        schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimizer, steps, eta_min=self.hparams.lr * self.hparams.final_lr_ratio)
+        (schedule,) = cosine_schedules([optimizer], int(self.trainer.estimated_stepping_batches), self.hparams.lr, self.hparams.final_lr_ratio)
         return {"optimizer": optimizer, "lr_scheduler": {"scheduler": schedule, "interval": "step"}}

@@ -16,7 +16,7 @@ import torch
 from omegaconf import OmegaConf
 from torch.utils.data import default_collate
 
-from duvio.cli import recorded_frames
+from duvio.data.transforms import recorded_frames
 from duvio.config import DataConfig, ScenarioConfig
 from duvio.data.datamodule import PoseDataModule
 from duvio.models.dehazer import load_dehazer

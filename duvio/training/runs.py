@@ -1,0 +1,67 @@
+"""What ``duvio-train`` and ``duvio-train-dehazer`` run: a config trained into a run dir."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import lightning as L
+from lightning.pytorch.utilities import rank_zero_only
+from omegaconf import OmegaConf
+
+from duvio.config import DehazeTrainConfig, EvalConfig, TrainConfig, absolute, check_train, check_train_dehazer
+from duvio.data.datamodule import DehazeDataModule, PoseDataModule
+from duvio.evaluation.runs import evaluate_checkpoint
+from duvio.models.dehazer import read_dehazer, save_dehazer
+from duvio.scenarios import build_scenario
+from duvio.synth.on_demand import ensure_splits
+from duvio.tasks.dehaze import DehazeGAN
+from duvio.tasks.pose import PoseTask
+from duvio.training.fit import best_score, fit, info
+from duvio.training.hparams import HParamsSummary, dehazer_run_metrics, dehazer_run_params, pose_run_metrics, pose_run_params
+
+DEHAZER_FILE = "dehazer.pt"
+
+
+def train_pose(cfg: TrainConfig, run_dir: Path) -> float:
+    """Trains the pose network and returns the best ``cfg.monitor`` (the value a Hydra sweeper optimises)."""
+    check_train(cfg)
+    for name in cfg.test_scenarios:
+        build_scenario(name, cfg.scenario.severity)  # an unknown name fails before training
+    L.seed_everything(cfg.seed, workers=True)
+    ensure_splits(cfg.data, ("train", "val", "test") if cfg.test_scenarios else ("train", "val"))
+    module = PoseDataModule(cfg.data, cfg.scenario)
+    task = PoseTask.from_config(cfg)
+    summary = HParamsSummary(pose_run_params(cfg, task.hparams.dehazer), pose_run_metrics(cfg))
+    checkpoints = fit(task, module, cfg, run_dir, cfg.monitor, absolute(cfg.ckpt_path) if cfg.ckpt_path else None, (summary,))
+    best = best_score(checkpoints)
+    info(f"checkpoints in {run_dir / 'checkpoints'} (best {cfg.monitor} {best:.6f})")
+    if cfg.test_scenarios and rank_zero_only.rank == 0:
+        chosen = checkpoints.best_model_path or str(run_dir / "checkpoints" / "last.ckpt")
+        info(f"evaluating {chosen} under {list(cfg.test_scenarios)}")
+        evaluation = EvalConfig(ckpt_path=chosen, data=cfg.data, scenarios=list(cfg.test_scenarios),
+                                severity=cfg.scenario.severity, seed=cfg.scenario.seed, progress=False)
+        evaluate_checkpoint(OmegaConf.structured(evaluation), run_dir)
+    return best
+
+
+def train_dehazer(cfg: DehazeTrainConfig, run_dir: Path) -> float:
+    """Trains the dehazer; writes ``dehazer.pt`` (the best generator) and returns its validation L1."""
+    check_train_dehazer(cfg)
+    for name in cfg.scenarios:
+        build_scenario(name, cfg.severity)
+    L.seed_everything(cfg.seed, workers=True)
+    ensure_splits(cfg.data, ("train", "val", "test"))
+    module = DehazeDataModule(cfg.data, list(cfg.scenarios), cfg.severity, cfg.seed, cfg.train_fraction, cfg.gap_frames)
+    gan = DehazeGAN.from_config(cfg)
+    summary = HParamsSummary(dehazer_run_params(cfg), dehazer_run_metrics(cfg))
+    checkpoints = fit(gan, module, cfg, run_dir, "val/l1", extra_callbacks=(summary,))
+    best = checkpoints.best_model_path
+    if not best:
+        info(f"no checkpoint was written (trainer.fast_dev_run?), so no {DEHAZER_FILE}")
+        return best_score(checkpoints)
+    spec, state = read_dehazer(best)
+    generator = gan.generator
+    generator.load_state_dict(state)
+    save_dehazer(run_dir / DEHAZER_FILE, spec, generator)
+    info(f"wrote {run_dir / DEHAZER_FILE} (from {best}); use it with duvio-train dehazer.checkpoint={run_dir / DEHAZER_FILE}")
+    return best_score(checkpoints)
