@@ -66,7 +66,10 @@ class DataConfig:
     """The dataset every training and evaluation command reads.
 
     Attributes:
-        root: the ``Harbor_sites_sequences`` folder or its parent.
+        root: the dataset's folder (AQUALOC: ``Harbor_sites_sequences`` or its parent; EuRoC: a ``mav0``
+            folder's parent, or a folder of such recordings).
+        source: the reader of ``root``'s format, built with ``hydra.utils.instantiate(source, root=...)``
+            (:class:`duvio.data.records.Source`; ``data=euroc`` picks :class:`duvio.data.euroc.EurocSource`).
         site: ``harbor`` (or ``archaeo``).
         train_sequences: sequence numbers for training (paper: h02, h04, h06).
         val_sequences: for validation (paper: h03, h05).
@@ -88,6 +91,7 @@ class DataConfig:
     """
 
     root: str = MISSING
+    source: dict[str, Any] = field(default_factory=lambda: {"_target_": "duvio.data.aqualoc.AqualocSource"})
     site: str = "harbor"
     train_sequences: list[int] = field(default_factory=lambda: [2, 4, 6])
     val_sequences: list[int] = field(default_factory=lambda: [3, 5])

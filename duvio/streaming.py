@@ -115,10 +115,11 @@ class StreamingVIO:
 
     def _step(self, stamp: int, seen: torch.Tensor, started: float) -> Step:
         """The motion from the previous frame to ``seen`` (the frame as the encoder sees it, dehazed)."""
-        grid = imu_grid(np.array([self.previous[0], stamp], dtype=np.int64) + self.shift_ns)
+        per_frame = self.task.net.inertial.window - 1  # the grid the network was trained on
+        grid = imu_grid(np.array([self.previous[0], stamp], dtype=np.int64) + self.shift_ns, per_frame)
         samples_ns, samples = np.array(self.imu_ns), np.stack(self.imu)
         window = np.stack([np.interp(grid - grid[0], samples_ns - grid[0], samples[:, c]) for c in range(6)], axis=1)
-        gyro_rotation = camera_gyro_rotations(grid, window[:, :3], self.calibration.T_cam_imu)
+        gyro_rotation = camera_gyro_rotations(grid, window[:, :3], self.calibration.T_cam_imu, per_frame)
         imu = torch.as_tensor(window, dtype=torch.float32, device=self.device)[None, None]
         gyro = torch.as_tensor(gyro_rotation, dtype=torch.float32, device=self.device)[None]
         motion, self.state = self.task.net(torch.stack([self.previous[1], seen], dim=1), imu, self.state, "both", gyro)

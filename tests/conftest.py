@@ -24,6 +24,7 @@ from duvio.data.aqualoc import (
     GroundTruth,
     ImageIndex,
     ImuData,
+    frame_track,
 )
 from duvio.inertial import InertialState
 from duvio.synth.generator import GeneratedSequence, generate_dataset
@@ -157,7 +158,7 @@ def hand_made_inputs(frames: int = 20, gt: range = range(0, 20, 5), imu_from: in
     positions = np.column_stack([numbers * FRAME_NS / 1e9, np.zeros((len(numbers), 2))])
     truth = GroundTruth(Path("gt.txt"), numbers, positions, np.tile([0.0, 0.0, 0.0, 1.0], (len(numbers), 1)))
     calibration = replace(HARBOR_CALIBRATION, timeshift_cam_imu=shift_s)
-    return images, imu, truth, calibration
+    return images, imu, frame_track(truth, images), calibration
 
 
 def hparams_tab(tensorboard_dir: Path) -> tuple[dict, set[str]]:

@@ -9,7 +9,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from duvio import geometry
-from duvio.data.aqualoc import ARCHAEO, HARBOR
+from duvio.data.aqualoc import ARCHAEO, HARBOR, GroundTruth, frame_track
 from duvio.data.sync import (
     IMU_INTERVALS_PER_FRAME,
     IMU_WINDOW_SAMPLES,
@@ -83,10 +83,10 @@ def test_the_imu_is_resampled_on_the_shifted_frame_grid(shift_s):
 
 
 def test_groundtruth_of_unlisted_frames_and_too_few_frames_are_errors():
-    images, imu, truth, calibration = hand_made_inputs()
-    unlisted = replace(truth, frame_numbers=np.array([0, 5, 25, 30]))
+    images, imu, _, calibration = hand_made_inputs()
+    unlisted = GroundTruth(Path("gt.txt"), np.array([0, 5, 25, 30]), np.zeros((4, 3)), np.tile([0.0, 0.0, 0.0, 1.0], (4, 1)))
     with pytest.raises(DataFormatError, match=r"gt.txt: frame 25 is not listed in cam0.csv"):
-        synchronize("h99", images, imu, unlisted, calibration)
+        frame_track(unlisted, images)
     assert synchronize("h99", *hand_made_inputs(gt=range(0, 20, 5), imu_from=14, imu_to=15)).num_frames == 2  # two are enough
     with pytest.raises(DataFormatError, match=r"cam0.csv: fewer than two frames lie inside both the ground truth \(gt.txt\) and the IMU \(imu.csv\)"):
         synchronize("h99", *hand_made_inputs(gt=range(0, 20, 5), imu_from=14, imu_to=14))

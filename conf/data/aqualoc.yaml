@@ -7,3 +7,6 @@ defaults:
 root: ???
 synthesize_if_missing: false
 fraction: 0.3333333333333333
+source:
+  _target_: duvio.data.aqualoc.AqualocSource
+  site: ${..site}

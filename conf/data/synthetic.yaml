@@ -4,3 +4,6 @@ defaults:
   - _self_
 
 root: ${oc.env:DUVIO_DATA_DIR,data}/synthetic
+source:
+  _target_: duvio.data.aqualoc.AqualocSource
+  site: ${..site}

@@ -17,8 +17,9 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from duvio.data.records import Calibration, ImageIndex, ImuData, ImuNoise, PoseTrack, Recording
 from duvio.errors import DataFormatError, write_text_atomic
-from duvio.geometry import make_pose
+from duvio.geometry import make_pose, poses_from_quaternions
 
 IMAGE_CSV_HEADER = "#timestamp [ns], frame_id"
 IMU_CSV_HEADER = (
@@ -116,30 +117,6 @@ def get_site(name: str) -> Site:
 
 
 @dataclass(frozen=True)
-class ImageIndex:
-    """The image CSV: (N,) camera timestamps in ns, frame file names, and their folder."""
-
-    csv_path: Path
-    image_dir: Path
-    timestamps_ns: np.ndarray
-    filenames: tuple[str, ...]
-    frame_numbers: np.ndarray
-
-    def paths(self) -> list[Path]:
-        return [self.image_dir / name for name in self.filenames]
-
-
-@dataclass(frozen=True)
-class ImuData:
-    """The IMU CSV: (N,) timestamps in ns (IMU clock), (N, 3) gyro (rad/s) and accel (m/s^2)."""
-
-    path: Path
-    timestamps_ns: np.ndarray
-    gyro: np.ndarray
-    accel: np.ndarray
-
-
-@dataclass(frozen=True)
 class GroundTruth:
     """Ground-truth camera-to-world poses at (M,) frame numbers: positions (M, 3), quat (M, 4)."""
 
@@ -147,34 +124,6 @@ class GroundTruth:
     frame_numbers: np.ndarray
     positions: np.ndarray
     quat_xyzw: np.ndarray
-
-
-@dataclass(frozen=True)
-class Calibration:
-    """Kalibr camera and camera-IMU calibration."""
-
-    resolution: tuple[int, int]
-    intrinsics: np.ndarray
-    distortion_model: str
-    distortion_coeffs: np.ndarray
-    T_cam_imu: np.ndarray
-    timeshift_cam_imu: float
-
-    @property
-    def camera_matrix(self) -> np.ndarray:
-        fx, fy, cx, cy = self.intrinsics
-        return np.array([[fx, 0.0, cx], [0.0, fy, cy], [0.0, 0.0, 1.0]])
-
-
-@dataclass(frozen=True)
-class ImuNoise:
-    """Kalibr IMU noise densities (continuous time) and the update rate."""
-
-    accelerometer_noise_density: float
-    accelerometer_random_walk: float
-    gyroscope_noise_density: float
-    gyroscope_random_walk: float
-    update_rate: float
 
 
 HARBOR_CALIBRATION = Calibration(
@@ -316,7 +265,7 @@ def available_sequences(root: str | os.PathLike, site: Site = HARBOR) -> list[in
 # Reading
 
 
-def _lines(path: Path) -> list[str]:
+def read_lines(path: Path) -> list[str]:
     """The file's lines; a byte-order mark is dropped, a last line without a line end refused (a file
     cut short can end in a number that still parses: ``e-01`` cut to ``e-0``)."""
     if not path.is_file():
@@ -340,7 +289,7 @@ def _check_header(path: Path, lines: list[str], expected: str) -> None:
         raise DataFormatError(f"{path}:1: header is {found!r}, expected exactly {expected!r}")
 
 
-def _parse_timestamp(path: Path, line_no: int, text: str) -> int:
+def parse_timestamp(path: Path, line_no: int, text: str) -> int:
     text = text.strip()
     try:
         return int(text)
@@ -355,7 +304,7 @@ def _parse_timestamp(path: Path, line_no: int, text: str) -> int:
     return int(round(value))
 
 
-def _parse_floats(path: Path, line_no: int, fields: Iterable[str], what: str) -> list[float]:
+def parse_floats(path: Path, line_no: int, fields: Iterable[str], what: str) -> list[float]:
     values = []
     for field in fields:
         try:
@@ -368,7 +317,7 @@ def _parse_floats(path: Path, line_no: int, fields: Iterable[str], what: str) ->
     return values
 
 
-def _check_increasing(path: Path, timestamps: np.ndarray, line_of_row: np.ndarray) -> None:
+def check_increasing(path: Path, timestamps: np.ndarray, line_of_row: np.ndarray) -> None:
     bad = np.flatnonzero(np.diff(timestamps) <= 0)
     if bad.size:
         k = bad[0] + 1
@@ -380,7 +329,7 @@ def _check_increasing(path: Path, timestamps: np.ndarray, line_of_row: np.ndarra
 
 def read_image_csv(path: Path, image_dir: Path, check_files: bool = True) -> ImageIndex:
     """Reads and validates the image CSV; with ``check_files`` every listed PNG must exist."""
-    lines = _lines(path)
+    lines = read_lines(path)
     _check_header(path, lines, IMAGE_CSV_HEADER)
     stamps, names, numbers, line_nos = [], [], [], []
     for line_no, line in enumerate(lines[1:], start=2):
@@ -393,14 +342,14 @@ def read_image_csv(path: Path, image_dir: Path, check_files: bool = True) -> Ima
         match = FRAME_NAME.match(name)
         if not match:
             raise DataFormatError(f"{path}:{line_no}: frame name {name!r} is not like frame000000.png")
-        stamps.append(_parse_timestamp(path, line_no, fields[0]))
+        stamps.append(parse_timestamp(path, line_no, fields[0]))
         names.append(name)
         numbers.append(int(match.group(1)))
         line_nos.append(line_no)
     if len(stamps) < 2:
         raise DataFormatError(f"{path}: fewer than two frames listed")
     timestamps = np.array(stamps, dtype=np.int64)
-    _check_increasing(path, timestamps, np.array(line_nos))
+    check_increasing(path, timestamps, np.array(line_nos))
     if check_files:
         _check_frames_on_disk(path, image_dir, names, line_nos)
     return ImageIndex(path, image_dir, timestamps, tuple(names), np.array(numbers, dtype=np.int64))
@@ -420,7 +369,7 @@ def _check_frames_on_disk(csv_path: Path, image_dir: Path, names: list[str], lin
 
 def read_imu_csv(path: Path, max_gap_samples: float = MAX_IMU_GAP_SAMPLES) -> ImuData:
     """Reads and validates an EuRoC-layout IMU CSV (exponent notation accepted)."""
-    lines = _lines(path)
+    lines = read_lines(path)
     _check_header(path, lines, IMU_CSV_HEADER)
     stamps, values, line_nos = [], [], []
     for line_no, line in enumerate(lines[1:], start=2):
@@ -429,14 +378,14 @@ def read_imu_csv(path: Path, max_gap_samples: float = MAX_IMU_GAP_SAMPLES) -> Im
         fields = line.split(",")
         if len(fields) != 7:
             raise DataFormatError(f"{path}:{line_no}: expected 7 columns, got {len(fields)}")
-        stamps.append(_parse_timestamp(path, line_no, fields[0]))
-        values.append(_parse_floats(path, line_no, fields[1:], "IMU"))
+        stamps.append(parse_timestamp(path, line_no, fields[0]))
+        values.append(parse_floats(path, line_no, fields[1:], "IMU"))
         line_nos.append(line_no)
     if len(stamps) < 2:
         raise DataFormatError(f"{path}: fewer than two IMU samples")
     timestamps = np.array(stamps, dtype=np.int64)
     rows = np.array(line_nos)
-    _check_increasing(path, timestamps, rows)
+    check_increasing(path, timestamps, rows)
     steps = np.diff(timestamps)
     nominal = float(np.median(steps))
     gaps = np.flatnonzero(steps > max_gap_samples * nominal)
@@ -453,13 +402,13 @@ def read_imu_csv(path: Path, max_gap_samples: float = MAX_IMU_GAP_SAMPLES) -> Im
 def read_groundtruth(path: Path, last_frame: int | None = None) -> GroundTruth:
     """Reads ``img_number tx ty tz qx qy qz qw`` rows (``#`` lines skipped) and validates them."""
     frames, values, line_nos = [], [], []
-    for line_no, line in enumerate(_lines(path), start=1):
+    for line_no, line in enumerate(read_lines(path), start=1):
         if not line.strip() or line.lstrip().startswith("#"):
             continue
         fields = line.split()
         if len(fields) != 8:
             raise DataFormatError(f"{path}:{line_no}: expected 8 columns 'img_number tx ty tz qx qy qz qw'")
-        numbers = _parse_floats(path, line_no, fields, "ground-truth")
+        numbers = parse_floats(path, line_no, fields, "ground-truth")
         if abs(numbers[0] - round(numbers[0])) > 1e-6 or numbers[0] < 0:
             raise DataFormatError(f"{path}:{line_no}: img_number {fields[0]} is not a frame index")
         frame = int(round(numbers[0]))
@@ -485,18 +434,18 @@ def read_groundtruth(path: Path, last_frame: int | None = None) -> GroundTruth:
 def read_sensor_csv(path: Path, columns: int) -> tuple[np.ndarray, np.ndarray]:
     """Reads an optional sensor CSV (magnetometer, depth): ``#`` header, timestamp + ``columns``."""
     stamps, values = [], []
-    for line_no, line in enumerate(_lines(path), start=1):
+    for line_no, line in enumerate(read_lines(path), start=1):
         if not line.strip() or line.startswith("#"):
             continue
         fields = line.split(",")
         if len(fields) != columns + 1:
             raise DataFormatError(f"{path}:{line_no}: expected {columns + 1} columns, got {len(fields)}")
-        stamps.append(_parse_timestamp(path, line_no, fields[0]))
-        values.append(_parse_floats(path, line_no, fields[1:], "sensor"))
+        stamps.append(parse_timestamp(path, line_no, fields[0]))
+        values.append(parse_floats(path, line_no, fields[1:], "sensor"))
     return np.array(stamps, dtype=np.int64), np.array(values, dtype=np.float64).reshape(-1, columns)
 
 
-def _load_yaml(path: Path) -> dict:
+def load_yaml(path: Path) -> dict:
     try:
         content = yaml.safe_load(path.read_text())
     except (OSError, yaml.YAMLError) as err:
@@ -506,7 +455,7 @@ def _load_yaml(path: Path) -> dict:
     return content
 
 
-def _key(path: Path, content: dict, dotted: str):
+def yaml_key(path: Path, content: dict, dotted: str):
     node = content
     for part in dotted.split("."):
         if not isinstance(node, dict) or part not in node:
@@ -515,7 +464,7 @@ def _key(path: Path, content: dict, dotted: str):
     return node
 
 
-def _numbers(path: Path, value, dotted: str, shape: tuple[int, ...]) -> np.ndarray:
+def yaml_numbers(path: Path, value, dotted: str, shape: tuple[int, ...]) -> np.ndarray:
     try:
         array = np.array(value, dtype=np.float64)
     except (TypeError, ValueError):
@@ -527,23 +476,23 @@ def _numbers(path: Path, value, dotted: str, shape: tuple[int, ...]) -> np.ndarr
 
 def read_calibration(camera_yaml: Path, imu_camera_yaml: Path) -> Calibration:
     """Reads Kalibr's camera YAML and camera-IMU YAML (``cam0`` entries)."""
-    cam = _load_yaml(camera_yaml)
-    model = str(_key(camera_yaml, cam, "cam0.distortion_model"))
+    cam = load_yaml(camera_yaml)
+    model = str(yaml_key(camera_yaml, cam, "cam0.distortion_model"))
     if model != "equidistant":
         raise DataFormatError(f"{camera_yaml}: key 'cam0.distortion_model' is {model!r}; only 'equidistant' is supported")
-    resolution = _numbers(camera_yaml, _key(camera_yaml, cam, "cam0.resolution"), "cam0.resolution", (2,))
-    imu_cam = _load_yaml(imu_camera_yaml)
-    T_cam_imu = _numbers(imu_camera_yaml, _key(imu_camera_yaml, imu_cam, "cam0.T_cam_imu"), "cam0.T_cam_imu", (4, 4))
+    resolution = yaml_numbers(camera_yaml, yaml_key(camera_yaml, cam, "cam0.resolution"), "cam0.resolution", (2,))
+    imu_cam = load_yaml(imu_camera_yaml)
+    T_cam_imu = yaml_numbers(imu_camera_yaml, yaml_key(imu_camera_yaml, imu_cam, "cam0.T_cam_imu"), "cam0.T_cam_imu", (4, 4))
     rotation = T_cam_imu[:3, :3]
     if not np.allclose(rotation @ rotation.T, np.eye(3), atol=1e-3) or np.linalg.det(rotation) < 0:
         raise DataFormatError(f"{imu_camera_yaml}: key 'cam0.T_cam_imu' does not hold a rotation")
-    shift = _numbers(imu_camera_yaml, _key(imu_camera_yaml, imu_cam, "cam0.timeshift_cam_imu"), "cam0.timeshift_cam_imu", ())
+    shift = yaml_numbers(imu_camera_yaml, yaml_key(imu_camera_yaml, imu_cam, "cam0.timeshift_cam_imu"), "cam0.timeshift_cam_imu", ())
     return Calibration(
         resolution=(int(resolution[0]), int(resolution[1])),
-        intrinsics=_numbers(camera_yaml, _key(camera_yaml, cam, "cam0.intrinsics"), "cam0.intrinsics", (4,)),
+        intrinsics=yaml_numbers(camera_yaml, yaml_key(camera_yaml, cam, "cam0.intrinsics"), "cam0.intrinsics", (4,)),
         distortion_model=model,
-        distortion_coeffs=_numbers(
-            camera_yaml, _key(camera_yaml, cam, "cam0.distortion_coeffs"), "cam0.distortion_coeffs", (4,)
+        distortion_coeffs=yaml_numbers(
+            camera_yaml, yaml_key(camera_yaml, cam, "cam0.distortion_coeffs"), "cam0.distortion_coeffs", (4,)
         ),
         T_cam_imu=T_cam_imu,
         timeshift_cam_imu=float(shift),
@@ -552,9 +501,48 @@ def read_calibration(camera_yaml: Path, imu_camera_yaml: Path) -> Calibration:
 
 def read_imu_noise(path: Path) -> ImuNoise:
     """Reads a Kalibr IMU noise YAML."""
-    content = _load_yaml(path)
-    fields = {name: float(_numbers(path, _key(path, content, name), name, ())) for name in ImuNoise.__dataclass_fields__}
+    content = load_yaml(path)
+    fields = {name: float(yaml_numbers(path, yaml_key(path, content, name), name, ())) for name in ImuNoise.__dataclass_fields__}
     return ImuNoise(**fields)
+
+
+def frame_track(groundtruth: GroundTruth, images: ImageIndex) -> PoseTrack:
+    """AQUALOC's ground truth (poses at frame numbers) on the frames' camera stamps.
+
+    Raises:
+        DataFormatError: a ground-truth frame is not listed in the image CSV.
+    """
+    rows = np.clip(np.searchsorted(images.frame_numbers, groundtruth.frame_numbers), 0, len(images.frame_numbers) - 1)
+    missing = np.flatnonzero(images.frame_numbers[rows] != groundtruth.frame_numbers)
+    if missing.size:
+        raise DataFormatError(f"{groundtruth.path}: frame {int(groundtruth.frame_numbers[missing[0]])} is not listed in {images.csv_path}")
+    return PoseTrack(groundtruth.path, images.timestamps_ns[rows], poses_from_quaternions(groundtruth.positions, groundtruth.quat_xyzw))
+
+
+@dataclass(frozen=True)
+class AqualocSource:
+    """The AQUALOC layout (the real download, or what ``duvio-synth`` writes) as a :class:`~duvio.data.records.Source`."""
+
+    root: Path
+    site: str = HARBOR.name
+
+    @property
+    def layout(self) -> Site:
+        return get_site(self.site)
+
+    def available(self) -> list[int]:
+        return available_sequences(self.root, self.layout)
+
+    def sequence_name(self, number: int) -> str:
+        return self.layout.sequence_name(number)
+
+    def read(self, number: int, check_files: bool = True) -> Recording:
+        files = locate_sequence(self.root, number, self.layout)
+        images = read_image_csv(files.image_csv, files.image_dir, check_files=check_files)
+        imu = read_imu_csv(files.imu_csv)
+        groundtruth = read_groundtruth(files.groundtruth, last_frame=int(images.frame_numbers[-1]))
+        calibration = read_calibration(files.camera_yaml, files.imu_camera_yaml)
+        return Recording(files.name, images, imu, frame_track(groundtruth, images), calibration)
 
 
 # ----------------------------------------------------------------------------------------------

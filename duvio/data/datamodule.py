@@ -18,9 +18,9 @@ from lightning.pytorch.trainer.states import RunningStage
 from torch.utils.data import DataLoader, Dataset
 
 from duvio.config import DataConfig, ScenarioConfig, absolute
-from duvio.data import aqualoc
 from duvio.data.cache import FrameCache
-from duvio.data.sync import SyncedSequence, load_sequence
+from duvio.data.records import open_source
+from duvio.data.sync import SyncedSequence, read_synchronized
 from duvio.data.transforms import (
     appearance_jitter,
     degradation_seed,
@@ -49,22 +49,21 @@ class SequenceStore:
     def __init__(self, data: DataConfig, progress: bool = True) -> None:
         self.data = data
         self.root = absolute(data.root)
-        self.site = aqualoc.get_site(data.site)
+        self.source = open_source(data)
         self.cache = FrameCache(absolute(data.cache_dir))
         self.progress = progress
 
     def require(self, numbers: list[int]) -> None:
         """Fails naming the sequences that are not in the dataset (generating them is the synthetic
         source's business: :func:`duvio.synth.on_demand.ensure_sequences`)."""
-        present = set(aqualoc.available_sequences(self.root, self.site)) if self.root.is_dir() else set()
+        present = set(self.source.available()) if self.root.is_dir() else set()
         missing = sorted(set(numbers) - present)
         if missing:
-            names = [self.site.sequence_name(n) for n in missing]
-            raise DataFormatError(f"{self.root}: sequences {names} not found (set data.root to the dataset's folder)")
+            raise DataFormatError(f"{self.root}: sequences {missing} not found (set data.root to the dataset's folder; it has {sorted(present)})")
 
     def load(self, numbers: list[int]) -> list[SyncedSequence]:
         """The sequences, validated and synchronised, with ``data.fraction`` applied."""
-        return [load_sequence(self.root, n, self.site).head(self.data.fraction) for n in numbers]
+        return [read_synchronized(self.source, n).head(self.data.fraction) for n in numbers]
 
     def cache_path(self, sequence: SyncedSequence) -> Path:
         """The sequence's frame cache (built on first use)."""

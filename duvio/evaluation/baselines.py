@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from duvio import geometry
-from duvio.data.sync import IMU_INTERVALS_PER_FRAME, SyncedSequence
+from duvio.data.sync import SyncedSequence
 from duvio.geometry import ROTATION, TRANSLATION
 from duvio.inertial import InertialState, strapdown
 
@@ -50,10 +50,10 @@ def imu_only(sequence: SyncedSequence) -> np.ndarray:
     start = InertialState(imu_poses[0, :3, :3], np.zeros(3), imu_poses[0, :3, 3])
     measured = np.flatnonzero(sequence.has_groundtruth)
     target = int(measured[1]) if len(measured) > 1 and measured[0] == 0 else 1
-    at_target = IMU_INTERVALS_PER_FRAME * target
+    at_target = sequence.imu_per_frame * target
     resting = strapdown(times[: at_target + 1], gyro[: at_target + 1], accel[: at_target + 1], start)
     velocity = (imu_poses[target, :3, 3] - resting.position[-1]) / times[at_target]
     states = strapdown(times, gyro, accel, InertialState(start.rotation, velocity, start.position))
-    at_frames = slice(None, None, IMU_INTERVALS_PER_FRAME)
+    at_frames = slice(None, None, sequence.imu_per_frame)
     camera = geometry.make_pose(states.rotation[at_frames], states.position[at_frames]) @ geometry.invert_pose(t_ci)
     return geometry.pose_to_vector(geometry.consecutive_relative_poses(camera))

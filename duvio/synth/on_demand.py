@@ -6,6 +6,7 @@ import logging
 
 from duvio.config import DataConfig, absolute
 from duvio.data import aqualoc
+from duvio.data.records import open_source
 from duvio.errors import DataFormatError
 from duvio.synth.generator import generate_dataset, made_by_duvio, recorded_seabed_look, site_folder
 
@@ -19,6 +20,8 @@ def ensure_sequences(data: DataConfig, numbers: list[int], progress: bool = True
     Raises:
         DataFormatError: sequences are missing and may not be generated there.
     """
+    if not isinstance(open_source(data), aqualoc.AqualocSource):
+        return  # duvio generates the AQUALOC layout only; another source's reader names what is missing
     root, site = absolute(data.root), aqualoc.get_site(data.site)
     present = set(aqualoc.available_sequences(root, site)) if root.is_dir() else set()
     missing = sorted(set(numbers) - present)

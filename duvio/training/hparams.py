@@ -13,7 +13,7 @@ from lightning.pytorch.loggers import TensorBoardLogger
 from torch.utils.tensorboard.summary import hparams
 
 from duvio.config import DataConfig, DehazeTrainConfig, TrainConfig
-from duvio.data.aqualoc import SITES
+from duvio.data.records import open_source
 from duvio.evaluation.trajectories import metric_tag
 
 TEST_KEYS = ("ate_rmse_m", "trans_rmse_m_mean", "rot_rmse_deg_mean", "gt_rpe_trans_m", "gt_rpe_rot_deg")
@@ -51,9 +51,9 @@ def pose_run_params(cfg: TrainConfig, dehazer_spec: dict | None) -> dict:
 
 def pose_run_metrics(cfg: TrainConfig) -> list[str]:
     """Validation losses, and the test metrics of the model when the run evaluates itself after training."""
-    site = SITES[cfg.data.site]
+    source = open_source(cfg.data)
     tests = [
-        metric_tag(site.sequence_name(n), scenario, "model", key)
+        metric_tag(source.sequence_name(n), scenario, "model", key)
         for n in cfg.data.test_sequences for scenario in cfg.test_scenarios for key in TEST_KEYS
     ]
     return list(dict.fromkeys([cfg.monitor, "val/loss", "val/trans_mse", "val/rot_mse", *tests]))
