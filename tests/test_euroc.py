@@ -82,5 +82,5 @@ def test_data_euroc_trains_and_evaluates_on_the_export(exported, tmp_path):
             "trainer.enable_progress_bar=false", "test_scenarios=[original]", f"hydra.run.dir={run}", cwd=tmp_path)
     metrics = json.loads((run / "metrics.json").read_text())
     model = metrics["h01"]["original"]["model"]
-    assert np.isfinite(model["ate_rmse_m"]) and model["ate_rmse_m"] >= 0 and np.isfinite(model["trans_rmse_m"])
+    assert np.isfinite(model["ate_rmse_m"]) and model["ate_rmse_m"] >= 0 and np.isfinite(model["trans_rmse_m"]).all()
     assert (run / "trajectories" / "h01_original_est.tum").is_file()
