@@ -13,6 +13,7 @@ from hydra.core.config_store import ConfigStore
 from hydra.utils import to_absolute_path
 from omegaconf import MISSING
 
+
 def _conf_dir() -> Path:
     """The configs inside the installed package (``duvio/conf``, shipped in the wheel), or the
     repository's top-level ``conf/`` in a source checkout or an editable install."""
@@ -86,6 +87,9 @@ class DataConfig:
             (:func:`duvio.data.transforms.appearance_jitter`; 0 is off).
         image_size: (W, H) the network sees, resized on the device (paper: 512 x 256).
         cache_size: (W, H) of the frame cache; ``None`` caches the native frames.
+        check_frame_size: refuse, before caching, a frame whose size on disk differs from the calibration's
+            resolution (the intrinsics hold for that size only); ``false`` resizes such frames like the
+            others, for a dataset resized deliberately.
         batch_size: windows (pose) or frames (dehazer) per batch.
         num_workers: DataLoader worker processes.
     """
@@ -106,6 +110,7 @@ class DataConfig:
     appearance: float = 0.0
     image_size: list[int] = field(default_factory=lambda: [512, 256])
     cache_size: list[int] | None = None
+    check_frame_size: bool = True
     batch_size: int = 16
     num_workers: int = 2
 
@@ -131,10 +136,12 @@ class ScenarioConfig:
 
 @dataclass
 class ModelConfig:
-    """Widths, resolution and dropout of the pose network; defaults are the paper's.
+    """Widths and dropout of the pose network; defaults are the paper's. Its input size is the data's
+    (``data.image_size``, recorded in the checkpoint's ``frames``).
 
     Attributes:
-        image_size: (W, H) of the input frames (paper: 512 x 256).
+        imu_window: IMU readings per frame pair, the IMU's rate over the camera's plus one (11 for
+            AQUALOC's and EuRoC's 200 Hz IMU and 20 Hz camera).
         encoder_channels: output channels of the nine FlowNetS layers.
         encoder_dropout: dropout after each FlowNetS layer.
         visual_dim: visual feature size.
@@ -155,7 +162,7 @@ class ModelConfig:
             switched off, so that ``vision_only`` and ``inertial_only`` are inputs the network trained on.
     """
 
-    image_size: list[int] = field(default_factory=lambda: [512, 256])
+    imu_window: int = 11
     encoder_channels: list[int] = field(default_factory=lambda: [64, 128, 256, 256, 512, 512, 512, 512, 1024])
     encoder_dropout: list[float] = field(default_factory=lambda: [0.2] * 8 + [0.5])
     visual_dim: int = 512
@@ -444,11 +451,13 @@ def check_optim(lr: float, betas: list[float], prefix: str, weight_decay: float 
 
 def check_train(cfg: TrainConfig) -> None:
     """Every value of a ``duvio-train`` config that can be checked without data."""
+    if cfg.require_dehazer and not cfg.dehazer.checkpoint:
+        raise ValueError("this preset trains DU-VIO: pass dehazer.checkpoint=FILE (a duvio-train-dehazer output)")
     check_data(cfg.data)
     check_optim(cfg.optim.lr, cfg.optim.betas, "optim", cfg.optim.weight_decay)
     _require(cfg.optim.alpha >= 0, "optim.alpha", cfg.optim.alpha, "0 or more")
     _require(0.0 <= cfg.optim.final_lr_ratio <= 1.0, "optim.final_lr_ratio", cfg.optim.final_lr_ratio, "in [0, 1]")
-    _require(list(cfg.model.image_size) == list(cfg.data.image_size), "model.image_size", list(cfg.model.image_size), f"data.image_size {list(cfg.data.image_size)}")
+    _require(cfg.model.imu_window >= 2, "model.imu_window", cfg.model.imu_window, "2 or more (the IMU rate over the camera rate, plus one)")
     _require(0.0 <= cfg.model.modality_dropout <= 1.0, "model.modality_dropout", cfg.model.modality_dropout, "in [0, 1]")
     sequence_validation = any("SequenceValidation" in str(c.get("_target_", "")) for c in cfg.callbacks.values() if c)
     monitors = ("val/loss", "val/ate_m", "val/trans_rmse_m") if sequence_validation else ("val/loss",)

@@ -37,10 +37,10 @@ class PoseStep(nn.Module):
 
 def pose_example(task: PoseTask) -> tuple[Tensor, ...]:
     """Inputs of the right shapes for :class:`PoseStep` (zero state)."""
-    width, height = task.hparams.model["image_size"]
+    width, height = task.frames["image_size"]
     lstm = task.net.lstm
     state = torch.zeros(lstm.num_layers, 1, lstm.hidden_size)
-    return torch.rand(1, 2, 1, height, width), torch.zeros(1, 1, 11, 6), torch.zeros(1, 1, 3), state, state.clone()
+    return torch.rand(1, 2, 1, height, width), torch.zeros(1, 1, task.net.inertial.window, 6), torch.zeros(1, 1, 3), state, state.clone()
 
 
 def _export(module: nn.Module, example: tuple[Tensor, ...], path: Path, fmt: str, inputs: tuple[str, ...], outputs: tuple[str, ...]) -> Path:

@@ -1,10 +1,16 @@
 """The project's error types, atomic file writes (a reader sees the old file or the complete new
-one) and the one way torch files are read (never running code from them)."""
+one), disk-space checks, the run-dir lock, and the one way torch files are read (never running
+code from them)."""
 
 from __future__ import annotations
 
+import errno
+import fcntl
+import logging
 import os
 import pickle
+import shutil
+import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -12,9 +18,91 @@ from typing import Any
 
 import torch
 
+log = logging.getLogger(__name__)
+
+DISK_ERRNOS = (errno.ENOSPC, errno.EDQUOT, errno.EACCES, errno.EPERM, errno.EROFS)
+"""What a full disk, a quota or missing permissions raise: reported by commands in one line."""
+
 
 class DataFormatError(ValueError):
     """A dataset file is missing or malformed; the message names the file and the place."""
+
+
+class RunDirBusy(ValueError):
+    """Another live command holds the run dir's lock."""
+
+
+def require_space(folder: Path, needed: int, what: str) -> None:
+    """Fails before any writing when ``folder``'s file system has less than ``needed`` bytes free.
+
+    Raises:
+        OSError: ``ENOSPC``, naming the folder, the space needed and the space free.
+    """
+    folder.mkdir(parents=True, exist_ok=True)
+    free = shutil.disk_usage(folder).free
+    if free < needed:
+        raise OSError(errno.ENOSPC, f"No space left on device: {what} needs {needed / 2**20:.1f} MiB, "
+                      f"{free / 2**20:.1f} MiB free", str(folder))
+
+
+def reserve(path: Path, size: int) -> None:
+    """Allocates ``size`` bytes of ``path`` on disk now, so that writing through a memory map of it can
+    never meet a full disk (which kills the process with SIGBUS instead of raising).
+
+    Raises:
+        OSError: ``ENOSPC`` naming the file.
+    """
+    fd = os.open(path, os.O_RDWR)
+    try:
+        os.posix_fallocate(fd, 0, size)
+    except OSError as err:
+        raise OSError(err.errno, f"{os.strerror(err.errno)}: reserving {size / 2**20:.1f} MiB", str(path)) from None
+    finally:
+        os.close(fd)
+
+
+def describe_os_error(err: OSError) -> str:
+    """``PATH: reason`` for a disk or permission error (no errno prefix, no repr)."""
+    where = err.filename if err.filename is not None else "?"
+    return f"{where}: {err.strerror or err}"
+
+
+@contextmanager
+def run_dir_lock(run_dir: Path, command: str) -> Iterator[None]:
+    """Holds an exclusive lock on ``run_dir/.duvio.lock`` (pid and command inside) for the block.
+
+    A lock whose holder died is released by the kernel; its file, still naming the dead process, is
+    taken over with a warning.
+
+    Raises:
+        RunDirBusy: a live process holds the lock (named in the message).
+    """
+    run_dir.mkdir(parents=True, exist_ok=True)
+    path = run_dir / ".duvio.lock"
+    handle = open(path, "a+")
+    try:
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            handle.seek(0)
+            holder = handle.read().strip() or "unknown"
+            raise RunDirBusy(f"{run_dir}: in use by another run ({holder}); choose another hydra.run.dir") from None
+        handle.seek(0)
+        earlier = handle.read().strip()
+        if earlier:
+            log.warning(f"{path}: taking over the lock of a process that is gone ({earlier})")
+        handle.seek(0)
+        handle.truncate()
+        handle.write(f"pid {os.getpid()}: {command} {' '.join(sys.argv[1:])}".strip() + "\n")
+        handle.flush()
+        try:
+            yield
+        finally:
+            handle.seek(0)
+            handle.truncate()
+            handle.flush()
+    finally:
+        handle.close()
 
 
 def _alive(pid: int) -> bool:

@@ -57,9 +57,8 @@ class StreamingVIO:
         self.bf16 = bf16
         self.calibration = calibration
         self.shift_ns = int(round(calibration.timeshift_cam_imu * 1e9))
-        self.size = tuple(task.hparams.model["image_size"])
-        frames = task.hparams.get("frames") or {}
-        self.cache_size = tuple(frames["cache_size"]) if frames.get("cache_size") else None
+        self.size = tuple(task.frames["image_size"])
+        self.cache_size = tuple(task.frames["cache_size"]) if task.frames.get("cache_size") else None
         self.pose = np.eye(4) if initial_pose is None else np.asarray(initial_pose, dtype=np.float64)
         self.state = None
         self.previous: tuple[int, torch.Tensor] | None = None

@@ -120,6 +120,15 @@ def run_cli(*args: str, cwd: Path, ok: bool = True, timeout: int = 600) -> subpr
     return result
 
 
+def tiny_overrides(root: Path, cache: Path) -> list[str]:
+    """duvio-train overrides for the tiny dataset: h01 trains, h07 validates and tests, 64 x 32 frames, five-frame windows."""
+    return [
+        f"data.root={root}", f"data.cache_dir={cache}", "data.train_sequences=[1]", "data.val_sequences=[7]",
+        "data.test_sequences=[7]", "data.image_size=[64,32]", "data.cache_size=[64,32]", "data.seq_len=5",
+        "data.num_workers=0", "data.batch_size=4", "trainer.enable_progress_bar=false",
+    ]
+
+
 T_CI = HARBOR_CALIBRATION.T_cam_imu
 
 
@@ -159,6 +168,34 @@ def hand_made_inputs(frames: int = 20, gt: range = range(0, 20, 5), imu_from: in
     truth = GroundTruth(Path("gt.txt"), numbers, positions, np.tile([0.0, 0.0, 0.0, 1.0], (len(numbers), 1)))
     calibration = replace(HARBOR_CALIBRATION, timeshift_cam_imu=shift_s)
     return images, imu, frame_track(truth, images), calibration
+
+
+@pytest.fixture
+def small_disk(tmp_path):
+    """``mount(size)``: a tmpfs of ``size`` bytes (a full disk on demand), unmounted after the test;
+    skipped where mounting is not allowed (the tests run as root in CI)."""
+    mounted = []
+
+    def mount(size: int, name: str = "disk", read_only: bool = False) -> Path:
+        point = tmp_path / name
+        point.mkdir(exist_ok=True)
+        options = f"size={size}" + (",ro" if read_only else "")
+        result = subprocess.run(["mount", "-t", "tmpfs", "-o", options, "tmpfs", str(point)], capture_output=True, text=True)
+        if result.returncode != 0:
+            pytest.skip(f"cannot mount a tmpfs here ({result.stderr.strip() or result.returncode})")
+        mounted.append(point)
+        return point
+
+    yield mount
+    for point in reversed(mounted):
+        subprocess.run(["umount", "-l", str(point)], capture_output=True)
+
+
+def read_sensor_csv(path: Path, columns: int) -> tuple[np.ndarray, np.ndarray]:
+    """An optional sensor CSV the generator writes (magnetometer, depth, IMU biases): int64 ns stamps, values."""
+    rows = [line.split(",") for line in path.read_text().splitlines() if line.strip() and not line.startswith("#")]
+    assert rows and all(len(row) == columns + 1 for row in rows), path
+    return np.array([int(row[0]) for row in rows], dtype=np.int64), np.array([[float(v) for v in row[1:]] for row in rows])
 
 
 def hparams_tab(tensorboard_dir: Path) -> tuple[dict, set[str]]:

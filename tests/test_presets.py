@@ -9,11 +9,12 @@ import pytest
 import torch
 from omegaconf import OmegaConf
 
-from duvio.training.runs import train_dehazer
-from duvio.training.runs import train_pose as train
 from duvio.config import CONF_DIR
 from duvio.data.datamodule import PoseDataModule
 from duvio.models.dehazer import IdentityDehazer, save_dehazer
+from duvio.tasks.pose import PoseTask
+from duvio.training.runs import train_dehazer
+from duvio.training.runs import train_pose as train
 from tests.conftest import compose_config, run_cli
 
 POSE_PRESETS = ["quickstart", "motion", "paper_uvio", "paper_duvio"]
@@ -67,7 +68,7 @@ def test_dehazer_preset_runs_a_fast_dev_run(preset, tiny_dataset, tmp_path):
 
 def test_paper_presets_hold_the_papers_values():
     uvio = compose_config("train", ["experiment=paper_uvio"])
-    assert list(uvio.data.image_size) == [512, 256] and list(uvio.model.image_size) == [512, 256]
+    assert list(uvio.data.image_size) == [512, 256] and uvio.model.imu_window == 11
     assert uvio.data.batch_size == 16 and uvio.optim.lr == pytest.approx(1e-6) and list(uvio.optim.betas) == [0.9, 0.999]
     assert uvio.trainer.max_epochs == 20 and uvio.optim.alpha == 100.0 and not uvio.model.gyro_prior
     assert list(uvio.model.encoder_channels) == [64, 128, 256, 256, 512, 512, 512, 512, 1024]
@@ -80,7 +81,8 @@ def test_paper_presets_hold_the_papers_values():
 
 def test_derived_values_follow_their_source():
     cfg = compose_config("train", ["experiment=quickstart", "data.image_size=[96,48]"])
-    assert list(cfg.model.image_size) == [96, 48] and list(cfg.data.cache_size) == [96, 48]
+    assert list(cfg.data.cache_size) == [96, 48]
+    assert PoseTask.from_config(cfg).net.visual.image_size == (96, 48)  # the network's size is the data's, recorded once
 
 
 @pytest.mark.parametrize("name", ["synthetic", "aqualoc"])

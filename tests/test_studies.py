@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pytest
 
+from duvio.evaluation.metrics_file import load_metrics
 from duvio.models.dehazer import IdentityDehazer, save_dehazer
 from tests.conftest import BIN
 
@@ -65,7 +66,7 @@ def test_the_severity_curve_evaluates_each_model_at_each_severity(dehazing_effec
                      SEVERITIES="0.0 1.0", EXTRA=_data(tiny_dataset[0], tmp_path / "cache"))
     rows = [line.split(" | ") for line in (out / "severity.md").read_text().splitlines()[2:]]
     assert sorted((r[0].strip("| "), r[2]) for r in rows) == [("DU-VIO", "0"), ("DU-VIO", "1"), ("U-VIO", "0"), ("U-VIO", "1")]
-    clear, murky = (json.loads((out / f"U-VIO_severity_{s}" / "metrics.json").read_text())["h07"]["turbid"]["model"] for s in ("0.0", "1.0"))
+    clear, murky = (load_metrics(out / f"U-VIO_severity_{s}" / "metrics.json")[1]["h07"]["turbid"]["model"] for s in ("0.0", "1.0"))
     assert clear["ate_rmse_m"] != murky["ate_rmse_m"]  # the severity reaches the frames
     assert f"{clear['ate_rmse_m']:.4f}" in printed and (out / "severity.png").read_bytes()[:4] == b"\x89PNG"
 
@@ -95,7 +96,7 @@ def test_table1_trains_and_evaluates_each_backbone(tiny_dataset, tmp_path):
     report = (out / "report.md").read_text()
     for name in ("0_mobilenet_v2", "1_vgg16", "identity", "dark_channel_prior"):
         assert f"| {name} | test frames | turbid | " in report, name
-    psnr = json.loads((out / "1_vgg16" / "metrics.json").read_text())["turbid"]["model"]["psnr"]
+    psnr = load_metrics(out / "1_vgg16" / "metrics.json")[1]["turbid"]["model"]["psnr"]
     assert f"| 1_vgg16 | test frames | turbid | 1 | {psnr:.4g} ± 0 |" in report
     table2 = subprocess.run([str(BIN / "python"), str(REPO / "experiments/table2_dehazers/table.py"), str(out / "1_vgg16")],
                             capture_output=True, text=True, check=True).stdout

@@ -3,4 +3,3 @@ defaults:
   - schema
   - _self_
 
-image_size: ${data.image_size}

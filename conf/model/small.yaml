@@ -3,7 +3,6 @@ defaults:
   - schema
   - _self_
 
-image_size: ${data.image_size}
 encoder_channels: [16, 32, 64, 64, 128, 128, 128, 128, 256]
 encoder_dropout: [0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.2]
 visual_dim: 128

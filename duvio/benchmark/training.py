@@ -16,7 +16,6 @@ from torch.utils.data import DataLoader
 
 from duvio.benchmark.timing import BatchTimer
 from duvio.config import CONF_DIR
-from duvio.data.sync import IMU_WINDOW_SAMPLES
 from duvio.hardware import auto_precision
 from duvio.models.dropout import ByteDropout
 from duvio.tasks.dehaze import DehazeGAN
@@ -110,7 +109,7 @@ def pose_windows_per_s(
     def batch() -> dict:
         return {
             "frames": torch.rand(batch_size, frames, 1, height, width),
-            "imu": torch.randn(batch_size, frames - 1, IMU_WINDOW_SAMPLES, 6),
+            "imu": torch.randn(batch_size, frames - 1, cfg.model.imu_window, 6),
             "target": 0.01 * torch.randn(batch_size, frames - 1, 6),
             "gyro_rotation": 0.01 * torch.randn(batch_size, frames - 1, 3),
         }

@@ -4,7 +4,13 @@ from __future__ import annotations
 
 import sys
 from collections.abc import Iterator
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
+from pathlib import Path
+
+from hydra.core.hydra_config import HydraConfig
+from lightning.pytorch.utilities import rank_zero_only
+
+from duvio.errors import DISK_ERRNOS, describe_os_error, run_dir_lock
 
 USER_ERRORS = (ValueError, FileNotFoundError)
 """What bad input raises: a missing or malformed file (``DataFormatError`` is a ``ValueError``), a wrong
@@ -14,8 +20,23 @@ or a machine problem and keeps its traceback."""
 
 @contextmanager
 def user_errors(prog: str) -> Iterator[None]:
-    """Turns :data:`USER_ERRORS` into ``prog: error: ...`` on stderr and exit status 1, without a traceback."""
+    """Turns :data:`USER_ERRORS`, a full disk and a refused permission (:data:`duvio.errors.DISK_ERRNOS`)
+    into ``prog: error: ...`` on stderr and exit status 1, without a traceback."""
     try:
         yield
     except USER_ERRORS as err:
         sys.exit(f"{prog}: error: {err}")
+    except OSError as err:
+        if err.errno not in DISK_ERRNOS:
+            raise
+        sys.exit(f"{prog}: error: {describe_os_error(err)}")
+
+
+@contextmanager
+def hydra_run_dir(prog: str) -> Iterator[Path]:
+    """The Hydra run dir of a command, locked for the whole run by the main process (a second command
+    into it fails naming the holder; DDP's other ranks share it), with :func:`user_errors` around it."""
+    with user_errors(prog):
+        run_dir = Path(HydraConfig.get().runtime.output_dir)
+        with run_dir_lock(run_dir, prog) if rank_zero_only.rank == 0 else nullcontext():
+            yield run_dir

@@ -6,9 +6,8 @@ import argparse
 from pathlib import Path
 
 import hydra
-from hydra.core.hydra_config import HydraConfig
 
-from duvio.cli import user_errors
+from duvio.cli import hydra_run_dir, user_errors
 from duvio.config import CONF_DIR, EvalConfig
 from duvio.evaluation.report import compare
 from duvio.evaluation.runs import evaluate_checkpoint
@@ -33,8 +32,8 @@ def compare_main(argv: list[str] | None = None) -> int:
 
 @hydra.main(version_base="1.3", config_path=CONF_DIR, config_name="eval")
 def main(cfg: EvalConfig) -> None:
-    with user_errors("duvio-eval"):
-        evaluate_checkpoint(cfg, Path(HydraConfig.get().runtime.output_dir))
+    with hydra_run_dir("duvio-eval") as run_dir:
+        evaluate_checkpoint(cfg, run_dir)
 
 
 if __name__ == "__main__":

@@ -15,6 +15,7 @@ from pathlib import Path
 
 from duvio.cli import user_errors
 from duvio.data.aqualoc import SITES
+from duvio.data.trajectory_files import FORMATS, read_estimate
 from duvio.errors import write_text_atomic
 from duvio.evaluation.metrics import ALIGNMENTS
 from duvio.evaluation.score import (
@@ -23,7 +24,6 @@ from duvio.evaluation.score import (
     reference_from_tum,
     score,
 )
-from duvio.data.trajectory_files import FORMATS, read_estimate
 
 ROWS = (
     ("ATE (m)", "ate_rmse_m"),

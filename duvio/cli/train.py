@@ -2,20 +2,17 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import hydra
-from hydra.core.hydra_config import HydraConfig
 
-from duvio.cli import user_errors
+from duvio.cli import hydra_run_dir
 from duvio.config import CONF_DIR, TrainConfig
 from duvio.training.runs import train_pose
 
 
 @hydra.main(version_base="1.3", config_path=CONF_DIR, config_name="train")
 def main(cfg: TrainConfig) -> float:
-    with user_errors("duvio-train"):
-        return train_pose(cfg, Path(HydraConfig.get().runtime.output_dir))
+    with hydra_run_dir("duvio-train") as run_dir:
+        return train_pose(cfg, run_dir)
 
 
 if __name__ == "__main__":

@@ -17,7 +17,14 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from duvio.data.records import Calibration, ImageIndex, ImuData, ImuNoise, PoseTrack, Recording
+from duvio.data.records import (
+    Calibration,
+    ImageIndex,
+    ImuData,
+    ImuNoise,
+    PoseTrack,
+    Recording,
+)
 from duvio.errors import DataFormatError, write_text_atomic
 from duvio.geometry import make_pose, poses_from_quaternions
 
@@ -429,20 +436,6 @@ def read_groundtruth(path: Path, last_frame: int | None = None) -> GroundTruth:
     array = np.array(values)
     quat = array[:, 3:] / np.linalg.norm(array[:, 3:], axis=1, keepdims=True)
     return GroundTruth(path, frame_numbers, array[:, :3], quat)
-
-
-def read_sensor_csv(path: Path, columns: int) -> tuple[np.ndarray, np.ndarray]:
-    """Reads an optional sensor CSV (magnetometer, depth): ``#`` header, timestamp + ``columns``."""
-    stamps, values = [], []
-    for line_no, line in enumerate(read_lines(path), start=1):
-        if not line.strip() or line.startswith("#"):
-            continue
-        fields = line.split(",")
-        if len(fields) != columns + 1:
-            raise DataFormatError(f"{path}:{line_no}: expected {columns + 1} columns, got {len(fields)}")
-        stamps.append(parse_timestamp(path, line_no, fields[0]))
-        values.append(parse_floats(path, line_no, fields[1:], "sensor"))
-    return np.array(stamps, dtype=np.int64), np.array(values, dtype=np.float64).reshape(-1, columns)
 
 
 def load_yaml(path: Path) -> dict:

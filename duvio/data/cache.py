@@ -3,7 +3,9 @@
 A cache file is a ``.npy`` array of shape (N, H, W) holding every frame of an image CSV, in CSV
 order. Its name carries a fingerprint of the source (folder, file names, sizes and mtimes, and the
 resolution), so a changed source builds a new cache and the stale one is removed. The array is
-written under a temporary name and renamed when complete: an interrupted build never loads.
+written under a temporary name and renamed when complete: an interrupted build never loads. Its
+space is checked and reserved on disk before any frame is written, so a full disk is an ``OSError``
+naming the file (a memory map written over a full disk would kill the process with SIGBUS).
 Loaded caches are read-only memmaps, shared by worker processes through the page cache.
 """
 
@@ -19,8 +21,14 @@ import cv2
 import numpy as np
 from tqdm import tqdm
 
-from duvio.data.aqualoc import ImageIndex
-from duvio.errors import DataFormatError, atomic_path, remove_dead_temporaries
+from duvio.data.records import ImageIndex
+from duvio.errors import (
+    DataFormatError,
+    atomic_path,
+    remove_dead_temporaries,
+    require_space,
+    reserve,
+)
 
 log = logging.getLogger(__name__)
 
@@ -79,30 +87,47 @@ class FrameCache:
         folder = hashlib.sha1(str(images.image_dir.resolve()).encode()).hexdigest()[:8]
         return self.directory / f"{images.image_dir.name}-{folder}-{label}-{_fingerprint(images, size)}.npy"
 
-    def ensure(self, images: ImageIndex, size: tuple[int, int] | None = None, progress: bool = True) -> Path:
-        """The cache file of ``images`` at ``size``, built first if it is missing, stale or truncated."""
+    def ensure(
+        self, images: ImageIndex, size: tuple[int, int] | None = None, progress: bool = True, native: tuple[int, int] | None = None
+    ) -> Path:
+        """The cache file of ``images`` at ``size``, built first if it is missing, stale or truncated.
+
+        Args:
+            native: (W, H) every frame must have on disk (the calibration's resolution); ``None``: any size,
+                every frame resized to ``size``.
+        """
         path = self.path_for(images, size)
         if path.is_file() and not _complete(path, len(images.filenames)):
             log.warning(f"{path}: truncated or damaged frame cache, rebuilding it")
             path.unlink()
         if not path.is_file():
-            self._build(images, size, path, progress)
+            self._build(images, size, path, progress, native)
         return path
 
     def load(self, images: ImageIndex, size: tuple[int, int] | None = None, progress: bool = True) -> np.ndarray:
         """(N, H, W) uint8 read-only memmap of every frame in ``images``; built on first use."""
         return np.load(self.ensure(images, size, progress), mmap_mode="r")
 
-    def _build(self, images: ImageIndex, size: tuple[int, int] | None, path: Path, progress: bool) -> None:
+    def _build(self, images: ImageIndex, size: tuple[int, int] | None, path: Path, progress: bool, native: tuple[int, int] | None) -> None:
         paths = images.paths()
-        first = decode_frame(paths[0], size)
+        first = decode_frame(paths[0], None)
+        shape = (len(paths), *resize_frame(first, size).shape)
+        header = 128  # numpy's .npy header for a 3-d uint8 array
+        require_space(self.directory, header + int(np.prod(shape)), f"the frame cache of {images.image_dir}")
         with atomic_path(path) as tmp:
-            array = np.lib.format.open_memmap(tmp, mode="w+", dtype=np.uint8, shape=(len(paths), *first.shape))
+            array = np.lib.format.open_memmap(tmp, mode="w+", dtype=np.uint8, shape=shape)
+            reserve(tmp, tmp.stat().st_size)
 
             def fill(index: int) -> None:
-                frame = decode_frame(paths[index], size)
-                if frame.shape != first.shape:
-                    raise DataFormatError(f"{paths[index]}: size {frame.shape} differs from {first.shape}")
+                frame = decode_frame(paths[index], None)
+                if native is not None and (frame.shape[1], frame.shape[0]) != tuple(native):
+                    raise DataFormatError(
+                        f"{paths[index]}: {frame.shape[1]} x {frame.shape[0]} pixels, but the calibration is for "
+                        f"{native[0]} x {native[1]} (set data.check_frame_size=false to resize such frames deliberately)"
+                    )
+                frame = resize_frame(frame, size)
+                if frame.shape != shape[1:]:  # no size given: every frame must match the first
+                    raise DataFormatError(f"{paths[index]}: size {frame.shape} differs from {shape[1:]}")
                 array[index] = frame
 
             with ThreadPoolExecutor(self.workers) as pool:

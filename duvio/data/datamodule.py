@@ -34,7 +34,7 @@ from duvio.scenarios import build_scenario
 log = logging.getLogger(__name__)
 
 SPLITS = ("train", "val", "test")
-STAGE_SPLITS = {"fit": ("train", "val"), "validate": ("val",), "test": ("test",), "predict": ("test",), None: SPLITS}
+STAGE_SPLITS = {"fit": ("train", "val"), "validate": ("val",), "test": ("test",), None: SPLITS}
 """The splits each Lightning stage needs."""
 
 
@@ -43,7 +43,7 @@ class SequenceStore:
 
     Args:
         data: the data config.
-        progress: show progress bars while generating or caching.
+        progress: show progress bars while caching.
     """
 
     def __init__(self, data: DataConfig, progress: bool = True) -> None:
@@ -68,7 +68,8 @@ class SequenceStore:
     def cache_path(self, sequence: SyncedSequence) -> Path:
         """The sequence's frame cache (built on first use)."""
         size = tuple(self.data.cache_size) if self.data.cache_size else None
-        return self.cache.ensure(sequence.images, size, progress=self.progress)
+        native = tuple(sequence.calibration.resolution) if self.data.check_frame_size else None
+        return self.cache.ensure(sequence.images, size, progress=self.progress, native=native)
 
 
 class _DeviceTransformDataModule(L.LightningDataModule):
@@ -142,7 +143,7 @@ class PoseDataModule(_DeviceTransformDataModule):
     Args:
         data: the data config.
         scenario: the per-split scenarios.
-        progress: show progress bars while generating or caching.
+        progress: show progress bars while caching.
         splits: the splits this module serves (only their sequences are prepared).
     """
 
@@ -157,6 +158,14 @@ class PoseDataModule(_DeviceTransformDataModule):
         self.scenario_config = scenario
         self.scenarios = {split: build_scenario(getattr(scenario, split), scenario.severity) for split in SPLITS}
         self.time_reversal = data.time_reversal
+
+    @classmethod
+    def test_split(cls, data: DataConfig, scenario: ScenarioConfig, progress: bool = True) -> PoseDataModule:
+        """The test split alone, prepared and set up (what an evaluation reads)."""
+        module = cls(data, scenario, progress, splits=("test",))
+        module.prepare_data()
+        module.setup("test")
+        return module
 
     def prepare_data(self) -> None:
         numbers = sorted({n for split in self.splits for n in getattr(self.data, f"{split}_sequences")})
@@ -228,7 +237,8 @@ class DehazeDataModule(_DeviceTransformDataModule):
         train_fraction: share of each sequence used for training (paper: 80 % of all images).
         gap_frames: frames left out between the training and validation parts.
         test_every: frame step on the test sequences.
-        progress: show progress bars while generating or caching.
+        progress: show progress bars while caching.
+        stages: the Lightning stages it serves (only their sequences are prepared).
     """
 
     def __init__(
@@ -241,8 +251,10 @@ class DehazeDataModule(_DeviceTransformDataModule):
         gap_frames: int = 10,
         test_every: int = 5,
         progress: bool = True,
+        stages: tuple[str, ...] = ("fit", "test"),
     ) -> None:
         super().__init__(data, progress)
+        self.stages = tuple(stages)
         if not scenarios:
             raise ValueError("at least one scenario is needed")
         if not 0.0 < train_fraction < 1.0:
@@ -260,7 +272,8 @@ class DehazeDataModule(_DeviceTransformDataModule):
         return sorted({*self.data.train_sequences, *self.data.val_sequences})
 
     def prepare_data(self) -> None:
-        numbers = sorted({*self._numbers("train"), *self._numbers("test")})
+        splits = [split for stage in self.stages for split in STAGE_SPLITS[stage]]
+        numbers = sorted({n for split in splits for n in self._numbers(split)})
         self.store.require(numbers)
         for sequence in self.store.load(numbers):
             self.store.cache_path(sequence)

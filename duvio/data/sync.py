@@ -20,7 +20,14 @@ from numpy.lib.stride_tricks import sliding_window_view
 from duvio import geometry, inertial
 from duvio.data import aqualoc
 from duvio.data.aqualoc import Site
-from duvio.data.records import Calibration, ImageIndex, ImuData, PoseTrack, Recording, Source
+from duvio.data.records import (
+    Calibration,
+    ImageIndex,
+    ImuData,
+    PoseTrack,
+    Recording,
+    Source,
+)
 from duvio.errors import DataFormatError
 
 log = logging.getLogger(__name__)

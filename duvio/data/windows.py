@@ -86,10 +86,19 @@ def window_starts(num_frames: int, seq_len: int, stride: int, include_tail: bool
     return windows
 
 
+def mean_translation(targets: list[np.ndarray]) -> np.ndarray:
+    """(3,) mean relative translation per frame pair over every pair of every sequence's (P, 6) targets
+    (what ``mean_motion`` predicts; computed in float64)."""
+    if not targets:
+        raise ValueError("mean_motion needs at least one training sequence")
+    return np.concatenate([t[:, geometry.TRANSLATION] for t in targets]).astype(np.float64).mean(axis=0)
+
+
 class PoseWindows(Dataset):
     """Windows of consecutive frames with their IMU and relative-pose targets.
 
-    Each item is a dict: ``frames`` (T, 1, H, W) uint8, ``imu`` (T-1, 11, 6) float32 (channels
+    Each item is a dict: ``frames`` (T, 1, H, W) uint8, ``imu`` (T-1, n + 1, 6) float32 (``n`` the
+    sequence's ``imu_per_frame``; channels
     :data:`duvio.data.sync.IMU_CHANNELS`), ``target`` (T-1, 6) float32 relative poses
     (:data:`duvio.geometry.POSE_VECTOR_NAMES`), ``gyro_rotation`` (T-1, 3) float32 camera rotations
     integrated from the gyro alone (for ``model.gyro_prior``), ``measured`` (T,) bool (frames with a

@@ -1,4 +1,5 @@
-"""The trivial answers a learned model must beat, as (N-1, 6) relative poses of one sequence.
+"""The trivial answers a learned model must beat, as (N-1, 6) relative poses of one sequence, and their
+registry (:data:`POSE_BASELINES`: a name, what it needs from the training split, its function).
 
 * ``zero_motion``: no motion at all;
 * ``mean_motion``: every frame pair gets the training split's mean translation per frame and the
@@ -7,6 +8,9 @@
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -21,15 +25,9 @@ def zero_motion(sequence: SyncedSequence) -> np.ndarray:
     return np.zeros((len(sequence.poses) - 1, 6))
 
 
-def mean_translation(sequences: list[SyncedSequence]) -> np.ndarray:
-    """(3,) mean relative translation per frame pair (camera frame) over ``sequences``."""
-    if not sequences:
-        raise ValueError("mean_motion needs at least one training sequence")
-    return np.concatenate([s.relative_poses()[:, TRANSLATION] for s in sequences]).mean(axis=0)
-
-
 def mean_motion(sequence: SyncedSequence, translation: np.ndarray) -> np.ndarray:
-    """(N-1, 6): ``translation`` (from :func:`mean_translation`) and the gyro's rotation for every pair."""
+    """(N-1, 6): ``translation`` (the training split's, :func:`duvio.data.windows.mean_translation`) and the
+    gyro's rotation for every pair."""
     motion = np.zeros((len(sequence.poses) - 1, 6))
     motion[:, TRANSLATION] = translation
     motion[:, ROTATION] = sequence.gyro_rotations()
@@ -57,3 +55,39 @@ def imu_only(sequence: SyncedSequence) -> np.ndarray:
     at_frames = slice(None, None, sequence.imu_per_frame)
     camera = geometry.make_pose(states.rotation[at_frames], states.position[at_frames]) @ geometry.invert_pose(t_ci)
     return geometry.pose_to_vector(geometry.consecutive_relative_poses(camera))
+
+
+@dataclass(frozen=True)
+class PoseBaseline:
+    """One trivial answer.
+
+    Attributes:
+        name: its name in metrics.json, trajectories and tables.
+        needs: the training-split statistics it takes (keys of what :func:`training_statistics` gives).
+        motion: ``(sequence, statistics) -> (N-1, 6)`` relative poses.
+    """
+
+    name: str
+    needs: tuple[str, ...]
+    motion: Callable[[SyncedSequence, Mapping[str, np.ndarray]], np.ndarray]
+
+
+POSE_BASELINES = {
+    b.name: b
+    for b in (
+        PoseBaseline("zero_motion", (), lambda sequence, stats: zero_motion(sequence)),
+        PoseBaseline("mean_motion", ("mean_translation",), lambda sequence, stats: mean_motion(sequence, stats["mean_translation"])),
+        PoseBaseline("imu_only", (), lambda sequence, stats: imu_only(sequence)),
+    )
+}
+"""Every pose baseline, in the order of metrics.json and the tables; add one here."""
+
+
+def training_statistics(task) -> dict[str, np.ndarray]:
+    """What a PoseTask checkpoint recorded of its training split, as the baselines need it."""
+    return {"mean_translation": task.train_mean_translation.double().cpu().numpy()}
+
+
+def baseline_motions(sequence: SyncedSequence, statistics: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """Every registered baseline's motion for one sequence."""
+    return {name: baseline.motion(sequence, statistics) for name, baseline in POSE_BASELINES.items()}

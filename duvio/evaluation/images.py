@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
 
@@ -12,9 +11,10 @@ from tqdm import tqdm
 
 from duvio.config import DataConfig
 from duvio.data.datamodule import DehazeDataModule
-from duvio.errors import write_text_atomic
 from duvio.evaluation.classical_dehazers import BASELINES
+from duvio.evaluation.metrics_file import write_metrics
 from duvio.image_metrics import PIXEL_RANGE, image_metrics
+
 
 def _sync(device: torch.device) -> None:
     if device.type == "cuda":
@@ -45,7 +45,7 @@ def evaluate_dehazer(
     methods = {"model": generator, **BASELINES}
     results: dict = {}
     for scenario in scenarios:
-        module = DehazeDataModule(data, [scenario], severity, seed, test_every=test_every, progress=progress)
+        module = DehazeDataModule(data, [scenario], severity, seed, test_every=test_every, progress=progress, stages=("test",))
         module.prepare_data()
         module.setup("test")
         metrics = {name: image_metrics().to(device) for name in methods}
@@ -69,5 +69,5 @@ def evaluate_dehazer(
             }
             for name in methods
         }
-    write_text_atomic(out_dir / "metrics.json", json.dumps(results, indent=2))
+    write_metrics(out_dir / "metrics.json", "dehazer", results)
     return results

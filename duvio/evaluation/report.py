@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
 
 from duvio.errors import DataFormatError
+from duvio.evaluation.metrics_file import load_metrics
 
 
 def read_metrics(path: Path, method: str = "model") -> dict:
@@ -16,12 +16,9 @@ def read_metrics(path: Path, method: str = "model") -> dict:
     Raises:
         DataFormatError: naming the file and the missing key.
     """
-    try:
-        run = json.loads(Path(path).read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
-        raise DataFormatError(f"{path}: not a duvio-eval metrics.json ({err})") from None
-    if not isinstance(run, dict) or not run:
-        raise DataFormatError(f"{path}: not a duvio-eval metrics.json (expected {{sequence: {{scenario: {{method: metrics}}}}}})")
+    kind, run = load_metrics(path)
+    if kind != "pose":
+        raise DataFormatError(f"{path}: a {kind} metrics.json, not a duvio-eval one")
     for sequence, by_scenario in run.items():
         for scenario, by_method in by_scenario.items():
             for key in ("ate_rmse_m", "trans_rmse_m", "rot_rmse_deg"):

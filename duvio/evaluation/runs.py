@@ -33,14 +33,11 @@ def evaluate_checkpoint(cfg: EvalConfig, out_dir: Path) -> dict:
         own = "its own" if task.dehazer is not None else "none"
         _, task.dehazer = load_dehazer(absolute(cfg.dehazer_checkpoint))
         print(f"the dehazer {cfg.dehazer_checkpoint} stands in front of the encoder (the checkpoint's: {own})")
-    frames = task.hparams.get("frames") or {"image_size": list(task.hparams.model["image_size"])}
-    data = OmegaConf.merge(cfg.data, recorded_frames(frames, None, cfg.ckpt_path))
+    data = OmegaConf.merge(cfg.data, recorded_frames(task.frames, None, cfg.ckpt_path))
     ensure_splits(data, ("test",), cfg.progress)
     writer = SummaryWriter(str(out_dir / "tensorboard"))
     try:
-        results = evaluate(task, data, list(cfg.scenarios), out_dir, cfg.severity, cfg.seed, resolve_device(cfg.device), cfg.bf16,
-                           writer, cfg.progress, cfg.carry_state, step=int(checkpoint.get("global_step", 0)),
-                           time_symmetric=cfg.time_symmetric)
+        results = evaluate(task, OmegaConf.merge(cfg, {"data": data}), out_dir, writer, step=int(checkpoint.get("global_step", 0)))
     finally:
         writer.close()
     print(format_metrics(results))

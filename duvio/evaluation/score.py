@@ -16,9 +16,9 @@ import numpy as np
 from duvio import geometry
 from duvio.data import aqualoc
 from duvio.data.sync import load_sequence
+from duvio.data.trajectory_files import read_tum
 from duvio.errors import DataFormatError
 from duvio.evaluation.metrics import pose_metrics
-from duvio.data.trajectory_files import read_tum
 
 MAX_DIFF_S = 0.01
 """Largest time difference of an associated pair (evo's default)."""

@@ -5,7 +5,6 @@ into mean and spread (``duvio-report``)."""
 from __future__ import annotations
 
 import itertools
-import json
 import math
 import statistics
 from collections.abc import Iterator
@@ -15,6 +14,7 @@ from pathlib import Path
 import yaml
 
 from duvio.errors import DataFormatError
+from duvio.evaluation.metrics_file import load_metrics
 from duvio.evaluation.report import read_metrics
 
 METRICS = {"pose": ("ate_rmse_m", "trans_rmse_m", "rot_rmse_deg"), "dehazer": ("psnr", "ssim")}
@@ -70,13 +70,10 @@ def _last_line(paths: list[Path]) -> str:
 def _dehazer_metrics(path: Path) -> dict | None:
     """A ``duvio-eval-dehazer`` metrics.json (``{scenario: {method: {psnr, ssim, ...}}}``) as rows of :data:`FRAMES`, else ``None``."""
     try:
-        content = json.loads(path.read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        kind, content = load_metrics(path)
+    except DataFormatError:
         return None
-    looks_right = isinstance(content, dict) and content and all(
-        isinstance(m, dict) and "identity" in m and all("psnr" in v and "ssim" in v for v in m.values()) for m in content.values()
-    )
-    return {FRAMES: content} if looks_right else None
+    return {FRAMES: content} if kind == "dehazer" else None
 
 
 def read_run(number: int | None, path: Path) -> Run:
@@ -142,6 +139,13 @@ def _value(metrics: dict, key: str) -> float:
     return float(statistics.mean(value)) if isinstance(value, list) else float(value)
 
 
+def mean_sd(values: list[float]) -> tuple[float, float]:
+    """Mean and sample standard deviation of runs' values (the deviation 0 for one run, or where a value
+    is not finite: identity's PSNR on clean frames is inf)."""
+    spread = len(values) > 1 and all(math.isfinite(v) for v in values)
+    return statistics.mean(values), statistics.stdev(values) if spread else 0.0
+
+
 def summarise(runs: list[Run], method: str = "model", kind: str = "pose") -> list[dict]:
     """One row per (configuration, sequence, scenario) of the runs of ``kind``: each metric's mean,
     sample standard deviation and values over the configuration's runs (a configuration: the values
@@ -167,8 +171,8 @@ def summarise(runs: list[Run], method: str = "model", kind: str = "pose") -> lis
                    "seeds": [r.overrides.get("seed", "-") for _, r in having]}
             for key in METRICS[kind]:
                 values = [_value(r.metrics[sequence][scenario][m], key) for m, r in having]
-                spread = len(values) > 1 and all(math.isfinite(v) for v in values)  # identity's PSNR on clean frames is inf
-                row[key] = {"mean": statistics.mean(values), "std": statistics.stdev(values) if spread else 0.0, "values": values}
+                mean, std = mean_sd(values)
+                row[key] = {"mean": mean, "std": std, "values": values}
             rows.append(row)
     return rows
 

@@ -12,7 +12,6 @@ model and each baseline:
 
 from __future__ import annotations
 
-import json
 from contextlib import nullcontext
 from pathlib import Path
 
@@ -22,18 +21,20 @@ from torch.utils.data import default_collate
 from tqdm import tqdm
 
 from duvio import geometry
-from duvio.config import DataConfig, ScenarioConfig
+from duvio.config import EvalConfig, ScenarioConfig
 from duvio.data.datamodule import PoseDataModule
+from duvio.data.trajectory_files import write_tum
 from duvio.data.windows import inverse_motion, reverse_in_time
-from duvio.errors import write_text_atomic
 from duvio.evaluation import baselines
 from duvio.evaluation.metrics import trajectory_metrics
-from duvio.data.trajectory_files import write_tum
+from duvio.evaluation.metrics_file import write_metrics
+from duvio.hardware import resolve_device
 from duvio.tasks.pose import PoseTask
 from duvio.visualization import plot_trajectories
 
 NETWORK_RUNS = {"model": "both", "vision_only": "vision", "inertial_only": "inertial"}
-BASELINES = ("zero_motion", "mean_motion", "imu_only", "vision_only", "inertial_only")
+BASELINES = (*baselines.POSE_BASELINES, "vision_only", "inertial_only")
+"""What each model is compared with: the registered baselines, then the ablations."""
 
 
 def _run_windows(
@@ -101,22 +102,28 @@ def scalar_metrics(metrics: dict) -> dict[str, float]:
     return {f"{k}_mean" if isinstance(v, list) else k: float(np.mean(v)) for k, v in metrics.items()}
 
 
-def evaluate(
-    task: PoseTask,
-    data: DataConfig,
-    scenarios: list[str],
-    out_dir: Path,
-    severity: float | None = None,
-    seed: int = 0,
-    device: torch.device = torch.device("cpu"),
-    bf16: bool = False,
-    writer=None,
-    progress: bool = True,
-    carry_state: bool = True,
-    step: int = 0,
-    time_symmetric: bool = False,
-) -> dict:
-    """Evaluates ``task`` on ``data.test_sequences`` under each scenario; writes into ``out_dir``.
+def _write_sequence(out_dir: Path, sequence: str, scenario: str, relative: dict[str, np.ndarray], reference: np.ndarray,
+                    measured: np.ndarray, times: np.ndarray, scores: dict, writer, step: int) -> None:
+    """One (sequence, scenario)'s TUM trajectories, its plot, and its TensorBoard scalars and figure."""
+    trajectories, name = out_dir / "trajectories", f"{sequence}_{scenario}"
+    chained = {method: geometry.chain(reference[0], geometry.vector_to_pose(r)) for method, r in relative.items()}
+    write_tum(trajectories / f"{name}_gt.tum", times, reference)
+    write_tum(trajectories / f"{name}_gt_measured.tum", times[measured], reference[measured])
+    write_tum(trajectories / f"{name}_est.tum", times, chained["model"])
+    for method in BASELINES:
+        write_tum(trajectories / f"{name}_{method}.tum", times, chained[method])
+    figure = plot_trajectories(reference, chained, f"{sequence}, {scenario}")
+    figure.savefig(out_dir / "plots" / f"{name}.png", dpi=100)
+    if writer is not None:
+        writer.add_figure(f"trajectory/{name}", figure, step)
+        for method, metrics in scores.items():
+            for key, value in scalar_metrics(metrics).items():
+                writer.add_scalar(metric_tag(sequence, scenario, method, key), value, step)
+
+
+def evaluate(task: PoseTask, cfg: EvalConfig, out_dir: Path, writer=None, step: int = 0) -> dict:
+    """Evaluates ``task`` on ``cfg.data.test_sequences`` under each of ``cfg.scenarios`` (with the
+    severity, seed, device, bf16, progress, carry_state and time_symmetric of ``cfg``); writes into ``out_dir``.
 
     With a ``writer``, every metric of every method is also a TensorBoard scalar (:func:`metric_tag`)
     at ``step`` (the checkpoint's training step), and each trajectory plot a figure.
@@ -124,42 +131,24 @@ def evaluate(
     Returns:
         ``{sequence: {scenario: {"model": metrics, baseline: metrics, ...}}}``, also in ``metrics.json``.
     """
+    device = resolve_device(cfg.device)
     task = task.to(device).eval()
-    mean_translation = task.train_mean_translation.double().cpu().numpy()
+    statistics = baselines.training_statistics(task)
     results: dict = {}
-    trajectories = out_dir / "trajectories"
-    plots = out_dir / "plots"
-    plots.mkdir(parents=True, exist_ok=True)
-    jobs = [(scenario, n) for scenario in scenarios for n in data.test_sequences]
-    bar = tqdm(total=len(jobs), desc="evaluate", disable=not progress)
-    for scenario in scenarios:
-        module = PoseDataModule(data, ScenarioConfig(test=scenario, severity=severity, seed=seed), progress, splits=("test",))
-        module.prepare_data()
-        module.setup("test")
-        for index, sequence in enumerate(module.store.load(list(data.test_sequences))):
-            relative = predict(task, module, index, device, bf16, carry_state, time_symmetric=time_symmetric)
-            relative["zero_motion"] = baselines.zero_motion(sequence)
-            relative["mean_motion"] = baselines.mean_motion(sequence, mean_translation)
-            relative["imu_only"] = baselines.imu_only(sequence)
+    (out_dir / "plots").mkdir(parents=True, exist_ok=True)
+    jobs = [(scenario, n) for scenario in cfg.scenarios for n in cfg.data.test_sequences]
+    bar = tqdm(total=len(jobs), desc="evaluate", disable=not cfg.progress)
+    for scenario in cfg.scenarios:
+        module = PoseDataModule.test_split(cfg.data, ScenarioConfig(test=scenario, severity=cfg.severity, seed=cfg.seed), cfg.progress)
+        for index, sequence in enumerate(module.store.load(list(cfg.data.test_sequences))):
+            relative = predict(task, module, index, device, cfg.bf16, cfg.carry_state, time_symmetric=cfg.time_symmetric)
+            relative.update(baselines.baseline_motions(sequence, statistics))
             reference, measured = sequence.poses, np.flatnonzero(sequence.has_groundtruth)
-            results.setdefault(sequence.name, {})[scenario] = {
-                name: trajectory_metrics(relative[name], reference, measured) for name in ("model", *BASELINES)
-            }
-            times = sequence.timestamps_ns / 1e9
-            chained = {name: geometry.chain(reference[0], geometry.vector_to_pose(r)) for name, r in relative.items()}
-            write_tum(trajectories / f"{sequence.name}_{scenario}_gt.tum", times, reference)
-            write_tum(trajectories / f"{sequence.name}_{scenario}_gt_measured.tum", times[measured], reference[measured])
-            write_tum(trajectories / f"{sequence.name}_{scenario}_est.tum", times, chained["model"])
-            for name in BASELINES:
-                write_tum(trajectories / f"{sequence.name}_{scenario}_{name}.tum", times, chained[name])
-            figure = plot_trajectories(reference, chained, f"{sequence.name}, {scenario}")
-            figure.savefig(plots / f"{sequence.name}_{scenario}.png", dpi=100)
-            if writer is not None:
-                writer.add_figure(f"trajectory/{sequence.name}_{scenario}", figure, step)
-                for method, metrics in results[sequence.name][scenario].items():
-                    for key, value in scalar_metrics(metrics).items():
-                        writer.add_scalar(metric_tag(sequence.name, scenario, method, key), value, step)
+            scores = {name: trajectory_metrics(relative[name], reference, measured) for name in ("model", *BASELINES)}
+            results.setdefault(sequence.name, {})[scenario] = scores
+            _write_sequence(out_dir, sequence.name, scenario, relative, reference, measured, sequence.timestamps_ns / 1e9,
+                            scores, writer, step)
             bar.update()
     bar.close()
-    write_text_atomic(out_dir / "metrics.json", json.dumps(results, indent=2))
+    write_metrics(out_dir / "metrics.json", "pose", results)
     return results

@@ -25,7 +25,6 @@ from duvio.errors import read_torch_file
 
 IMAGENET_MEAN = (0.485, 0.456, 0.406)
 IMAGENET_STD = (0.229, 0.224, 0.225)
-STRIDES = (2, 4, 8, 16, 32)
 
 
 class Backbone(nn.Module):

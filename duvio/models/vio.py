@@ -9,7 +9,6 @@ import torch
 from torch import Tensor, nn
 
 from duvio.config import ModelConfig
-from duvio.data.sync import IMU_WINDOW_SAMPLES
 from duvio.errors import read_torch_file
 from duvio.geometry import ROTATION, TRANSLATION
 from duvio.models.dropout import ByteDropout
@@ -70,7 +69,7 @@ class FlowNetSEncoder(nn.Module):
         if tuple(pairs.shape[-2:]) != (self.image_size[1], self.image_size[0]):
             raise ValueError(
                 f"the visual encoder was built for {self.image_size[0]} x {self.image_size[1]} (W x H) frames, "
-                f"got {pairs.shape[-1]} x {pairs.shape[-2]}: set data.image_size and model.image_size alike"
+                f"got {pairs.shape[-1]} x {pairs.shape[-2]}: evaluate at the data.image_size it was trained at"
             )
         x = pairs
         for name, _, _ in FLOWNETS_LAYERS:
@@ -100,7 +99,10 @@ class InertialEncoder(nn.Module):
     def forward(self, imu: Tensor) -> Tensor:
         """(N, window, 6) raw IMU -> (N, out_dim)."""
         if imu.shape[-2:] != (self.window, 6):
-            raise ValueError(f"expected IMU windows of ({self.window}, 6), got {tuple(imu.shape[-2:])}")
+            raise ValueError(
+                f"expected IMU windows of ({self.window}, 6), got {tuple(imu.shape[-2:])}: set model.imu_window to the "
+                "IMU's rate over the camera's plus one"
+            )
         return self.project(self.convs(imu.transpose(1, 2)).flatten(1))
 
 
@@ -113,16 +115,17 @@ class DUVIONet(nn.Module):
     IMU is in, and the rotation outputs serve only the windows without it.
 
     Args:
-        config: widths, resolution and dropout.
+        config: widths and dropout.
+        image_size: (W, H) of the frames (the data's).
     """
 
-    def __init__(self, config: ModelConfig) -> None:
+    def __init__(self, config: ModelConfig, image_size: tuple[int, int] | list[int]) -> None:
         super().__init__()
         self.config = config
         self.visual = FlowNetSEncoder(
-            tuple(config.image_size), list(config.encoder_channels), list(config.encoder_dropout), config.visual_dim
+            tuple(image_size), list(config.encoder_channels), list(config.encoder_dropout), config.visual_dim
         )
-        self.inertial = InertialEncoder(IMU_WINDOW_SAMPLES, list(config.inertial_channels), config.inertial_dim)
+        self.inertial = InertialEncoder(config.imu_window, list(config.inertial_channels), config.inertial_dim)
         self.lstm = nn.LSTM(
             config.visual_dim + config.inertial_dim,
             config.lstm_hidden,

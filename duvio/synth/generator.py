@@ -16,8 +16,8 @@ from tqdm import tqdm
 from duvio import geometry
 from duvio.data import aqualoc
 from duvio.data.aqualoc import HARBOR, HARBOR_CALIBRATION, HARBOR_IMU_NOISE, Calibration
-from duvio.errors import DataFormatError, write_bytes_atomic, write_text_atomic
 from duvio.data.trajectory_files import read_tum
+from duvio.errors import DataFormatError, write_bytes_atomic, write_text_atomic
 from duvio.synth.imu import ImuSamples, simulate_imu
 from duvio.synth.render import FisheyeCamera, exposure_for_altitude, render_frame
 from duvio.synth.seabed import SEABEDS

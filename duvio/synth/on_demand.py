@@ -8,7 +8,12 @@ from duvio.config import DataConfig, absolute
 from duvio.data import aqualoc
 from duvio.data.records import open_source
 from duvio.errors import DataFormatError
-from duvio.synth.generator import generate_dataset, made_by_duvio, recorded_seabed_look, site_folder
+from duvio.synth.generator import (
+    generate_dataset,
+    made_by_duvio,
+    recorded_seabed_look,
+    site_folder,
+)
 
 log = logging.getLogger(__name__)
 

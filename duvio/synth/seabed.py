@@ -21,10 +21,6 @@ class Seabed:
     albedo: np.ndarray
     texel_m: float
 
-    @property
-    def period_m(self) -> float:
-        return self.albedo.shape[0] * self.texel_m
-
 
 def fractal_noise(rng: np.random.Generator, size: int, beta: float) -> np.ndarray:
     """Periodic (size, size) noise with power spectrum ~ f^-beta, zero mean, unit std."""

@@ -6,13 +6,13 @@ import logging
 from pathlib import Path
 
 import lightning as L
-import numpy as np
 import torch
 from omegaconf import OmegaConf
 from torch import Tensor
 
 from duvio.config import ModelConfig, TrainConfig, absolute
 from duvio.data.transforms import frame_sizes
+from duvio.data.windows import mean_translation
 from duvio.errors import DataFormatError, read_torch_file
 from duvio.geometry import ROTATION, TRANSLATION
 from duvio.models.dehazer import build_dehazer, frozen, load_dehazer
@@ -143,7 +143,9 @@ class PoseTask(L.LightningModule):
         if target not in TARGETS:
             raise ValueError(f"unknown optim.target {target!r}; known: {TARGETS}")
         self.save_hyperparameters()
-        self.net = DUVIONet(ModelConfig(**model))
+        widths = {k: v for k, v in model.items() if k != "image_size"}  # files before 0.2 kept the size here too
+        self.frames = dict(frames) if frames else {"image_size": list(model["image_size"]), "cache_size": None}
+        self.net = DUVIONet(ModelConfig(**widths), self.frames["image_size"])
         self.dehazer = frozen(build_dehazer(dehazer)) if dehazer else None
         self.register_buffer("train_mean_translation", torch.zeros(3))
 
@@ -151,8 +153,6 @@ class PoseTask(L.LightningModule):
     def from_config(cls, cfg: TrainConfig) -> PoseTask:
         """The task of a ``duvio-train`` config: ``model`` and ``optim`` as they are, the data's frame
         sizes, the dehazer's weights loaded when one is given, and ``init_from``'s network weights."""
-        if cfg.require_dehazer and not cfg.dehazer.checkpoint:
-            raise ValueError("this preset trains DU-VIO: pass dehazer.checkpoint=FILE (a duvio-train-dehazer output)")
         spec, dehazer = load_dehazer(absolute(cfg.dehazer.checkpoint)) if cfg.dehazer.checkpoint else (None, None)
         optim = OmegaConf.to_container(cfg.optim, resolve=True)
         task = cls(model=OmegaConf.to_container(cfg.model, resolve=True), dehazer=spec,
@@ -180,8 +180,7 @@ class PoseTask(L.LightningModule):
         """Records the training split's mean translation per frame pair (the ``mean_motion`` baseline)."""
         train = getattr(self.trainer.datamodule, "datasets", {}).get("train")
         if train is not None and hasattr(train, "targets"):
-            targets = torch.from_numpy(np.concatenate([t[:, TRANSLATION] for t in train.targets]))
-            self.train_mean_translation.copy_(targets.double().mean(0).to(self.train_mean_translation))
+            self.train_mean_translation.copy_(torch.from_numpy(mean_translation(train.targets)))
 
     def train(self, mode: bool = True) -> PoseTask:
         super().train(mode)

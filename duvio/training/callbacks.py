@@ -181,9 +181,7 @@ class SequenceValidation(L.Callback):
             data = OmegaConf.merge(source.data, {"test_sequences": list(source.data.val_sequences)})
             scenario = source.scenario_config
             evaluation = ScenarioConfig(test=scenario.val, severity=scenario.severity, seed=scenario.seed)
-            self.module = PoseDataModule(data, OmegaConf.structured(evaluation), progress=False, splits=("test",))
-            self.module.prepare_data()
-            self.module.setup("test")
+            self.module = PoseDataModule.test_split(data, OmegaConf.structured(evaluation), progress=False)
         return self.module
 
     def on_validation_epoch_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:

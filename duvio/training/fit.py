@@ -12,9 +12,10 @@ from lightning.pytorch.utilities import rank_zero_only
 from omegaconf import OmegaConf
 
 from duvio.config import TrainerConfig
-from duvio.errors import read_torch_file
+from duvio.errors import DataFormatError, read_torch_file
 from duvio.hardware import auto_precision
 from duvio.training.callbacks import DivergenceGuard, RandomState, RunConfigWriter
+from duvio.training.checkpoint_io import AtomicCheckpointIO
 
 log = logging.getLogger(__name__)
 
@@ -94,11 +95,37 @@ def fit(
             *extra_callbacks,
         ],
         default_root_dir=str(run_dir),
+        plugins=[AtomicCheckpointIO()],
     )
-    last = run_dir / "checkpoints" / f"{LAST}.ckpt"
-    resume = resume_from or (last if cfg.resume and last.is_file() else None)
+    if resume_from is not None:
+        read_torch_file(resume_from, "checkpoint to resume from")  # a truncated file fails here, in one line
+        resume = resume_from
+    else:
+        resume = resume_point(run_dir / "checkpoints") if cfg.resume else None
     if resume is not None:
-        read_torch_file(resume, "checkpoint to resume from")  # a truncated file fails here, in one line
         info(f"resuming from {resume}")
     trainer.fit(task, datamodule=module, ckpt_path=str(resume) if resume else None, weights_only=True)
     return checkpoints
+
+
+def resume_point(folder: Path) -> Path | None:
+    """``last.ckpt`` of a run's checkpoint folder, or, where it is unreadable, the newest readable
+    checkpoint there (said in a warning); ``None`` when there is nothing to resume from."""
+    last = folder / f"{LAST}.ckpt"
+    if not last.is_file():
+        return None
+    try:
+        read_torch_file(last, "checkpoint to resume from")
+        return last
+    except DataFormatError as err:
+        problem = err
+    for candidate in sorted(folder.glob("*.ckpt"), key=lambda p: p.stat().st_mtime, reverse=True):
+        if candidate == last:
+            continue
+        try:
+            read_torch_file(candidate, "checkpoint")
+        except DataFormatError:
+            continue
+        log.warning(f"{problem}; resuming from {candidate}, the newest readable checkpoint, instead")
+        return candidate
+    raise DataFormatError(f"{problem}, and no other checkpoint in {folder} is readable: delete the folder to start afresh")

@@ -8,7 +8,14 @@ import lightning as L
 from lightning.pytorch.utilities import rank_zero_only
 from omegaconf import OmegaConf
 
-from duvio.config import DehazeTrainConfig, EvalConfig, TrainConfig, absolute, check_train, check_train_dehazer
+from duvio.config import (
+    DehazeTrainConfig,
+    EvalConfig,
+    TrainConfig,
+    absolute,
+    check_train,
+    check_train_dehazer,
+)
 from duvio.data.datamodule import DehazeDataModule, PoseDataModule
 from duvio.evaluation.runs import evaluate_checkpoint
 from duvio.models.dehazer import read_dehazer, save_dehazer
@@ -17,7 +24,13 @@ from duvio.synth.on_demand import ensure_splits
 from duvio.tasks.dehaze import DehazeGAN
 from duvio.tasks.pose import PoseTask
 from duvio.training.fit import best_score, fit, info
-from duvio.training.hparams import HParamsSummary, dehazer_run_metrics, dehazer_run_params, pose_run_metrics, pose_run_params
+from duvio.training.hparams import (
+    HParamsSummary,
+    dehazer_run_metrics,
+    dehazer_run_params,
+    pose_run_metrics,
+    pose_run_params,
+)
 
 DEHAZER_FILE = "dehazer.pt"
 
@@ -28,9 +41,9 @@ def train_pose(cfg: TrainConfig, run_dir: Path) -> float:
     for name in cfg.test_scenarios:
         build_scenario(name, cfg.scenario.severity)  # an unknown name fails before training
     L.seed_everything(cfg.seed, workers=True)
+    task = PoseTask.from_config(cfg)  # a missing dehazer or init_from file fails before any data is generated
     ensure_splits(cfg.data, ("train", "val", "test") if cfg.test_scenarios else ("train", "val"))
     module = PoseDataModule(cfg.data, cfg.scenario)
-    task = PoseTask.from_config(cfg)
     summary = HParamsSummary(pose_run_params(cfg, task.hparams.dehazer), pose_run_metrics(cfg))
     checkpoints = fit(task, module, cfg, run_dir, cfg.monitor, absolute(cfg.ckpt_path) if cfg.ckpt_path else None, (summary,))
     best = best_score(checkpoints)
@@ -50,9 +63,9 @@ def train_dehazer(cfg: DehazeTrainConfig, run_dir: Path) -> float:
     for name in cfg.scenarios:
         build_scenario(name, cfg.severity)
     L.seed_everything(cfg.seed, workers=True)
+    gan = DehazeGAN.from_config(cfg)
     ensure_splits(cfg.data, ("train", "val", "test"))
     module = DehazeDataModule(cfg.data, list(cfg.scenarios), cfg.severity, cfg.seed, cfg.train_fraction, cfg.gap_frames)
-    gan = DehazeGAN.from_config(cfg)
     summary = HParamsSummary(dehazer_run_params(cfg), dehazer_run_metrics(cfg))
     checkpoints = fit(gan, module, cfg, run_dir, "val/l1", extra_callbacks=(summary,))
     best = checkpoints.best_model_path

@@ -4,13 +4,14 @@ named ``<name>_s<seed>_<rest>``, the mean and standard deviation over the seeds.
 Usage: python experiments/dehazer_no_harm/summary.py EVAL_DIR [EVAL_DIR ...] (duvio-eval-dehazer run dirs).
 """
 
-import json
 import re
-import statistics
 import sys
 from pathlib import Path
 
-runs = {Path(folder).name: json.loads((Path(folder) / "metrics.json").read_text()) for folder in sys.argv[1:]}
+from duvio.evaluation.metrics_file import load_metrics
+from duvio.evaluation.sweep import mean_sd
+
+runs = {Path(folder).name: load_metrics(Path(folder) / "metrics.json")[1] for folder in sys.argv[1:]}
 print("| run | scenario | model PSNR | identity | dark channel prior | model - identity | model - DCP |")
 print("|---|---|---|---|---|---|---|")
 groups: dict = {}
@@ -28,7 +29,8 @@ if groups:
     for (group, scenario), values in groups.items():
         def spread(column: int, sign: str = "+", digits: int = 3, smallest: bool = True) -> str:
             v = [row[column] for row in values]
-            text = f"{statistics.mean(v):{sign}.{digits}f} ± {statistics.stdev(v) if len(v) > 1 else 0:.{digits}f}"
+            mean, sd = mean_sd(v)
+            text = f"{mean:{sign}.{digits}f} ± {sd:.{digits}f}"
             return text + (f" ({min(v):+.{digits}f})" if smallest else "")
         gain = "-" if values[0][1] is None else spread(1)
         print(f"| {group} | {scenario} | {len(values)} | {spread(0, '', 2, False)} | {gain} | {spread(2)} |")

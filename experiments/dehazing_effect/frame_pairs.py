@@ -16,9 +16,9 @@ import torch
 from omegaconf import OmegaConf
 from torch.utils.data import default_collate
 
-from duvio.data.transforms import recorded_frames
 from duvio.config import DataConfig, ScenarioConfig
 from duvio.data.datamodule import PoseDataModule
+from duvio.data.transforms import recorded_frames
 from duvio.models.dehazer import load_dehazer
 from duvio.tasks.pose import PoseTask
 
@@ -33,25 +33,17 @@ def pair_scores(frames: torch.Tensor, clean: torch.Tensor) -> tuple[torch.Tensor
     return psnr, residual
 
 
-def test_module(data: DataConfig, scenario: str) -> PoseDataModule:
-    """The test split of ``data`` under ``scenario``, prepared."""
-    module = PoseDataModule(data, ScenarioConfig(test=scenario), progress=False, splits=("test",))
-    module.prepare_data()
-    module.setup("test")
-    return module
-
-
 @torch.no_grad()
 def main(root: str, checkpoint: str, dehazer_file: str, scenarios: list[str]) -> None:
     task = PoseTask.load_from_checkpoint(checkpoint, map_location="cpu", weights_only=True)
-    data = OmegaConf.merge(OmegaConf.structured(DataConfig(root=root)), recorded_frames(task.hparams["frames"], None, checkpoint))
+    data = OmegaConf.merge(OmegaConf.structured(DataConfig(root=root)), recorded_frames(task.frames, None, checkpoint))
     _, dehazer = load_dehazer(dehazer_file)
     print("| scenario | frames | PSNR (dB) | change the gain cannot explain (x clean change) |")
     print("|---|---|---|---|")
-    original = test_module(data, "original")
+    original = PoseDataModule.test_split(data, ScenarioConfig(test="original"), progress=False)
     dataset = original.datasets["test"]
     for scenario in scenarios:
-        degrading = test_module(data, scenario)
+        degrading = PoseDataModule.test_split(data, ScenarioConfig(test=scenario), progress=False)
         scores: dict = {"raw": ([], []), "dehazed": ([], [])}
         for item in range(len(dataset)):
             batch = default_collate([dataset[item]])

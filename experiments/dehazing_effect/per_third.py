@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from duvio.evaluation.sweep import pose_entries
+from duvio.evaluation.sweep import mean_sd, pose_entries
 
 sweep = Path(sys.argv[1])
 cells: dict = {}
@@ -27,7 +27,7 @@ for key, unit in (("trans_rmse_m", "m"), ("rot_rmse_deg", "deg")):
     for offset, model in ((-0.2, "U-VIO"), (0.2, "DU-VIO")):
         stats = [cells.get((key, *case, model), [np.nan]) for case in cases]
         axes.bar(np.arange(len(cases)) + offset, [np.mean(s) for s in stats], 0.4,
-                 yerr=[np.std(s, ddof=1) if len(s) > 1 else 0 for s in stats], capsize=3, label=model)
+                 yerr=[mean_sd(s)[1] for s in stats], capsize=3, label=model)
     axes.set_xticks(np.arange(len(cases)), [f"{seq} {scen}\npart {t + 1}" for scen, seq, t in cases], fontsize=7)
     axes.set_ylabel(f"{key.split('_')[0]} RMSE ({unit})")
     axes.legend()
@@ -35,7 +35,7 @@ for key, unit in (("trans_rmse_m", "m"), ("rot_rmse_deg", "deg")):
     figure.savefig(sweep / f"per_third_{key.split('_')[0]}.png", dpi=120)
     for case in cases:
         u, d = (cells.get((key, *case, m), []) for m in ("U-VIO", "DU-VIO"))
-        fmt = lambda v: f"{statistics.mean(v):.4g} ± {statistics.stdev(v) if len(v) > 1 else 0:.2g}" if v else "-"
+        fmt = lambda v: "{:.4g} ± {:.2g}".format(*mean_sd(v)) if v else "-"
         ratio = f"{statistics.mean(d) / statistics.mean(u):.3f}" if u and d else "-"
         lines.append(f"| {key} | {case[0]} | {case[1]} | {case[2] + 1} | {fmt(u)} | {fmt(d)} | {ratio} | {len(u)} / {len(d)} |")
 (sweep / "per_third.md").write_text("\n".join(lines) + "\n")

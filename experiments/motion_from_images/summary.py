@@ -11,17 +11,18 @@ per seed, the model's gain over ``mean_motion``, whether it beats both ``mean_mo
 
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 
 import numpy as np
 
+from duvio.evaluation.metrics_file import load_metrics
+
 METHODS = ("model", "vision_only", "inertial_only", "mean_motion", "zero_motion")
 
 
 def main(scenario: str, runs: list[str]) -> None:
-    seeds = [json.loads((Path(r) / "metrics.json").read_text()) for r in runs]
+    seeds = [load_metrics(Path(r) / "metrics.json")[1] for r in runs]
     print("| seq | method | ATE (m) | trans RMSE per third (m) | gain over mean_motion (mean of thirds) | GT-RPE rot (deg) |")
     print("|---|---|---|---|---|---|")
     for sequence in seeds[0]:

@@ -5,16 +5,17 @@ Usage: python experiments/table2_dehazers/table.py EVAL_DIR [EVAL_DIR ...] -> pr
 (several EVAL_DIRs: e.g. the training size, twice it, the held-out seabed look; each a section).
 """
 
-import json
 import sys
 from pathlib import Path
+
+from duvio.evaluation.metrics_file import load_metrics
 
 QUOTED = {"FDA": 24.07, "DehazeFormer-B": 25.53, "FFA-Net": 24.94}
 """PSNR (dB) of the paper's Table II on its own data (quoted, not measured here)."""
 
 lines = []
 for folder in map(Path, sys.argv[1:]):
-    metrics = json.loads((folder / "metrics.json").read_text())
+    metrics = load_metrics(folder / "metrics.json")[1]
     methods = list(next(iter(metrics.values())))
     lines += [f"`{folder.name}` (PSNR dB / SSIM on the 0-255 scale):", "",
               "| method | " + " | ".join(metrics) + " |", "|---|" + "---|" * len(metrics)]

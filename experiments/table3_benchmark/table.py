@@ -8,7 +8,7 @@ import statistics
 import sys
 from pathlib import Path
 
-from duvio.evaluation.sweep import pose_entries
+from duvio.evaluation.sweep import mean_sd, pose_entries
 
 QUOTED = {"OKVIS": (0.0406, 0.1171), "ORB-SLAM3": (0.0198, 0.0212), "VINet": (0.0497, 0.1495), "DU-VIO (paper)": (0.0111, 0.0188)}
 """The paper's Table III on the real AQUALOC h01 / h07 (its metric is not named; quoted, not measured here)."""
@@ -32,7 +32,7 @@ for scenario in scenarios:
             values = cells.get((scenario, name, sequence), [])
             for k in (0, 1):
                 v = [x[k] for x in values]
-                row.append(f"{statistics.mean(v):.4f} ± {statistics.stdev(v) if len(v) > 1 else 0:.4f}" if v else "-")
+                row.append("{:.4f} ± {:.4f}".format(*mean_sd(v)) if v else "-")
         lines.append(f"| {scenario} | {name} | " + " | ".join(row) + " |")
 lines += ["", "Quoted from the paper (real AQUALOC h01 / h07, metric not named there; not comparable with the rows above):", "",
           "| method | h01 | h07 |", "|---|---|---|", *[f"| {name} | {a} | {b} |" for name, (a, b) in QUOTED.items()]]

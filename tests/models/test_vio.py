@@ -7,15 +7,16 @@ from duvio.config import ModelConfig
 from duvio.models.vio import FLOWNETS_LAYERS, DUVIONet, load_flownets_checkpoint
 from duvio.tasks.pose import pose_loss
 
+SIZE = (64, 32)
 SMALL = dict(
-    image_size=[64, 32], encoder_channels=[8, 8, 16, 16, 16, 16, 16, 16, 32], encoder_dropout=[0.0] * 9,
+    encoder_channels=[8, 8, 16, 16, 16, 16, 16, 16, 32], encoder_dropout=[0.0] * 9,
     visual_dim=32, inertial_channels=[8, 16, 16], inertial_dim=16, lstm_hidden=32, head_hidden=16,
     lstm_dropout=0.0, head_dropout=0.0,
 )
 
 
 def test_paper_preset_shapes_and_parameter_count():
-    net = DUVIONet(ModelConfig())
+    net = DUVIONet(ModelConfig(), (512, 256))  # the paper network at the paper size
     assert net.visual.feature_shape == (1024, 4, 8)
     assert sum(p.numel() for p in net.parameters()) == pytest.approx(48e6, rel=0.02)
     net.eval()
@@ -25,7 +26,7 @@ def test_paper_preset_shapes_and_parameter_count():
 
 
 def test_wrong_input_size_is_a_clear_error():
-    net = DUVIONet(ModelConfig(**SMALL))
+    net = DUVIONet(ModelConfig(**SMALL), SIZE)
     with pytest.raises(ValueError, match=r"built for 64 x 32 \(W x H\) frames, got 128 x 64"):
         net(torch.rand(1, 3, 1, 64, 128), torch.randn(1, 2, 11, 6))
     with pytest.raises(ValueError, match="IMU windows"):
@@ -34,7 +35,7 @@ def test_wrong_input_size_is_a_clear_error():
 
 def test_overfitting_one_window_drives_the_loss_near_zero():
     torch.manual_seed(0)
-    net = DUVIONet(ModelConfig(**SMALL))
+    net = DUVIONet(ModelConfig(**SMALL), SIZE)
     frames, imu = torch.rand(2, 6, 1, 32, 64), torch.randn(2, 5, 11, 6)
     target = 0.05 * torch.randn(2, 5, 6)
     optimizer = torch.optim.Adam(net.parameters(), lr=3e-3)
@@ -50,7 +51,7 @@ def test_overfitting_one_window_drives_the_loss_near_zero():
 
 def test_carried_state_equals_one_long_run():
     torch.manual_seed(1)
-    net = DUVIONet(ModelConfig(**SMALL)).eval()
+    net = DUVIONet(ModelConfig(**SMALL), SIZE).eval()
     frames, imu = torch.rand(1, 9, 1, 32, 64), torch.randn(1, 8, 11, 6)
     with torch.no_grad():
         whole, _ = net(frames, imu)
@@ -62,7 +63,7 @@ def test_carried_state_equals_one_long_run():
 @pytest.mark.parametrize("prior", [{}, {"gyro_prior": True}, {"gyro_prior": True, "gyro_correction": False}])
 def test_a_masked_modality_has_no_influence_at_all(prior):
     torch.manual_seed(2)
-    net = DUVIONet(ModelConfig(**SMALL, **prior)).eval()
+    net = DUVIONet(ModelConfig(**SMALL, **prior), SIZE).eval()
     frames, imu, gyro = torch.rand(1, 4, 1, 32, 64), torch.randn(1, 3, 11, 6), 0.01 * torch.randn(1, 3, 3)
     other_frames, other_imu, other_gyro = torch.rand(1, 4, 1, 32, 64), torch.randn(1, 3, 11, 6), 0.01 * torch.randn(1, 3, 3)
     with torch.no_grad():
@@ -83,7 +84,7 @@ def test_a_masked_modality_has_no_influence_at_all(prior):
 
 def test_gyro_prior_starts_from_the_gyro_rotation_and_is_required():
     torch.manual_seed(3)
-    net = DUVIONet(ModelConfig(**SMALL, gyro_prior=True)).eval()
+    net = DUVIONet(ModelConfig(**SMALL, gyro_prior=True), SIZE).eval()
     frames, imu, gyro = torch.rand(1, 4, 1, 32, 64), torch.randn(1, 3, 11, 6), 0.01 * torch.randn(1, 3, 3)
     with torch.no_grad():
         both = net(frames, imu, gyro_rotation=gyro)[0]
@@ -97,7 +98,7 @@ def test_gyro_prior_starts_from_the_gyro_rotation_and_is_required():
 
 def test_without_gyro_correction_the_rotation_is_the_gyros_wherever_the_imu_is_in():
     torch.manual_seed(6)
-    net = DUVIONet(ModelConfig(**SMALL, gyro_prior=True, gyro_correction=False)).eval()
+    net = DUVIONet(ModelConfig(**SMALL, gyro_prior=True, gyro_correction=False), SIZE).eval()
     with torch.no_grad():
         net.head[-1].bias.fill_(0.5)  # a trained head: its rotation outputs are not zero
     frames, imu, gyro = torch.rand(1, 4, 1, 32, 64), torch.randn(1, 3, 11, 6), 0.01 * torch.randn(1, 3, 3)
@@ -106,14 +107,14 @@ def test_without_gyro_correction_the_rotation_is_the_gyros_wherever_the_imu_is_i
         vision = net(frames, imu, modality="vision", gyro_rotation=gyro)[0]
     torch.testing.assert_close(both[..., 3:], gyro, atol=0, rtol=0)
     assert bool((vision[..., 3:] - 0.5).abs().lt(0.5).all())  # without the IMU, the learned rotation
-    corrected = DUVIONet(ModelConfig(**SMALL, gyro_prior=True)).eval()
+    corrected = DUVIONet(ModelConfig(**SMALL, gyro_prior=True), SIZE).eval()
     corrected.load_state_dict(net.state_dict())
     with torch.no_grad():
         assert not torch.allclose(corrected(frames, imu, gyro_rotation=gyro)[0][..., 3:], gyro)
 
 
 def test_flownets_checkpoint_is_mapped_with_a_grayscale_conv1(tmp_path):
-    net = DUVIONet(ModelConfig(**SMALL))
+    net = DUVIONet(ModelConfig(**SMALL), SIZE)
     channels, previous, state = SMALL["encoder_channels"], 6, {}
     for (name, kernel, _), out in zip(FLOWNETS_LAYERS, channels):
         state[f"{name}.0.weight"] = torch.randn(out, previous, kernel, kernel)
@@ -135,7 +136,7 @@ def test_flownets_checkpoint_is_mapped_with_a_grayscale_conv1(tmp_path):
 
 def test_modality_dropout_trains_on_single_modality_inputs():
     torch.manual_seed(4)
-    net = DUVIONet(ModelConfig(**SMALL, gyro_prior=True, modality_dropout=1.0)).train()
+    net = DUVIONet(ModelConfig(**SMALL, gyro_prior=True, modality_dropout=1.0), SIZE).train()
     frames, imu, gyro = torch.rand(16, 3, 1, 32, 64), torch.randn(16, 2, 11, 6), 0.01 * torch.randn(16, 2, 3)
     with torch.no_grad():
         dropped = net(frames, imu, gyro_rotation=gyro)[0]
@@ -153,7 +154,7 @@ def test_modality_dropout_trains_on_single_modality_inputs():
 @pytest.mark.gpu
 def test_the_network_runs_under_cuda_bf16_autocast_like_on_the_cpu():
     torch.manual_seed(5)
-    net = DUVIONet(ModelConfig(**SMALL, gyro_prior=True)).eval()
+    net = DUVIONet(ModelConfig(**SMALL, gyro_prior=True), SIZE).eval()
     frames, imu, gyro = torch.rand(2, 4, 1, 32, 64), torch.randn(2, 3, 11, 6), 0.01 * torch.randn(2, 3, 3)
     with torch.no_grad():
         reference = net(frames, imu, gyro_rotation=gyro)[0]

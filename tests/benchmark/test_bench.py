@@ -1,4 +1,4 @@
-"""The fast paths: byte dropout, the precision training defaults to, and ``duvio-bench``."""
+"""duvio-bench: its optimised paths, every part on a tiny input, the resource monitor, the table."""
 
 import json
 
@@ -8,56 +8,15 @@ from torch import nn
 
 from duvio import hardware
 from duvio.benchmark.training import DEFAULT, PLAIN, follow_path
-from duvio.models.dropout import LEVELS, ByteDropout, byte_dropout
-
-
-def test_byte_dropout_drops_the_rounded_share_and_scales_the_rest():
-    torch.manual_seed(0)
-    x = torch.rand(1_000_000) + 1.0
-    for p in (0.2, 0.5, 0.9):
-        dropped = round(p * LEVELS)
-        y = byte_dropout(x, p)
-        share = (y == 0).double().mean().item()
-        sigma = (dropped / LEVELS * (1 - dropped / LEVELS) / x.numel()) ** 0.5
-        assert share == pytest.approx(dropped / LEVELS, abs=5 * sigma)
-        kept = y != 0
-        torch.testing.assert_close(y[kept], x[kept] * LEVELS / (LEVELS - dropped))
-        assert (y.mean() / x.mean()).item() == pytest.approx(1.0, abs=0.01)  # unbiased in expectation
-
-
-def test_byte_dropout_passes_the_gradient_through_the_kept_elements_only():
-    torch.manual_seed(1)
-    x = torch.rand(4, 8, 16, 16).contiguous(memory_format=torch.channels_last).requires_grad_()
-    y = byte_dropout(x, 0.2)
-    assert y.is_contiguous(memory_format=torch.channels_last) and y.shape == x.shape
-    y.backward(torch.ones_like(y))
-    torch.testing.assert_close(x.grad, (y != 0).float() * LEVELS / (LEVELS - round(0.2 * LEVELS)))
-
-
-def test_byte_dropout_masks_are_seeded_and_differ_between_calls():
-    x = torch.ones(64, 64)
-    torch.manual_seed(3)
-    first, second = byte_dropout(x, 0.5), byte_dropout(x, 0.5)
-    torch.manual_seed(3)
-    assert torch.equal(byte_dropout(x, 0.5), first) and not torch.equal(first, second)
-
-
-def test_byte_dropout_is_the_identity_in_eval_and_at_zero_and_refuses_bad_probabilities():
-    x = torch.rand(10, 10)
-    layer = ByteDropout(0.3).eval()
-    assert layer(x) is x and byte_dropout(x, 0.0) is x and byte_dropout(x, 0.001) is x  # 0.001 rounds to 0/256
-    assert torch.equal(byte_dropout(x, 1.0), torch.zeros_like(x))
-    with pytest.raises(ValueError, match=r"in \[0, 1\]"):
-        byte_dropout(x, 1.5)
-    assert ByteDropout(0.3).state_dict() == nn.Dropout(0.3).state_dict() == {}
+from duvio.models.dropout import ByteDropout
 
 
 def test_the_plain_path_swaps_in_torch_dropout_and_the_contiguous_layout():
     from duvio.config import ModelConfig
     from duvio.models.vio import DUVIONet
 
-    net = DUVIONet(ModelConfig(image_size=[64, 32], encoder_channels=[4] * 9, visual_dim=8, inertial_channels=[4, 4, 4],
-                               inertial_dim=8, lstm_hidden=8, head_hidden=8))
+    net = DUVIONet(ModelConfig(encoder_channels=[4] * 9, visual_dim=8, inertial_channels=[4, 4, 4],
+                               inertial_dim=8, lstm_hidden=8, head_hidden=8), (64, 32))
     assert net.visual.conv1[0].weight.is_contiguous(memory_format=torch.channels_last)
     follow_path(net, DEFAULT)
     assert sum(isinstance(m, ByteDropout) for m in net.modules()) == 9
@@ -66,27 +25,6 @@ def test_the_plain_path_swaps_in_torch_dropout_and_the_contiguous_layout():
     assert sum(type(m) is nn.Dropout for m in net.visual.modules()) == 9
     assert net.memory_format == torch.contiguous_format and net.visual.conv1[0].weight.is_contiguous()
     assert [m.p for m in net.visual.modules() if isinstance(m, nn.Dropout)] == [0.2] * 8 + [0.5]
-
-
-def test_auto_precision_is_bf16_only_where_the_device_computes_in_bf16(monkeypatch):
-    from duvio.config import TrainerConfig
-    from duvio.training.fit import trainer_kwargs
-
-    monkeypatch.setattr(torch.cuda, "is_available", lambda: False)
-    monkeypatch.setattr(hardware, "cpu_bf16", lambda: "avx512_bf16")
-    assert hardware.auto_precision("auto") == hardware.auto_precision("cpu") == "bf16-mixed"
-    assert trainer_kwargs(TrainerConfig())["precision"] == "bf16-mixed"
-    assert trainer_kwargs(TrainerConfig(precision="16-mixed"))["precision"] == "16-mixed"
-    monkeypatch.setattr(hardware, "cpu_bf16", lambda: None)
-    assert hardware.auto_precision("cpu") == "32-true" and trainer_kwargs(TrainerConfig())["precision"] == "32-true"
-    assert hardware.auto_precision("cuda") == "32-true"  # asked for CUDA where there is none: no bf16 claimed
-
-
-def test_cpu_bf16_names_the_best_instruction_set(monkeypatch):
-    monkeypatch.setattr(torch.cpu, "get_capabilities", lambda: {"amx_bf16": True, "avx512_bf16": True, "cpu_name": "X"})
-    assert hardware.cpu_bf16() == "amx_bf16" and "amx_bf16" in hardware.device_name(torch.device("cpu"))
-    monkeypatch.setattr(torch.cpu, "get_capabilities", lambda: {"avx512_bf16": False})
-    assert hardware.cpu_bf16() is None and "no bf16" in hardware.device_name(torch.device("cpu"))
 
 
 def test_bench_measures_every_part_on_a_tiny_input(tiny_dataset, capsys):

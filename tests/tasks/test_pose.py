@@ -17,7 +17,9 @@ from duvio.models.dehazer import (
     save_dehazer,
 )
 from duvio.tasks.pose import PoseTask, measured_pose_loss, pose_loss, vector_to_matrix
-from tests.test_models import SMALL
+from tests.models.test_vio import SIZE, SMALL
+
+FRAMES = {"image_size": list(SIZE), "cache_size": None}
 
 
 def test_pose_loss_by_hand():
@@ -36,7 +38,7 @@ def _batch():
 
 
 def test_training_step_gives_a_finite_loss_with_gradients():
-    task = PoseTask(model=SMALL, lr=1e-3)
+    task = PoseTask(frames=FRAMES, model=SMALL, lr=1e-3)
     loss = task.training_step(_batch(), 0)
     loss.backward()
     assert torch.isfinite(loss)
@@ -59,7 +61,7 @@ def test_dehazer_file_round_trip_and_frozen_in_front(tmp_path, monkeypatch):
     spec, module = load_dehazer(tmp_path / "dehazer.pt")
     assert spec == {"name": "scale", "factor": 0.5}
     assert not module.training and not any(p.requires_grad for p in module.parameters())
-    task = PoseTask(model=SMALL, dehazer=spec)
+    task = PoseTask(frames=FRAMES, model=SMALL, dehazer=spec)
     task.dehazer.load_state_dict(module.state_dict())
     task.train()
     assert task.net.training and not task.dehazer.training
@@ -113,14 +115,14 @@ def test_measured_loss_sees_only_the_motion_between_measured_frames():
 def test_init_from_takes_the_weights_but_not_the_optimiser(tmp_path, tiny_dataset):
 
     model = {**SMALL}
-    source = PoseTask(model=model)
+    source = PoseTask(frames=FRAMES, model=model)
     torch.save({"state_dict": source.state_dict(), "optimizer_states": [{"junk": 1}]}, tmp_path / "source.ckpt")
-    task = PoseTask(model=model)
+    task = PoseTask(frames=FRAMES, model=model)
     task.load_network_weights(tmp_path / "source.ckpt")
     for key, value in source.net.state_dict().items():
         torch.testing.assert_close(task.net.state_dict()[key], value)
     with pytest.raises(ValueError, match="does not match"):
-        PoseTask(model={**SMALL, "visual_dim": 8}).load_network_weights(tmp_path / "source.ckpt")
+        PoseTask(frames=FRAMES, model={**SMALL, "visual_dim": 8}).load_network_weights(tmp_path / "source.ckpt")
     with pytest.raises(FileNotFoundError, match="init_from"):
         task.load_network_weights(tmp_path / "missing.ckpt")
 
@@ -128,7 +130,7 @@ def test_init_from_takes_the_weights_but_not_the_optimiser(tmp_path, tiny_datase
 def test_a_released_checkpoint_keeps_weights_and_hyperparameters_only(tmp_path):
     from duvio.training.release import release
 
-    task = PoseTask(model={**SMALL})
+    task = PoseTask(frames=FRAMES, model={**SMALL})
     full = {"state_dict": task.state_dict(), "hyper_parameters": dict(task.hparams), "optimizer_states": [{"a": 1}],
             "pytorch-lightning_version": "2.5.0", "epoch": 3, "global_step": 7}
     torch.save(full, tmp_path / "full.ckpt")
@@ -144,7 +146,7 @@ def test_a_released_checkpoint_keeps_weights_and_hyperparameters_only(tmp_path):
 
 def test_the_cosine_schedule_falls_per_step_from_lr_to_its_floor():
     torch.manual_seed(0)
-    task = PoseTask(model=SMALL, lr=1e-3, schedule="cosine", final_lr_ratio=0.1)
+    task = PoseTask(frames=FRAMES, model=SMALL, lr=1e-3, schedule="cosine", final_lr_ratio=0.1)
     seen: list[float] = []
 
     class Record(L.Callback):
@@ -159,4 +161,11 @@ def test_the_cosine_schedule_falls_per_step_from_lr_to_its_floor():
     assert seen == pytest.approx(expected, rel=1e-9)
     assert trainer.optimizers[0].param_groups[0]["lr"] == pytest.approx(1e-4, rel=1e-9)
     with pytest.raises(ValueError, match="unknown schedule 'linear'"):
-        PoseTask(model=SMALL, schedule="linear")
+        PoseTask(frames=FRAMES, model=SMALL, schedule="linear")
+
+
+def test_the_frame_size_is_the_datas_and_older_files_that_kept_it_in_the_model_still_load():
+    task = PoseTask(frames={"image_size": [96, 64], "cache_size": [128, 96]}, model=SMALL)
+    assert task.net.visual.image_size == (96, 64) and task.frames["cache_size"] == [128, 96]
+    legacy = PoseTask(model={**SMALL, "image_size": [64, 32]})  # hyperparameters written before the size moved
+    assert legacy.net.visual.image_size == (64, 32) and legacy.frames == {"image_size": [64, 32], "cache_size": None}

@@ -5,6 +5,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from duvio import geometry
+from duvio.data.trajectory_files import read_tum, write_tum
 from duvio.evaluation.metrics import (
     ate_rmse,
     drift_pct,
@@ -15,7 +16,6 @@ from duvio.evaluation.metrics import (
     trajectory_metrics,
     umeyama_alignment,
 )
-from duvio.data.trajectory_files import read_tum, write_tum
 
 
 def _line(n: int = 30, step: float = 0.1) -> np.ndarray:

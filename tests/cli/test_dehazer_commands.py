@@ -1,11 +1,11 @@
 """duvio-train-dehazer, duvio-eval-dehazer and DU-VIO training end to end on the tiny dataset."""
 
-import json
 from pathlib import Path
 
 import pytest
 import torch
 
+from duvio.evaluation.metrics_file import load_metrics
 from duvio.models.dehazer import read_dehazer
 from tests.conftest import hparams_tab, run_cli
 
@@ -48,7 +48,7 @@ def test_eval_dehazer_writes_metrics_for_every_method(dehazer_run, tiny_dataset,
     out = tmp_path / "eval"
     run_cli("duvio-eval-dehazer", f"ckpt_path={dehazer_run / 'dehazer.pt'}", *_data(tiny_dataset[0], tmp_path / "cache"),
          "scenarios=[distortion,turbid]", f"hydra.run.dir={out}", cwd=tmp_path)
-    metrics = json.loads((out / "metrics.json").read_text())
+    metrics = load_metrics(out / "metrics.json")[1]
     assert set(metrics) == {"distortion", "turbid"}
     for by_method in metrics.values():
         assert set(by_method) == {"model", "identity", "clahe", "dark_channel_prior"}

@@ -8,16 +8,16 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from duvio import geometry
-from duvio.data.aqualoc import HARBOR, HARBOR_CALIBRATION, read_sensor_csv
+from duvio.data.aqualoc import HARBOR, HARBOR_CALIBRATION
 from duvio.data.sync import IMU_INTERVALS_PER_FRAME, load_sequence
-from duvio.errors import DataFormatError
 from duvio.data.trajectory_files import write_tum
+from duvio.errors import DataFormatError
 from duvio.inertial import strapdown
 from duvio.synth.generator import TRUTH_FOLDER, generate_dataset, recorded_seabed_look
 from duvio.synth.render import FisheyeCamera, render_frame
 from duvio.synth.seabed import SEABEDS, Seabed
 from duvio.synth.trajectory import R_BODY_CAMERA, get_preset, motion_trajectory
-from tests.conftest import T_CI, imu_state
+from tests.conftest import T_CI, imu_state, read_sensor_csv
 
 
 def _integration_errors(root: Path, generated, number: int, remove_biases: bool) -> tuple[float, float]:

@@ -14,28 +14,22 @@ from omegaconf import OmegaConf
 from scipy.spatial.transform import Rotation
 
 from duvio import geometry
-from duvio.config import DataConfig, ScenarioConfig
+from duvio.config import DataConfig, EvalConfig, ScenarioConfig
 from duvio.data import aqualoc
 from duvio.data.datamodule import PoseDataModule
 from duvio.data.sync import load_sequence
-from duvio.evaluation.metrics import ate_rmse, rpe
-from duvio.evaluation.trajectories import evaluate
 from duvio.data.trajectory_files import read_tum, write_tum
+from duvio.evaluation.metrics import ate_rmse, rpe
+from duvio.evaluation.metrics_file import load_metrics
+from duvio.evaluation.trajectories import evaluate
+from duvio.hardware import auto_precision
 from duvio.tasks.pose import PoseTask
-from tests.conftest import BIN, run_cli
+from tests.conftest import BIN, run_cli, tiny_overrides
 
 METRIC_KEYS = {
     "trans_rmse_m", "rot_rmse_deg", "ate_rmse_m", "rpe_trans_m", "rpe_rot_deg", "gt_rpe_trans_m", "gt_rpe_rot_deg", "drift_pct"
 }
 METHODS = {"model", "zero_motion", "mean_motion", "imu_only", "vision_only", "inertial_only"}
-
-
-def _tiny_overrides(root: Path, cache: Path) -> list[str]:
-    return [
-        f"data.root={root}", f"data.cache_dir={cache}", "data.train_sequences=[1]", "data.val_sequences=[7]",
-        "data.test_sequences=[7]", "data.image_size=[64,32]", "data.cache_size=[64,32]", "data.seq_len=5",
-        "data.num_workers=0", "data.batch_size=4", "trainer.enable_progress_bar=false",
-    ]
 
 
 
@@ -45,7 +39,7 @@ def trained(tiny_dataset, tmp_path_factory) -> Path:
     """A quickstart run, one epoch on the tiny dataset."""
     root, _ = tiny_dataset
     run = tmp_path_factory.mktemp("train")
-    run_cli("duvio-train", "experiment=quickstart", "trainer.max_epochs=1", *_tiny_overrides(root, run / "cache"),
+    run_cli("duvio-train", "experiment=quickstart", "trainer.max_epochs=1", *tiny_overrides(root, run / "cache"),
          f"hydra.run.dir={run}", cwd=run)
     return run
 
@@ -54,14 +48,14 @@ def test_train_leaves_checkpoints_logs_and_the_resolved_config(trained):
     assert (trained / "checkpoints" / "last.ckpt").is_file()
     assert list((trained / "tensorboard").glob("events.out.tfevents.*"))
     config = OmegaConf.load(trained / "config.yaml")
-    assert config.model.image_size == [64, 32] and config.optim.schedule == "cosine"
+    assert config.data.image_size == [64, 32] and "image_size" not in config.model and config.optim.schedule == "cosine"
 
 
 def test_training_resumes_from_last_checkpoint(trained, tiny_dataset, tmp_path):
     run = Path(shutil.copytree(trained, tmp_path / "run"))  # the shared run stays as it is
     before = torch.load(run / "checkpoints" / "last.ckpt", weights_only=True)
     result = run_cli("duvio-train", "experiment=quickstart", "trainer.max_epochs=2",
-                  *_tiny_overrides(tiny_dataset[0], trained / "cache"), f"hydra.run.dir={run}", cwd=run)
+                  *tiny_overrides(tiny_dataset[0], trained / "cache"), f"hydra.run.dir={run}", cwd=run)
     assert "resuming from" in result.stdout
     after = torch.load(run / "checkpoints" / "last.ckpt", weights_only=True)
     assert (before["epoch"], after["epoch"]) == (0, 1)
@@ -85,7 +79,7 @@ def evaluated(trained, tiny_dataset, tmp_path_factory) -> tuple[Path, str]:
 def test_eval_writes_metrics_and_trajectories(evaluated):
     out, stdout = evaluated
     assert "zero_motion" in stdout
-    metrics = json.loads((out / "metrics.json").read_text())
+    metrics = load_metrics(out / "metrics.json")[1]
     assert set(metrics) == {"h01", "h07"} and set(metrics["h01"]) == {"original", "turbid"}
     for by_method in metrics["h07"].values():
         assert set(by_method) == METHODS
@@ -106,12 +100,17 @@ def test_eval_writes_metrics_and_trajectories(evaluated):
         assert metrics[sequence][scenario]["zero_motion"]["ate_rmse_m"] > 0.01
 
 
+def _eval_config(data, **options) -> EvalConfig:
+    """duvio-eval's options over ``data`` (what :func:`evaluate` reads)."""
+    return OmegaConf.merge(OmegaConf.structured(EvalConfig(ckpt_path="unused", **options)), {"data": data})
+
+
 def test_evaluating_the_same_checkpoint_twice_gives_the_same_numbers(trained, tiny_dataset, tmp_path):
     task = PoseTask.load_from_checkpoint(trained / "checkpoints" / "last.ckpt", map_location="cpu")
     data = OmegaConf.structured(DataConfig(root=str(tiny_dataset[0]), cache_dir=str(tmp_path / "cache"),
                                            test_sequences=[7], image_size=[64, 32], num_workers=0))
-    first = evaluate(task, data, ["distortion"], tmp_path / "a", progress=False)
-    second = evaluate(task, data, ["distortion"], tmp_path / "b", progress=False)
+    first = evaluate(task, _eval_config(data, scenarios=["distortion"], progress=False), tmp_path / "a")
+    second = evaluate(task, _eval_config(data, scenarios=["distortion"], progress=False), tmp_path / "b")
     assert first == second
 
 
@@ -148,8 +147,8 @@ def test_a_reset_state_per_window_differs_from_the_carried_state(trained, tiny_d
     task = PoseTask.load_from_checkpoint(trained / "checkpoints" / "last.ckpt", map_location="cpu")
     data = OmegaConf.structured(DataConfig(root=str(tiny_dataset[0]), cache_dir=str(tmp_path / "cache"),
                                            test_sequences=[7], image_size=[64, 32], num_workers=0, seq_len=5))
-    carried = evaluate(task, data, ["original"], tmp_path / "a", progress=False)["h07"]["original"]
-    reset = evaluate(task, data, ["original"], tmp_path / "b", progress=False, carry_state=False)["h07"]["original"]
+    carried = evaluate(task, _eval_config(data, scenarios=["original"], progress=False), tmp_path / "a")["h07"]["original"]
+    reset = evaluate(task, _eval_config(data, scenarios=["original"], progress=False, carry_state=False), tmp_path / "b")["h07"]["original"]
     assert reset["model"] != carried["model"]  # later windows start from a zero state
     assert reset["zero_motion"] == carried["zero_motion"] and reset["mean_motion"] == carried["mean_motion"]
 
@@ -158,6 +157,7 @@ def test_a_duvio_preset_without_a_dehazer_is_refused(tmp_path):
     result = subprocess.run([str(BIN / "duvio-train"), "experiment=paper_duvio", f"hydra.run.dir={tmp_path}"],
                             cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert result.returncode != 0 and "dehazer.checkpoint" in result.stderr
+    assert not (tmp_path / "data").exists()  # refused before any data is generated or read
 
 
 def test_compare_puts_two_evaluations_side_by_side(tmp_path, capsys):
@@ -181,7 +181,7 @@ def test_compare_refuses_bad_input_naming_the_file(tmp_path, capsys):
     good = tmp_path / "good.json"
     good.write_text(json.dumps({"h01": {"turbid": {"model": {"ate_rmse_m": 1.0, "trans_rmse_m": [0.1], "rot_rmse_deg": [1.0]}}}}))
     cases = {
-        "broken.json": ("{not json", "broken.json: not a duvio-eval metrics.json"),
+        "broken.json": ("{not json", "broken.json: not a duvio metrics.json"),
         "partial.json": (json.dumps({"h01": {"turbid": {"model": {"ate_rmse_m": 1.0}}}}), "partial.json: h01.turbid.model.trans_rmse_m is missing"),
         "other.json": (json.dumps({"h07": {"original": {"model": {"ate_rmse_m": 1, "trans_rmse_m": [0], "rot_rmse_deg": [0]}}}}),
                        "no (sequence, scenario) is in every file"),
@@ -221,7 +221,7 @@ def test_the_measured_ground_truth_is_written_on_its_own(evaluated, tiny_dataset
 
 def test_duvio_score_reproduces_duvio_eval_and_undoes_a_scale_with_sim3(evaluated, tiny_dataset, tmp_path):
     out, _ = evaluated
-    written = json.loads((out / "metrics.json").read_text())
+    written = load_metrics(out / "metrics.json")[1]
     for sequence, scenario in (("h01", "turbid"), ("h07", "original")):
         est = out / "trajectories" / f"{sequence}_{scenario}_est.tum"
         run_cli("duvio-score", str(est), "--gt", str(tiny_dataset[0]), "--sequence", sequence[-1], "--out", str(tmp_path / sequence),
@@ -301,7 +301,7 @@ def _evo_stats(command: str, *args: str, cwd: Path) -> dict:
 @pytest.mark.skipif(_evo("evo_ape") is None, reason="evo is not installed (GPL-3.0, a dev-only tool: pip install evo)")
 def test_evo_computes_the_same_ate_and_rpe_from_our_files(evaluated, tmp_path):
     out, _ = evaluated
-    written = json.loads((out / "metrics.json").read_text())
+    written = load_metrics(out / "metrics.json")[1]
     for sequence, scenario in (("h01", "original"), ("h07", "turbid")):
         gt, est = (str(out / "trajectories" / f"{sequence}_{scenario}_{kind}.tum") for kind in ("gt", "est"))
         ours = written[sequence][scenario]["model"]
@@ -317,7 +317,7 @@ def test_checkpoints_can_be_chosen_by_the_validation_sequences_trajectory_error(
     from duvio.training.runs import train_pose as train
     from tests.conftest import compose_config
 
-    overrides = ["experiment=quickstart", "trainer.max_epochs=2", *_tiny_overrides(tiny_dataset[0], tmp_path / "cache"),
+    overrides = ["experiment=quickstart", "trainer.max_epochs=2", *tiny_overrides(tiny_dataset[0], tmp_path / "cache"),
                  "callbacks=trajectory", "monitor=val/ate_m"]
     best = train(compose_config("train", overrides), tmp_path / "run")
     kept = [p.name for p in (tmp_path / "run" / "checkpoints").glob("epoch*.ckpt")]
@@ -329,7 +329,8 @@ def test_checkpoints_can_be_chosen_by_the_validation_sequences_trajectory_error(
     task = PoseTask.load_from_checkpoint(monitored["best_model_path"], map_location="cpu")
     data = OmegaConf.structured(DataConfig(root=str(tiny_dataset[0]), cache_dir=str(tmp_path / "cache"), test_sequences=[7],
                                            image_size=[64, 32], cache_size=[64, 32], seq_len=5, num_workers=0))
-    evaluated = evaluate(task, data, ["original"], tmp_path / "eval", bf16=True, progress=False)  # as the run's bf16-mixed
+    bf16 = auto_precision() == "bf16-mixed"  # as the run trained (precision auto: fp32 where the CPU only emulates bf16)
+    evaluated = evaluate(task, _eval_config(data, scenarios=["original"], bf16=bf16, progress=False), tmp_path / "eval")
     assert evaluated["h07"]["original"]["model"]["ate_rmse_m"] == pytest.approx(best, rel=1e-6)
     with pytest.raises(ValueError, match=r"monitor='val/ate_m' is out of range: .*need callbacks=trajectory"):
         train(compose_config("train", [*overrides[:-2], "monitor=val/ate_m"]), tmp_path / "refused")
@@ -339,10 +340,7 @@ def _h07_test_module(tiny_dataset, tmp_path: Path) -> PoseDataModule:
     """The tiny dataset's h07 as a prepared test split (64 x 32 frames, five-frame windows)."""
     data = OmegaConf.structured(DataConfig(root=str(tiny_dataset[0]), cache_dir=str(tmp_path / "cache"), test_sequences=[7],
                                            image_size=[64, 32], cache_size=[64, 32], seq_len=5, num_workers=0))
-    module = PoseDataModule(data, OmegaConf.structured(ScenarioConfig()), progress=False, splits=("test",))
-    module.prepare_data()
-    module.setup("test")
-    return module
+    return PoseDataModule.test_split(data, OmegaConf.structured(ScenarioConfig()), progress=False)
 
 
 def test_streaming_frames_and_imu_gives_the_evaluations_motions(trained, tiny_dataset, tmp_path):
@@ -442,6 +440,6 @@ def test_duvio_stream_replays_a_sequence_to_duvio_evals_trajectory(trained, eval
     run_cli("duvio-score", str(tmp_path / "stream.tum"), "--gt", str(tiny_dataset[0]), "--sequence", "7", "--out", str(tmp_path / "s"),
             cwd=tmp_path)
     streamed = json.loads((tmp_path / "s" / "metrics.json").read_text())
-    expected = json.loads((out / "metrics.json").read_text())["h07"]["original"]["model"]
+    expected = load_metrics(out / "metrics.json")[1]["h07"]["original"]["model"]
     assert streamed["ate_rmse_m"] == pytest.approx(expected["ate_rmse_m"], rel=1e-5)
     assert streamed["rpe_trans_m"] == pytest.approx(expected["rpe_trans_m"], rel=1e-5)

@@ -5,15 +5,14 @@ from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
 from duvio.config import CONF_DIR
-from tests.conftest import run_cli
-from tests.test_train_eval import _tiny_overrides
+from tests.conftest import run_cli, tiny_overrides
 
 
 def test_a_seed_sweep_runs_through_the_submitit_local_launcher(tiny_dataset, tmp_path):
     root, _ = tiny_dataset
     sweep = tmp_path / "sweep"
     run_cli("duvio-train", "-m", "hydra/launcher=submitit_local", "hydra.launcher.timeout_min=10", "experiment=quickstart",
-            "trainer.max_epochs=1", *_tiny_overrides(root, tmp_path / "cache"), "seed=0,1", f"hydra.sweep.dir={sweep}", cwd=tmp_path)
+            "trainer.max_epochs=1", *tiny_overrides(root, tmp_path / "cache"), "seed=0,1", f"hydra.sweep.dir={sweep}", cwd=tmp_path)
     assert (sweep / ".submitit").is_dir()  # the jobs went through submitit, not Hydra's basic launcher
     weights = []
     for number, seed in enumerate((0, 1)):

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import shutil
 from dataclasses import replace
 
@@ -14,6 +13,7 @@ from duvio.data.euroc import EurocSource
 from duvio.data.export import export_degraded
 from duvio.data.sync import load_sequence, read_synchronized, synchronize
 from duvio.errors import DataFormatError
+from duvio.evaluation.metrics_file import load_metrics
 from tests.conftest import hand_made_inputs, run_cli
 
 
@@ -80,7 +80,7 @@ def test_data_euroc_trains_and_evaluates_on_the_export(exported, tmp_path):
             "data.train_sequences=[1]", "data.val_sequences=[1]", "data.test_sequences=[1]", "data.image_size=[64,32]",
             "data.cache_size=[64,32]", "data.seq_len=5", "data.num_workers=0", "data.batch_size=4", "trainer.max_epochs=1",
             "trainer.enable_progress_bar=false", "test_scenarios=[original]", f"hydra.run.dir={run}", cwd=tmp_path)
-    metrics = json.loads((run / "metrics.json").read_text())
+    metrics = load_metrics(run / "metrics.json")[1]
     model = metrics["h01"]["original"]["model"]
     assert np.isfinite(model["ate_rmse_m"]) and model["ate_rmse_m"] >= 0 and np.isfinite(model["trans_rmse_m"]).all()
     assert (run / "trajectories" / "h01_original_est.tum").is_file()

@@ -111,3 +111,59 @@ def test_a_truncated_cache_is_rebuilt(dataset_copy, tmp_path, caplog):
         again = cache.load(images, (64, 32), progress=False)
     np.testing.assert_array_equal(again, expected)
     assert any("truncated or damaged frame cache, rebuilding it" in r.getMessage() for r in caplog.records)
+
+
+def test_a_full_disk_is_an_error_naming_the_space_and_the_cache_builds_once_there_is_room(tiny_dataset, small_disk):
+    images = _images(tiny_dataset[0])
+    disk = small_disk(4 * 2**20)  # the native frames need 36 x 640 x 512 bytes, about 11.3 MiB
+    with pytest.raises(OSError, match=r"frame cache of .* needs 11.3 MiB, 4.0 MiB free") as raised:
+        FrameCache(disk).ensure(images, None, progress=False)
+    assert raised.value.filename == str(disk)
+    assert list(disk.iterdir()) == []  # nothing half-written left
+    roomy = small_disk(32 * 2**20, "roomy")
+    frames = FrameCache(roomy).load(images, None, progress=False)
+    np.testing.assert_array_equal(frames[3], decode_frame(images.paths()[3], None))
+
+
+def test_the_cache_reserves_its_space_before_mapping_it(tiny_dataset, small_disk, monkeypatch):
+    """Past the free-space check (another writer filled the disk), writing a sparse map would die of SIGBUS."""
+    images = _images(tiny_dataset[0])
+    disk = small_disk(4 * 2**20)
+    monkeypatch.setattr(cache_module, "require_space", lambda *args: None)
+    with pytest.raises(OSError, match=r"No space left on device: reserving 11.3 MiB") as raised:
+        FrameCache(disk).ensure(images, None, progress=False)
+    assert raised.value.filename.startswith(str(disk)) and list(disk.iterdir()) == []
+
+
+def test_a_frame_of_another_size_than_the_calibration_is_refused_before_caching(dataset_copy, tmp_path):
+    import cv2
+
+    from duvio.config import DataConfig
+    from duvio.data.datamodule import SequenceStore
+    from duvio.data.sync import load_sequence
+
+    images = _images(dataset_copy)
+    odd = images.paths()[7]
+    cv2.imwrite(str(odd), cv2.resize(cv2.imread(str(odd), cv2.IMREAD_GRAYSCALE), (320, 256)))
+    sequence = load_sequence(dataset_copy, 1)
+    store = SequenceStore(DataConfig(root=str(dataset_copy), cache_dir=str(tmp_path / "cache"), cache_size=[64, 32]), progress=False)
+    with pytest.raises(DataFormatError, match=rf"{odd.name}: 320 x 256 pixels, but the calibration is for 640 x 512"):
+        store.cache_path(sequence)
+    assert not list((tmp_path / "cache").glob("*.npy"))
+    deliberate = SequenceStore(DataConfig(root=str(dataset_copy), cache_dir=str(tmp_path / "cache"), cache_size=[64, 32],
+                                          check_frame_size=False), progress=False)
+    assert np.load(deliberate.cache_path(sequence)).shape[1:] == (32, 64)  # resized like the others, on request
+
+
+def test_a_dataset_at_another_size_than_its_calibration_is_refused(dataset_copy, tmp_path):
+    from duvio.config import DataConfig
+    from duvio.data.datamodule import SequenceStore
+    from duvio.data.sync import load_sequence
+
+    camera = dataset_copy / HARBOR.calibration_folder / HARBOR.camera_yaml
+    camera.write_text(camera.read_text().replace("resolution:\n  - 640\n  - 512", "resolution:\n  - 1280\n  - 1024"))
+    sequence = load_sequence(dataset_copy, 1)
+    assert tuple(sequence.calibration.resolution) == (1280, 1024)
+    store = SequenceStore(DataConfig(root=str(dataset_copy), cache_dir=str(tmp_path / "cache"), cache_size=[64, 32]), progress=False)
+    with pytest.raises(DataFormatError, match=r"frame000000.png: 640 x 512 pixels, but the calibration is for 1280 x 1024"):
+        store.cache_path(sequence)

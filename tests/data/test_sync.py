@@ -1,7 +1,6 @@
 """Synchronisation: the IMU grid, interpolated ground truth, dropped frames and fractions."""
 
 import shutil
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np

@@ -6,10 +6,12 @@ import pytest
 from duvio import geometry
 from duvio.data.aqualoc import HARBOR
 from duvio.data.sync import load_sequence
+from duvio.data.windows import mean_translation
 from duvio.evaluation.baselines import (
+    POSE_BASELINES,
+    baseline_motions,
     imu_only,
     mean_motion,
-    mean_translation,
     zero_motion,
 )
 from duvio.geometry import ROTATION, TRANSLATION
@@ -18,7 +20,7 @@ from duvio.geometry import ROTATION, TRANSLATION
 def test_mean_motion_is_the_training_mean_translation_with_the_gyros_rotation(noise_free_dataset):
     root, _ = noise_free_dataset
     train, test = load_sequence(root, 7, HARBOR), load_sequence(root, 1, HARBOR)
-    translation = mean_translation([train])
+    translation = mean_translation([train.relative_poses()])
     np.testing.assert_allclose(translation, train.relative_poses()[:, TRANSLATION].mean(0))
     motion = mean_motion(test, translation)
     assert motion.shape == (test.num_frames - 1, 6)
@@ -33,7 +35,7 @@ def test_mean_translation_pools_every_pair_of_every_sequence(noise_free_dataset)
     root, _ = noise_free_dataset
     a, b = load_sequence(root, 1, HARBOR), load_sequence(root, 7, HARBOR)
     pooled = np.concatenate([a.relative_poses(), b.relative_poses()])[:, TRANSLATION].mean(0)
-    np.testing.assert_allclose(mean_translation([a, b]), pooled)
+    np.testing.assert_allclose(mean_translation([a.relative_poses(), b.relative_poses()]), pooled)
     with pytest.raises(ValueError, match="at least one"):
         mean_translation([])
 
@@ -48,3 +50,14 @@ def test_imu_only_tracks_the_truth_to_millimetres_on_an_exact_imu(noise_free_dat
         noisy = load_sequence(tiny_dataset[0], number, HARBOR)
         drifting = geometry.chain(noisy.poses[0], geometry.vector_to_pose(imu_only(noisy)))
         assert np.linalg.norm(drifting[measured, :3, 3] - noisy.poses[measured, :3, 3], axis=1).max() > 1e-3
+
+
+def test_the_registry_gives_every_baseline_with_what_it_needs(noise_free_dataset):
+    test = load_sequence(noise_free_dataset[0], 1, HARBOR)
+    statistics = {"mean_translation": np.array([0.01, -0.02, 0.03])}
+    assert list(POSE_BASELINES) == ["zero_motion", "mean_motion", "imu_only"]
+    assert {name: b.needs for name, b in POSE_BASELINES.items()} == {"zero_motion": (), "mean_motion": ("mean_translation",), "imu_only": ()}
+    motions = baseline_motions(test, statistics)
+    np.testing.assert_array_equal(motions["mean_motion"], mean_motion(test, statistics["mean_translation"]))
+    np.testing.assert_array_equal(motions["imu_only"], imu_only(test))
+    np.testing.assert_array_equal(motions["zero_motion"], zero_motion(test))

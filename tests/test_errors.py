@@ -1,0 +1,87 @@
+"""One run per run dir, and disk or permission errors as one line naming the path."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+from duvio.errors import RunDirBusy, require_space, reserve, run_dir_lock
+from tests.conftest import run_cli
+
+HOLDER = textwrap.dedent("""
+    import sys
+    from pathlib import Path
+    from duvio.errors import run_dir_lock
+
+    with run_dir_lock(Path(sys.argv[1]), "holder"):
+        print("locked", flush=True)
+        sys.stdin.readline()  # held until the test says so, or kills this process
+""")
+
+
+def _holder(run_dir) -> subprocess.Popen:
+    process = subprocess.Popen([sys.executable, "-c", HOLDER, str(run_dir)], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    assert process.stdout.readline().strip() == "locked"
+    return process
+
+
+def test_a_second_command_into_a_locked_run_dir_is_refused_naming_the_holder(tmp_path):
+    run_dir = tmp_path / "run"
+    holder = _holder(run_dir)
+    try:
+        with pytest.raises(RunDirBusy, match=rf"{run_dir}: in use by another run \(pid {holder.pid}: holder"):
+            with run_dir_lock(run_dir, "second"):
+                pass
+        result = run_cli("duvio-eval", f"ckpt_path={tmp_path / 'any.ckpt'}", f"hydra.run.dir={run_dir}", cwd=tmp_path, ok=False)
+        assert result.returncode == 1 and "Traceback" not in result.stderr
+        assert result.stderr.strip().splitlines()[-1].startswith(f"duvio-eval: error: {run_dir}: in use by another run (pid {holder.pid}")
+    finally:
+        holder.communicate("\n", timeout=60)
+    with run_dir_lock(run_dir, "third"):  # released when its holder finished
+        assert (run_dir / ".duvio.lock").read_text().startswith(f"pid {os.getpid()}: third")
+
+
+def test_the_lock_of_a_killed_run_is_taken_over_with_a_warning(tmp_path, caplog):
+    run_dir = tmp_path / "run"
+    holder = _holder(run_dir)
+    os.kill(holder.pid, signal.SIGKILL)
+    holder.wait(timeout=60)
+    with caplog.at_level("WARNING", logger="duvio.errors"):
+        with run_dir_lock(run_dir, "after"):
+            pass
+    assert f"taking over the lock of a process that is gone (pid {holder.pid}: holder" in caplog.text
+
+
+def test_free_space_is_checked_up_front_and_space_reserved(small_disk):
+    disk = small_disk(2**20)
+    with pytest.raises(OSError, match=r"the cache needs 2.0 MiB, 1.0 MiB free") as raised:
+        require_space(disk, 2 * 2**20, "the cache")
+    assert raised.value.errno == 28 and raised.value.filename == str(disk)
+    target = disk / "file"
+    target.write_bytes(b"")
+    with pytest.raises(OSError, match="reserving 2.0 MiB") as raised:
+        reserve(target, 2 * 2**20)
+    assert raised.value.filename == str(target)
+
+
+def test_a_read_only_or_full_disk_is_one_line_naming_the_path(small_disk, tmp_path):
+    read_only = small_disk(2**20, "ro", read_only=True)
+    result = run_cli("duvio-synth", f"out_dir={read_only / 'data'}", "sequences=[1]", "num_frames=5", "seabed_texels=256",
+                     f"hydra.run.dir={tmp_path / 'run'}", cwd=tmp_path, ok=False)
+    assert result.returncode == 1 and "Traceback" not in result.stderr
+    assert result.stderr.strip().splitlines()[-1] == f"duvio-synth: error: {read_only / 'data'}: Read-only file system"
+
+
+def test_a_full_disk_while_caching_ends_the_command_in_one_line(tiny_dataset, small_disk, tmp_path):
+    disk = small_disk(4 * 2**20)
+    result = run_cli("duvio-train", "experiment=quickstart", f"data.root={tiny_dataset[0]}", f"data.cache_dir={disk}", "data.cache_size=null",
+                     "data.train_sequences=[1]", "data.val_sequences=[7]", "data.num_workers=0", "trainer.enable_progress_bar=false",
+                     f"hydra.run.dir={tmp_path / 'run'}", cwd=tmp_path, ok=False)
+    assert result.returncode == 1 and "Traceback" not in result.stderr and "Bus error" not in result.stderr
+    last = result.stderr.strip().splitlines()[-1]
+    assert last.startswith(f"duvio-train: error: {disk}: No space left on device: the frame cache of ") and "MiB free" in last
