@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import os
 import pickle
 import shutil
 import subprocess
@@ -15,6 +16,7 @@ import numpy as np
 import pytest
 import torch
 from hydra import compose, initialize_config_dir
+from hypothesis import settings
 
 import duvio
 from duvio.config import CONF_DIR
@@ -28,6 +30,11 @@ from duvio.data.aqualoc import (
 )
 from duvio.inertial import InertialState
 from duvio.synth.generator import GeneratedSequence, generate_dataset
+
+settings.register_profile("ci", derandomize=True, print_blob=True)
+settings.register_profile("dev")
+settings.load_profile("ci" if os.environ.get("CI") else "dev")
+"""Hypothesis: the same examples on every CI run (``CI=true``), fresh ones locally."""
 
 
 def pytest_collection_modifyitems(config, items) -> None:

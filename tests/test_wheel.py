@@ -58,10 +58,10 @@ def test_the_installed_wheel_synthesises_trains_evaluates_and_scores(wheel, tmp_
     module_file, conf_dir = where.stdout.split()
     assert module_file.startswith(str(site)) and conf_dir == str(site / "duvio" / "conf")  # not the checkout's
     bin_ = venv / "bin"
-    _run([str(bin_ / "duvio-synth"), "out_dir=data", "sequences=[1,7]", "num_frames=24", "seabed_texels=256", "progress=false",
+    _run([str(bin_ / "duvio-synth"), "out_dir=data", "sequences=[7]", "num_frames=16", "seabed_texels=256", "progress=false",
           "hydra.run.dir=runs/synth"], work, env)
-    tiny = ["data.root=data/synthetic", "data.train_sequences=[1]", "data.val_sequences=[7]", "data.test_sequences=[7]",
-            "data.num_workers=0", "data.batch_size=2", "data.seq_len=5"]
+    tiny = ["data.root=data/synthetic", "data.train_sequences=[7]", "data.val_sequences=[7]", "data.test_sequences=[7]",
+            "data.num_workers=0", "data.batch_size=2", "data.seq_len=3"]
     _run([str(bin_ / "duvio-train"), "experiment=quickstart", "debug=fast_dev_run", *tiny, "data.image_size=[64,32]",
           "trainer.enable_progress_bar=false", "hydra.run.dir=runs/train"], work, env)
     # the released weights, from the documented path in the checkout

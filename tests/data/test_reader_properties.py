@@ -2,7 +2,6 @@
 file's own content or the project's error naming the file (and the line), never a traceback."""
 
 import re
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -25,19 +24,19 @@ def _raw(root: Path, number: int = 1) -> Path:
     return root / HARBOR.raw_archive_folder(number) / "raw_data"
 
 
-def _written(text: str, name: str) -> Path:
-    path = Path(tempfile.mkdtemp()) / name
+def _written(folder: Path, text: str, name: str) -> Path:
+    path = folder / name  # rewritten by every example: tmp_path lasts the whole test
     path.write_text(text)
     return path
 
 
 @PROPERTIES
 @given(row=ROW_TEXT, where=st.floats(0.0, 1.0))
-def test_a_malformed_imu_row_is_read_as_written_or_refused_naming_the_file(tiny_dataset, row, where):
+def test_a_malformed_imu_row_is_read_as_written_or_refused_naming_the_file(tiny_dataset, tmp_path, row, where):
     lines = (_raw(tiny_dataset[0]) / HARBOR.imu_csv(1)).read_text().splitlines()
     index = 1 + int(where * (len(lines) - 2))
     lines[index] = row
-    path = _written("\n".join(lines) + "\n", HARBOR.imu_csv(1))
+    path = _written(tmp_path, "\n".join(lines) + "\n", HARBOR.imu_csv(1))
     try:
         imu = aqualoc.read_imu_csv(path)
     except DataFormatError as err:
@@ -51,10 +50,10 @@ def test_a_malformed_imu_row_is_read_as_written_or_refused_naming_the_file(tiny_
 
 @PROPERTIES
 @given(order=st.permutations(range(12)))
-def test_shuffled_frame_timestamps_are_refused_naming_a_line(tiny_dataset, order):
+def test_shuffled_frame_timestamps_are_refused_naming_a_line(tiny_dataset, tmp_path, order):
     lines = (_raw(tiny_dataset[0]) / HARBOR.image_csv(1)).read_text().splitlines()
     head = [lines[1 + i] for i in order]
-    path = _written("\n".join([lines[0], *head, *lines[13:]]) + "\n", HARBOR.image_csv(1))
+    path = _written(tmp_path, "\n".join([lines[0], *head, *lines[13:]]) + "\n", HARBOR.image_csv(1))
     if list(order) == sorted(order):
         assert len(aqualoc.read_image_csv(path, path.parent, check_files=False).timestamps_ns) == len(lines) - 1
         return
@@ -64,8 +63,8 @@ def test_shuffled_frame_timestamps_are_refused_naming_a_line(tiny_dataset, order
 
 @PROPERTIES
 @given(content=st.binary(max_size=2000))
-def test_random_bytes_as_a_frame_are_refused_naming_the_file(content):
-    path = _written("", "frame000000.png")
+def test_random_bytes_as_a_frame_are_refused_naming_the_file(tmp_path, content):
+    path = _written(tmp_path, "", "frame000000.png")
     path.write_bytes(content)
     with pytest.raises(DataFormatError, match=re.escape(str(path))):
         decode_frame(path, (64, 32))

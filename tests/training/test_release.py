@@ -1,0 +1,34 @@
+"""The released weights (experiments/motion_from_images/uvio_motion.ckpt), which `make demo` evaluates,
+load with today's code, hold the model card's settings and answer as recorded."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from duvio.tasks.pose import PoseTask
+from tests.training.record_release_window import RECORD, RELEASED, motions
+
+
+@pytest.fixture(scope="module")
+def released() -> PoseTask:
+    return PoseTask.load_from_checkpoint(RELEASED, map_location="cpu", weights_only=True)
+
+
+def test_the_release_holds_the_model_cards_settings(released):
+    model = released.hparams.model
+    assert released.frames["image_size"] == [128, 96] and released.dehazer is None  # U-VIO at 128 x 96
+    assert model["gyro_prior"] and not model["gyro_correction"]  # the rotation from the gyro
+    assert list(model["encoder_channels"]) == [16, 32, 64, 64, 128, 128, 128, 128, 256]  # the small network
+    assert sum(p.numel() for p in released.net.parameters()) == pytest.approx(2.1e6, rel=0.05)
+    assert released.net.inertial.window == 11 and np.all(np.isfinite(released.train_mean_translation.numpy()))
+
+
+def test_the_release_answers_one_window_as_recorded(released):
+    """Recorded with ``python -m tests.training.record_release_window``; a schema or network change
+    that alters the release's answers fails here."""
+    recorded = json.loads(RECORD.read_text())
+    assert recorded["checkpoint"] == RELEASED.name
+    np.testing.assert_allclose(motions(released), recorded["motions"], rtol=1e-4, atol=1e-6)
