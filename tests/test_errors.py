@@ -11,7 +11,7 @@ import textwrap
 import pytest
 
 from duvio.errors import RunDirBusy, require_space, reserve, run_dir_lock
-from tests.conftest import run_cli
+from tests.conftest import run_cli, tiny_overrides
 
 HOLDER = textwrap.dedent("""
     import sys
@@ -85,3 +85,13 @@ def test_a_full_disk_while_caching_ends_the_command_in_one_line(tiny_dataset, sm
     assert result.returncode == 1 and "Traceback" not in result.stderr and "Bus error" not in result.stderr
     last = result.stderr.strip().splitlines()[-1]
     assert last.startswith(f"duvio-train: error: {disk}: No space left on device: the frame cache of ") and "MiB free" in last
+
+
+def test_a_full_disk_while_checkpointing_ends_the_command_in_one_line_and_leaves_no_partial_checkpoint(tiny_dataset, small_disk, tmp_path):
+    run_dir = small_disk(3 * 2**20)  # less than one checkpoint of the quickstart network with its optimiser state
+    result = run_cli("duvio-train", "experiment=quickstart", "trainer.max_epochs=1", *tiny_overrides(tiny_dataset[0], tmp_path / "cache"),
+                     f"hydra.run.dir={run_dir}", cwd=tmp_path, ok=False)
+    assert result.returncode == 1 and "Traceback" not in result.stderr
+    last = result.stderr.strip().splitlines()[-1]
+    assert last.startswith(f"duvio-train: error: {run_dir / 'checkpoints'}: No space left on device: the checkpoint "), last
+    assert not list((run_dir / "checkpoints").glob("*.ckpt")) and not list((run_dir / "checkpoints").glob(".*tmp*"))
