@@ -1,16 +1,28 @@
 # The two commands a newcomer needs: `make demo` (main job) and `make test`.
-PYTHON ?= python3.11
+# The newest Python >= 3.11 on the PATH (override with PYTHON=...).
+PYTHON ?= $(shell for p in python3.13 python3.12 python3.11 python3; do \
+	$$p -c 'import sys; sys.exit(sys.version_info < (3, 11))' >/dev/null 2>&1 && { echo $$p; break; }; done)
 VENV ?= .venv
 BIN := $(VENV)/bin
-STAMP := $(VENV)/.installed
+DEMO_STAMP := $(VENV)/.installed-demo
+STAMP := $(VENV)/.installed-dev
 
 .PHONY: setup demo test mutation
 
-$(STAMP): pyproject.toml
-	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+$(BIN)/python:
+	@test -n "$(PYTHON)" || { echo "no Python >= 3.11 found: make PYTHON=/path/to/python3.11 ..."; exit 1; }
+	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
+
+## What the demo runs: duvio and its core dependencies only.
+$(DEMO_STAMP): pyproject.toml | $(BIN)/python
+	$(BIN)/python -m pip install --quiet -e .
+	touch $@
+
+## The tests' tools and the optional extras as well (export, ros, launchers, gpu).
+$(STAMP): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e '.[dev]'
-	touch $(STAMP)
+	touch $@ $(DEMO_STAMP)
 
 setup: $(STAMP)
 
@@ -18,7 +30,7 @@ setup: $(STAMP)
 ## ends with the report of its runs ($(DEMO)/report.md and its figures).
 DEMO ?= outputs/demo
 RELEASED := experiments/motion_from_images/uvio_motion.ckpt
-demo: $(STAMP)
+demo: $(DEMO_STAMP)
 	$(BIN)/duvio-synth hydra.run.dir=$(DEMO)/synth
 	$(BIN)/duvio-train experiment=quickstart hydra.run.dir=$(DEMO)/uvio
 	$(BIN)/duvio-eval ckpt_path=$(DEMO)/uvio/checkpoints/last.ckpt hydra.run.dir=$(DEMO)/uvio_eval

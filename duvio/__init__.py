@@ -1,3 +1,8 @@
 """duvio: learning-based visual-inertial odometry in extreme underwater conditions."""
 
-__version__ = "0.1.0"
+from importlib.metadata import PackageNotFoundError, version
+
+try:
+    __version__ = version("duvio")  # one source: pyproject.toml
+except PackageNotFoundError:  # the sources on sys.path without an install
+    __version__ = "0+unknown"

@@ -15,7 +15,7 @@ from pathlib import Path
 import torch
 from torch import Tensor, nn
 
-from duvio.errors import atomic_path
+from duvio.errors import atomic_path, require_extra
 from duvio.tasks.pose import PoseTask
 
 FORMATS = ("onnx", "torchscript")
@@ -47,6 +47,8 @@ def _export(module: nn.Module, example: tuple[Tensor, ...], path: Path, fmt: str
     with atomic_path(path) as tmp, warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the tracers' notes on shape checks, constant for a fixed-shape step
         if fmt == "onnx":
+            for module_name in ("onnx", "onnxscript"):
+                require_extra(module_name, "export", "the ONNX export")
             torch.onnx.export(module, example, str(tmp), input_names=list(inputs), output_names=list(outputs), dynamo=True, external_data=False)
         else:
             torch.jit.save(torch.jit.trace(module, example), str(tmp))

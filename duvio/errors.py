@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import errno
 import fcntl
+import importlib
 import logging
 import os
 import pickle
@@ -30,6 +31,22 @@ class DataFormatError(ValueError):
 
 class RunDirBusy(ValueError):
     """Another live command holds the run dir's lock."""
+
+
+class MissingExtra(ImportError):
+    """An optional dependency group is not installed; the message names the ``pip install`` that adds it."""
+
+
+def require_extra(module: str, extra: str, what: str):
+    """Imports ``module`` of the optional ``extra``.
+
+    Raises:
+        MissingExtra: naming ``what`` needs it and the install command.
+    """
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        raise MissingExtra(f"{what} needs the '{extra}' extra ({module} is not installed): pip install 'duvio[{extra}]'") from None
 
 
 def require_space(folder: Path, needed: int, what: str) -> None:

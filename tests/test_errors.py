@@ -95,3 +95,72 @@ def test_a_full_disk_while_checkpointing_ends_the_command_in_one_line_and_leaves
     last = result.stderr.strip().splitlines()[-1]
     assert last.startswith(f"duvio-train: error: {run_dir / 'checkpoints'}: No space left on device: the checkpoint "), last
     assert not list((run_dir / "checkpoints").glob("*.ckpt")) and not list((run_dir / "checkpoints").glob(".*tmp*"))
+
+
+def _without(monkeypatch, prefix: str) -> None:
+    """Imports of ``prefix`` fail from here on, as where its extra is not installed."""
+    import importlib
+
+    real = importlib.import_module
+
+    def import_module(name, *args):
+        if name.startswith(prefix):
+            raise ImportError(f"No module named {name!r}")
+        return real(name, *args)
+
+    monkeypatch.setattr(importlib, "import_module", import_module)
+
+
+def test_a_command_without_its_extra_names_the_extra_and_the_install(monkeypatch, tiny_dataset, tmp_path):
+    from duvio.cli import data as data_cli
+    from duvio.data import rosbag
+
+    _without(monkeypatch, "rosbags")
+    rosbag._rosbags.cache_clear()
+    try:
+        with pytest.raises(SystemExit) as stop:
+            data_cli.main(["degrade", str(tiny_dataset[0]), str(tmp_path / "out"), "--sequence", "7", "--scenario", "original",
+                           "--format", "rosbag"])
+    finally:
+        rosbag._rosbags.cache_clear()
+    assert str(stop.value.code) == ("duvio-data: error: reading and writing ROS bags needs the 'ros' extra "
+                                    "(rosbags.rosbag1 is not installed): pip install 'duvio[ros]'")
+    assert not list((tmp_path / "out").glob("*.bag"))
+
+
+def test_the_onnx_export_without_its_extra_names_it(monkeypatch, tmp_path):
+    from duvio.deploy import export_task
+    from duvio.errors import MissingExtra
+    from duvio.tasks.pose import PoseTask
+    from tests.models.test_vio import SIZE, SMALL
+
+    _without(monkeypatch, "onnxscript")
+    task = PoseTask(frames={"image_size": list(SIZE), "cache_size": None}, model=SMALL)
+    with pytest.raises(MissingExtra, match=r"the ONNX export needs the 'export' extra .*pip install 'duvio\[export\]'"):
+        export_task(task, tmp_path / "out", ("onnx",))
+    assert not list((tmp_path / "out").glob("*.onnx"))
+    assert [p.name for p in export_task(task, tmp_path / "ts", ("torchscript",))] == ["pose_step.pt"]  # needs no extra
+
+
+def test_every_command_has_the_one_version_and_duvio_release_reports_a_bad_file_in_one_line(tmp_path, monkeypatch, capsys):
+    import importlib
+    import tomllib
+    from pathlib import Path
+
+    import duvio
+
+    project = tomllib.loads((Path(__file__).resolve().parents[1] / "pyproject.toml").read_text())["project"]
+    assert duvio.__version__ == project["version"]
+    for command, target in project["scripts"].items():
+        module, function = target.split(":")
+        main = getattr(importlib.import_module(module), function)
+        monkeypatch.setattr(sys, "argv", [command, "--version"])
+        try:
+            main()  # a Hydra app answers before Hydra starts
+        except SystemExit as stop:  # argparse's version action
+            assert stop.code == 0, command
+        assert capsys.readouterr().out.strip() == f"{command} {project['version']}", command
+    (tmp_path / "empty.ckpt").write_bytes(b"")
+    result = run_cli("duvio-release", str(tmp_path / "empty.ckpt"), str(tmp_path / "out.ckpt"), cwd=tmp_path, ok=False)
+    assert result.returncode == 1 and "Traceback" not in result.stderr and not (tmp_path / "out.ckpt").exists()
+    assert result.stderr.strip().splitlines()[-1] == f"duvio-release: error: {tmp_path / 'empty.ckpt'}: empty file, not a checkpoint"

@@ -2,19 +2,22 @@
 
 from __future__ import annotations
 
+import argparse
+import functools
 import sys
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager, nullcontext
 from pathlib import Path
 
 from hydra.core.hydra_config import HydraConfig
 from lightning.pytorch.utilities import rank_zero_only
 
-from duvio.errors import DISK_ERRNOS, describe_os_error, run_dir_lock
+from duvio import __version__
+from duvio.errors import DISK_ERRNOS, MissingExtra, describe_os_error, run_dir_lock
 
-USER_ERRORS = (ValueError, FileNotFoundError)
+USER_ERRORS = (ValueError, FileNotFoundError, MissingExtra)
 """What bad input raises: a missing or malformed file (``DataFormatError`` is a ``ValueError``), a wrong
-value or an unknown name. Anything else (``KeyError``, ``RuntimeError`` such as out of memory) is a bug
+value, an unknown name, or a missing optional extra. Anything else (``KeyError``, ``RuntimeError`` such as out of memory) is a bug
 or a machine problem and keeps its traceback."""
 
 
@@ -40,3 +43,26 @@ def hydra_run_dir(prog: str) -> Iterator[Path]:
         run_dir = Path(HydraConfig.get().runtime.output_dir)
         with run_dir_lock(run_dir, prog) if rank_zero_only.rank == 0 else nullcontext():
             yield run_dir
+
+
+def command_parser(prog: str, description: str | None, **kwargs) -> argparse.ArgumentParser:
+    """The argument parser of a tool command, with ``--version``."""
+    parser = argparse.ArgumentParser(prog=prog, description=description, **kwargs)
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    return parser
+
+
+def hydra_command(prog: str) -> Callable[[Callable], Callable]:
+    """Gives a Hydra app ``--version`` (Hydra itself would take it for an override)."""
+
+    def wrap(app: Callable) -> Callable:
+        @functools.wraps(app)
+        def main(*args, **kwargs):
+            if sys.argv[1:] == ["--version"]:
+                print(f"{prog} {__version__}")
+                return 0
+            return app(*args, **kwargs)
+
+        return main
+
+    return wrap

@@ -30,7 +30,7 @@ from duvio.benchmark.training import (
     dehazer_frames_per_s,
     pose_windows_per_s,
 )
-from duvio.cli import user_errors
+from duvio.cli import command_parser, user_errors
 from duvio.hardware import auto_precision, device_name
 from duvio.models.backbones import BACKBONES
 
@@ -120,7 +120,7 @@ def table(report: dict) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="duvio-bench", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = command_parser("duvio-bench", __doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--json", action="store_true", help="print the report as JSON instead of a table")
     parser.add_argument("--parts", nargs="+", choices=PARTS, default=list(DEFAULT_PARTS),
                         help=f"what to measure (default: {' '.join(DEFAULT_PARTS)}; ablation: each optimisation alone; compile: the default path with torch.compile)")

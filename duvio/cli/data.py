@@ -11,7 +11,7 @@ import numpy as np
 import torch
 from torchvision.utils import save_image
 
-from duvio.cli import user_errors
+from duvio.cli import command_parser, user_errors
 from duvio.data import aqualoc
 from duvio.data.aqualoc import SITES, get_site
 from duvio.data.cache import decode_frame
@@ -57,7 +57,7 @@ def _import_bag(args: argparse.Namespace) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="duvio-data", description=__doc__)
+    parser = command_parser("duvio-data", __doc__)
     commands = parser.add_subparsers(dest="command", required=True)
 
     info = commands.add_parser("info", help="one row per sequence: frames, IMU, ground truth, path length")

@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 import hydra
 
-from duvio.cli import hydra_run_dir, user_errors
+from duvio.cli import command_parser, hydra_command, hydra_run_dir, user_errors
 from duvio.config import CONF_DIR, EvalConfig
 from duvio.evaluation.report import compare
 from duvio.evaluation.runs import evaluate_checkpoint
@@ -15,7 +14,7 @@ from duvio.evaluation.runs import evaluate_checkpoint
 
 def compare_main(argv: list[str] | None = None) -> int:
     """``duvio-compare A/metrics.json B/metrics.json --names U-VIO DU-VIO``: the models side by side."""
-    parser = argparse.ArgumentParser(prog="duvio-compare", description=compare_main.__doc__)
+    parser = command_parser("duvio-compare", compare_main.__doc__)
     parser.add_argument("metrics", nargs="+", type=Path, help="metrics.json files of duvio-eval")
     parser.add_argument("--names", nargs="+", help="one label per file (default: the parent folder names)")
     args = parser.parse_args(argv)
@@ -30,6 +29,7 @@ def compare_main(argv: list[str] | None = None) -> int:
     return 0
 
 
+@hydra_command("duvio-eval")
 @hydra.main(version_base="1.3", config_path=CONF_DIR, config_name="eval")
 def main(cfg: EvalConfig) -> None:
     with hydra_run_dir("duvio-eval") as run_dir:

@@ -2,17 +2,16 @@
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
-from duvio.cli import user_errors
+from duvio.cli import command_parser, user_errors
 from duvio.deploy import FORMATS, export_task
 from duvio.tasks.pose import PoseTask
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="duvio-export", description=__doc__)
+    parser = command_parser("duvio-export", __doc__)
     parser.add_argument("checkpoint", type=Path, help="a duvio-train checkpoint (or a released one)")
     parser.add_argument("out", type=Path, help="folder that receives the exported files")
     parser.add_argument("--format", nargs="+", choices=FORMATS, default=list(FORMATS))

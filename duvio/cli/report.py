@@ -5,11 +5,10 @@ and spread; runs without metrics and missing jobs are named, not fatal."""
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
-from duvio.cli import user_errors
+from duvio.cli import command_parser, user_errors
 from duvio.errors import atomic_path
 from duvio.evaluation.sweep import METRICS, read_sweep, summarise, varied_keys
 from duvio.visualization import grouped_bars
@@ -65,7 +64,7 @@ def write_report(sweep_dir: str | Path, method: str = "model") -> Path:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="duvio-report", description=__doc__)
+    parser = command_parser("duvio-report", __doc__)
     parser.add_argument("sweep_dir", type=Path, help="a Hydra multirun folder (hydra.sweep.dir) or a folder of run folders")
     parser.add_argument("--method", default="model", help="which method of metrics.json (model, zero_motion, mean_motion, imu_only, ...)")
     args = parser.parse_args(argv)

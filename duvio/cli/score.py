@@ -13,7 +13,7 @@ import json
 import sys
 from pathlib import Path
 
-from duvio.cli import user_errors
+from duvio.cli import command_parser, user_errors
 from duvio.data.aqualoc import SITES
 from duvio.data.trajectory_files import FORMATS, read_estimate
 from duvio.errors import write_text_atomic
@@ -44,7 +44,7 @@ def format_score(metrics: dict) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="duvio-score", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = command_parser("duvio-score", __doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("estimate", type=Path, help="the estimated trajectory (camera-to-world poses)")
     parser.add_argument("--gt", required=True, type=Path, help="an AQUALOC folder (with --sequence) or a TUM file of ground truth")
     parser.add_argument("--sequence", type=int, help="the sequence number, with an AQUALOC folder")

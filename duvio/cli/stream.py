@@ -4,7 +4,6 @@ and reports the latency per frame."""
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 import time
@@ -13,7 +12,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from duvio.cli import user_errors
+from duvio.cli import command_parser, user_errors
 from duvio.data import aqualoc
 from duvio.data.cache import decode_frame
 from duvio.data.trajectory_files import write_tum
@@ -39,7 +38,7 @@ def replay(stream: StreamingVIO, files: aqualoc.SequenceFiles, realtime: bool, p
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="duvio-stream", description=__doc__)
+    parser = command_parser("duvio-stream", __doc__)
     parser.add_argument("checkpoint", type=Path)
     parser.add_argument("root", type=Path, help="the AQUALOC folder")
     parser.add_argument("--sequence", type=int, required=True)

@@ -6,7 +6,7 @@ import time
 
 import hydra
 
-from duvio.cli import user_errors
+from duvio.cli import hydra_command, user_errors
 from duvio.config import CONF_DIR, SynthConfig, absolute
 from duvio.data.aqualoc import HARBOR
 from duvio.data.summary import format_table, summarize
@@ -17,6 +17,7 @@ def folder_size_mb(path) -> float:
     return sum(p.stat().st_size for p in path.rglob("*") if p.is_file()) / 2**20
 
 
+@hydra_command("duvio-synth")
 @hydra.main(version_base="1.3", config_path=CONF_DIR, config_name="synth")
 def main(cfg: SynthConfig) -> None:
     out_dir = absolute(cfg.out_dir)

@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import hydra
 
-from duvio.cli import hydra_run_dir
+from duvio.cli import hydra_command, hydra_run_dir
 from duvio.config import CONF_DIR, DehazeTrainConfig
 from duvio.training.runs import train_dehazer
 
 
+@hydra_command("duvio-train-dehazer")
 @hydra.main(version_base="1.3", config_path=CONF_DIR, config_name="train_dehazer")
 def main(cfg: DehazeTrainConfig) -> float:
     with hydra_run_dir("duvio-train-dehazer") as run_dir:

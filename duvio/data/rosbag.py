@@ -9,42 +9,51 @@ them before :func:`duvio.data.sync.load_sequence` can read it.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Iterator
 from pathlib import Path
 
 import cv2
 import numpy as np
-from rosbags.rosbag1 import Reader, Writer
-from rosbags.typesys import Stores, get_typestore
 
 from duvio.data import aqualoc
 from duvio.data.aqualoc import ImageIndex, SequenceFiles, Site
 from duvio.data.euroc import camera_timestamps
-from duvio.errors import DataFormatError, atomic_path, write_bytes_atomic
+from duvio.errors import DataFormatError, atomic_path, require_extra, write_bytes_atomic
 
 IMAGE_TOPIC = "/cam0/image_raw"
 IMU_TOPIC = "/imu0"
 IMAGE, IMU = "sensor_msgs/msg/Image", "sensor_msgs/msg/Imu"
-TYPES = get_typestore(Stores.ROS1_NOETIC)
+
+
+@functools.cache
+def _rosbags():
+    """The ``rosbags`` package (the ``ros`` extra): its ROS 1 reader and writer and a Noetic type store."""
+    rosbag1 = require_extra("rosbags.rosbag1", "ros", "reading and writing ROS bags")
+    typesys = require_extra("rosbags.typesys", "ros", "reading and writing ROS bags")
+    return rosbag1, typesys.get_typestore(typesys.Stores.ROS1_NOETIC)
 
 
 def _header(stamp_ns: int, seq: int, frame_id: str):
-    time = TYPES.types["builtin_interfaces/msg/Time"](sec=int(stamp_ns // 1_000_000_000), nanosec=int(stamp_ns % 1_000_000_000))
-    return TYPES.types["std_msgs/msg/Header"](seq=seq, stamp=time, frame_id=frame_id)
+    types = _rosbags()[1]
+    time = types.types["builtin_interfaces/msg/Time"](sec=int(stamp_ns // 1_000_000_000), nanosec=int(stamp_ns % 1_000_000_000))
+    return types.types["std_msgs/msg/Header"](seq=seq, stamp=time, frame_id=frame_id)
 
 
 def _image_message(stamp_ns: int, seq: int, pixels: np.ndarray):
+    types = _rosbags()[1]
     height, width = pixels.shape
-    return TYPES.types[IMAGE](header=_header(stamp_ns, seq, "cam0"), height=height, width=width, encoding="mono8",
+    return types.types[IMAGE](header=_header(stamp_ns, seq, "cam0"), height=height, width=width, encoding="mono8",
                               is_bigendian=0, step=width, data=np.ascontiguousarray(pixels).ravel())
 
 
 def _imu_message(stamp_ns: int, seq: int, gyro: np.ndarray, accel: np.ndarray):
-    vector = TYPES.types["geometry_msgs/msg/Vector3"]
+    types = _rosbags()[1]
+    vector = types.types["geometry_msgs/msg/Vector3"]
     unknown = np.zeros(9)
     unknown[0] = -1.0  # REP 145: no orientation estimate
-    return TYPES.types[IMU](
-        header=_header(stamp_ns, seq, "imu0"), orientation=TYPES.types["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0),
+    return types.types[IMU](
+        header=_header(stamp_ns, seq, "imu0"), orientation=types.types["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0),
         orientation_covariance=unknown, angular_velocity=vector(x=gyro[0], y=gyro[1], z=gyro[2]),
         angular_velocity_covariance=np.zeros(9), linear_acceleration=vector(x=accel[0], y=accel[1], z=accel[2]),
         linear_acceleration_covariance=np.zeros(9),
@@ -56,26 +65,27 @@ def write_bag(target: Path, files: SequenceFiles, images: ImageIndex, pngs: Iter
     calibration = aqualoc.read_calibration(files.camera_yaml, files.imu_camera_yaml)
     imu = aqualoc.read_imu_csv(files.imu_csv)
     stamps = camera_timestamps(images, calibration)
-    with atomic_path(target) as tmp, Writer(tmp) as writer:
-        camera = writer.add_connection(IMAGE_TOPIC, IMAGE, typestore=TYPES)
-        inertial = writer.add_connection(IMU_TOPIC, IMU, typestore=TYPES)
+    rosbag1, types = _rosbags()
+    with atomic_path(target) as tmp, rosbag1.Writer(tmp) as writer:
+        camera = writer.add_connection(IMAGE_TOPIC, IMAGE, typestore=types)
+        inertial = writer.add_connection(IMU_TOPIC, IMU, typestore=types)
         k = 0
 
         def imu_until(stamp_ns: float) -> None:
             nonlocal k
             while k < len(imu.timestamps_ns) and imu.timestamps_ns[k] <= stamp_ns:
                 t = int(imu.timestamps_ns[k])
-                writer.write(inertial, t, TYPES.serialize_ros1(_imu_message(t, k, imu.gyro[k], imu.accel[k]), IMU))
+                writer.write(inertial, t, types.serialize_ros1(_imu_message(t, k, imu.gyro[k], imu.accel[k]), IMU))
                 k += 1
 
         for row, png in pngs:
             imu_until(stamps[row])
             pixels = cv2.imdecode(np.frombuffer(png, np.uint8), cv2.IMREAD_GRAYSCALE)
-            writer.write(camera, int(stamps[row]), TYPES.serialize_ros1(_image_message(int(stamps[row]), row, pixels), IMAGE))
+            writer.write(camera, int(stamps[row]), types.serialize_ros1(_image_message(int(stamps[row]), row, pixels), IMAGE))
         imu_until(np.inf)
 
 
-def _topic(reader: Reader, msgtype: str, name: str | None, path: Path) -> str:
+def _topic(reader, msgtype: str, name: str | None, path: Path) -> str:
     """The topic of ``msgtype``: the one named, or the only one in the bag."""
     topics = sorted({c.topic for c in reader.connections if c.msgtype == msgtype})
     if name is not None:
@@ -106,14 +116,15 @@ def import_bag(
     if not bag.is_file():
         raise DataFormatError(f"{bag}: bag not found")
     raw = Path(out_dir) / site.folder / site.raw_archive_folder(number) / "raw_data"
-    with Reader(bag) as reader:
+    rosbag1, types = _rosbags()
+    with rosbag1.Reader(bag) as reader:
         topics = {IMAGE: _topic(reader, IMAGE, image_topic, bag), IMU: _topic(reader, IMU, imu_topic, bag)}
         frames, samples = [], []
         image_dir = raw / site.images_folder(number)
         image_dir.mkdir(parents=True, exist_ok=True)
         wanted = [c for c in reader.connections if c.topic in topics.values()]
         for connection, _, data in reader.messages(connections=wanted):
-            message = TYPES.deserialize_ros1(data, connection.msgtype)
+            message = types.deserialize_ros1(data, connection.msgtype)
             if connection.msgtype == IMU:
                 g, a = message.angular_velocity, message.linear_acceleration
                 samples.append((_stamp(message), (g.x, g.y, g.z, a.x, a.y, a.z)))

@@ -7,17 +7,21 @@
   ``state_groundtruth_estimate0`` layout; further columns are ignored).
 
 Every reader returns (N,) strictly increasing times in seconds and (N, 4, 4) poses, and names the
-file and line of anything it cannot use.
+file and line of anything it cannot use. A repeated timestamp keeps its first row (with a warning);
+one that goes back is an error.
 """
 
 from __future__ import annotations
 
+import logging
 from pathlib import Path
 
 import numpy as np
 
 from duvio import geometry
 from duvio.errors import DataFormatError, write_text_atomic
+
+log = logging.getLogger(__name__)
 
 FORMATS = ("tum", "kitti", "euroc")
 
@@ -48,19 +52,30 @@ def _rows(
     return np.array(rows), line_nos
 
 
-def check_increasing(path: Path, times_s: np.ndarray, line_nos: list[int]) -> None:
-    """Raises on the first time that repeats or goes back, naming its line."""
-    bad = np.flatnonzero(np.diff(times_s) <= 0)
-    if bad.size:
-        k = bad[0] + 1
-        kind = "repeats" if times_s[k] == times_s[k - 1] else "goes back"
-        raise DataFormatError(f"{path}:{line_nos[k]}: timestamp {times_s[k]!r} {kind} (line {line_nos[k - 1]} has {times_s[k - 1]!r})")
+def increasing_rows(path: Path, times_s: np.ndarray, line_nos: list[int]) -> np.ndarray:
+    """The rows to keep: all, less the later rows of a repeated timestamp (real recorders write such rows;
+    one warning gives their count, and the first of each is kept).
+
+    Raises:
+        DataFormatError: a timestamp goes back, naming its line and the line before.
+    """
+    steps = np.diff(times_s)
+    back = np.flatnonzero(steps < 0)
+    if back.size:
+        k = back[0] + 1
+        raise DataFormatError(f"{path}:{line_nos[k]}: timestamp {float(times_s[k])} goes back (line {line_nos[k - 1]} has {float(times_s[k - 1])})")
+    repeated = np.flatnonzero(steps == 0) + 1
+    if repeated.size:
+        log.warning(f"{path}: {repeated.size} rows repeat the timestamp of the row before (the first at line {line_nos[repeated[0]]}); "
+                    "the first row of each timestamp is kept")
+    return np.delete(np.arange(len(times_s)), repeated)
 
 
 def read_tum(path: Path, min_poses: int = 2) -> tuple[np.ndarray, np.ndarray]:
-    """Reads a TUM file -> (N,) times in seconds, (N, 4, 4) poses; ``#`` lines are skipped."""
-    array, line_nos = _rows(Path(path), 8, "t x y z qx qy qz qw", min_rows=min_poses)
-    check_increasing(Path(path), array[:, 0], line_nos)
+    """Reads a TUM file -> (N,) times in seconds, (N, 4, 4) poses; ``#`` lines are skipped, columns after
+    the eighth (OpenVINS' covariances) ignored."""
+    array, line_nos = _rows(Path(path), 8, "t x y z qx qy qz qw", at_least=True, min_rows=min_poses)
+    array = array[increasing_rows(Path(path), array[:, 0], line_nos)]
     return array[:, 0], geometry.poses_from_quaternions(array[:, 1:4], array[:, 4:8])
 
 
@@ -70,16 +85,16 @@ def read_kitti(path: Path, times_path: Path) -> tuple[np.ndarray, np.ndarray]:
     times, line_nos = _rows(times_path, 1, "a time in seconds")
     if len(times) != len(values):
         raise DataFormatError(f"{times_path}: {len(times)} times for the {len(values)} poses of {path}")
-    check_increasing(times_path, times[:, 0], line_nos)
-    matrices = values.reshape(-1, 3, 4)
-    return times[:, 0], geometry.make_pose(matrices[:, :, :3], matrices[:, :, 3])
+    keep = increasing_rows(times_path, times[:, 0], line_nos)
+    matrices = values[keep].reshape(-1, 3, 4)
+    return times[keep, 0], geometry.make_pose(matrices[:, :, :3], matrices[:, :, 3])
 
 
 def read_euroc(path: Path) -> tuple[np.ndarray, np.ndarray]:
     """EuRoC ASL CSV: nanosecond timestamps, position, quaternion ``w x y z`` (scalar first)."""
     values, line_nos = _rows(path, 8, "timestamp [ns], p_x, p_y, p_z, q_w, q_x, q_y, q_z", separator=",", at_least=True)
+    values = values[increasing_rows(path, values[:, 0], line_nos)]
     times = values[:, 0] / 1e9
-    check_increasing(path, times, line_nos)
     quat_xyzw = values[:, [5, 6, 7, 4]]
     return times, geometry.poses_from_quaternions(values[:, 1:4], quat_xyzw)
 

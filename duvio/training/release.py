@@ -1,12 +1,9 @@
-"""Release a trained pose checkpoint: the weights and hyperparameters only, loadable by ``duvio-eval``.
-
-Usage: ``python -m duvio.training.release RUN/checkpoints/last.ckpt OUT.ckpt`` (drops the optimiser,
-schedule and callback states, which only resuming needs; the file is written atomically).
-"""
+"""Release a trained pose checkpoint: the weights and hyperparameters only, loadable by ``duvio-eval``
+(``duvio-release``; drops the optimiser, schedule and callback states, which only resuming needs; the
+file is written atomically)."""
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import torch
@@ -27,17 +24,3 @@ def release(source: Path, target: Path) -> dict:
     with atomic_path(target) as tmp:
         torch.save(released, tmp)
     return released
-
-
-def main(argv: list[str] | None = None) -> int:
-    args = sys.argv[1:] if argv is None else argv
-    if len(args) != 2:
-        sys.exit(f"usage: python -m duvio.training.release SOURCE.ckpt TARGET.ckpt\n{__doc__}")
-    released = release(Path(args[0]), Path(args[1]))
-    size = Path(args[1]).stat().st_size / 2**20
-    print(f"wrote {args[1]} ({size:.1f} MiB, epoch {released.get('epoch')}, step {released.get('global_step')})")
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -267,9 +267,8 @@ def test_duvio_score_reads_kitti_and_euroc_and_refuses_bad_files(evaluated, tmp_
         assert scored["ate_rmse_m"] == pytest.approx(reference["ate_rmse_m"], rel=1e-6), name
     lines = (out / "trajectories" / "h07_original_est.tum").read_text().splitlines()
     bad = {
-        "columns.tum": (lines[:3] + [lines[3] + " 1.0"], r"columns.tum:4: expected 8 columns \(t x y z qx qy qz qw\), found 9"),
-        "repeat.tum": (lines[:3] + [lines[2]], r"repeat.tum:4: timestamp .* repeats \(line 3 has"),
-        "unsorted.tum": ([lines[1], lines[0]] + lines[2:], r"unsorted.tum:2: timestamp .* goes back"),
+        "columns.tum": (lines[:3] + [" ".join(lines[3].split()[:7])], r"columns.tum:4: expected at least 8 columns \(t x y z qx qy qz qw\), found 7"),
+        "unsorted.tum": ([lines[1], lines[0]] + lines[2:], r"unsorted.tum:2: timestamp \d+\.\d+ goes back \(line 1 has \d+\.\d+\)"),
     }
     shifted = [" ".join([f"{float(line.split()[0]) + 1000:.9f}", *line.split()[1:]]) for line in lines]
     bad["elsewhere.tum"] = (shifted, r"share 0 poses within 0.01 s")
