@@ -5,6 +5,7 @@ Relative paths in configs are resolved against the directory the command was sta
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -25,6 +26,8 @@ def _conf_dir() -> Path:
 CONF_DIR = str(_conf_dir())
 """The one config root of every command; presets are YAML files in its groups."""
 ALL_SEQUENCES = [1, 2, 3, 4, 5, 6, 7]
+SYNTHETIC_ROOT = "${oc.env:DUVIO_DATA_DIR,data}/synthetic"
+"""Where duvio writes its synthetic dataset by default (``duvio-synth``, ``data=synthetic``)."""
 
 
 @dataclass
@@ -48,7 +51,7 @@ class SynthConfig:
         reuse: keep sequences already written with the same settings instead of rewriting them.
     """
 
-    out_dir: str = "${oc.env:DUVIO_DATA_DIR,data}/synthetic"
+    out_dir: str = SYNTHETIC_ROOT
     sequences: list[int] = field(default_factory=lambda: list(ALL_SEQUENCES))
     num_frames: int | None = None
     seed: int = 0
@@ -77,7 +80,9 @@ class DataConfig:
         test_sequences: for testing (paper: h01, h07).
         fraction: leading fraction of each sequence used (paper: one third).
         cache_dir: where decoded frames are cached.
-        synthesize_if_missing: generate the default synthetic dataset when ``root`` has none.
+        generate: generate missing synthetic sequences into ``root``: ``None`` (the default) only where
+            ``root`` is the default synthetic location (:func:`default_synthetic_root`), ``true`` anywhere
+            duvio may write, ``false`` never. Elsewhere a missing sequence is an error naming the path.
         seed: seed of that generation.
         seq_len: frames per training window (paper: 11).
         stride: frames between the starts of training windows.
@@ -102,7 +107,7 @@ class DataConfig:
     test_sequences: list[int] = field(default_factory=lambda: [1, 7])
     fraction: float = 1.0
     cache_dir: str = "${oc.env:DUVIO_CACHE_DIR,data/cache}"
-    synthesize_if_missing: bool = True
+    generate: bool | None = None
     seed: int = 0
     seq_len: int = 11
     stride: int = 1
@@ -472,6 +477,11 @@ def check_train_dehazer(cfg: DehazeTrainConfig) -> None:
     _require(cfg.gap_frames >= 0, "gap_frames", cfg.gap_frames, "0 or more")
     for key in ("adversarial_weight", "l1_weight", "log_mse_weight", "perceptual_weight"):
         _require(getattr(cfg.dehazer, key) >= 0, f"dehazer.{key}", getattr(cfg.dehazer, key), "0 or more")
+
+
+def default_synthetic_root() -> Path:
+    """:data:`SYNTHETIC_ROOT` resolved: ``$DUVIO_DATA_DIR/synthetic``, else ``data/synthetic`` in the launch folder."""
+    return absolute(str(Path(os.environ.get("DUVIO_DATA_DIR", "data")) / "synthetic"))
 
 
 def absolute(path: str) -> Path:

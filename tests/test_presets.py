@@ -91,7 +91,7 @@ def test_data_presets_compose_with_the_schema(name):
     assert [list(data[f"{s}_sequences"]) for s in ("train", "val", "test")] == [[2, 4, 6], [3, 5], [1, 7]]
     if name == "aqualoc":
         assert OmegaConf.is_missing(data, "root")  # the real download's path must be given
-        assert data.fraction == pytest.approx(1 / 3) and not data.synthesize_if_missing
+        assert data.fraction == pytest.approx(1 / 3) and data.generate is False
     else:
         assert data.root.endswith("synthetic") and data.fraction == 1.0
     with pytest.raises(Exception, match="trian_sequences"):

@@ -5,7 +5,7 @@ defaults:
   - _self_
 
 root: ???
-synthesize_if_missing: false
+generate: false
 fraction: 0.3333333333333333
 source:
   _target_: duvio.data.aqualoc.AqualocSource

@@ -9,4 +9,4 @@ defaults:
 root: ???
 source:
   _target_: duvio.data.euroc.EurocSource
-synthesize_if_missing: false
+generate: false

@@ -33,7 +33,7 @@ def data_windows_per_s(
     try:
         data = OmegaConf.structured(
             DataConfig(root=str(root), cache_dir=cache_dir, image_size=list(size), cache_size=list(size), batch_size=batch_size,
-                       num_workers=workers, train_sequences=list(sequences), synthesize_if_missing=False)
+                       num_workers=workers, train_sequences=list(sequences), generate=False)
         )
         module = PoseDataModule(data, ScenarioConfig(train=scenario), progress=False, splits=("train",))
         started = time.perf_counter()

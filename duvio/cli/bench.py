@@ -48,6 +48,11 @@ def quickstart_overrides(size: tuple[int, int] | None) -> list[str]:
     return QUICKSTART + ([f"data.image_size=[{size[0]},{size[1]}]"] if size else [])
 
 
+def progress(part: str) -> None:
+    """Says on stderr which part is being measured (the report itself goes to stdout at the end)."""
+    print(f"duvio-bench: measuring {part} ...", file=sys.stderr, flush=True)
+
+
 def run(args: argparse.Namespace) -> dict:
     """Measures the requested parts; returns the report (keys of the issue's ``--json``)."""
     device = torch.device("cuda" if args.device == "auto" and torch.cuda.is_available() else ("cpu" if args.device == "auto" else args.device))
@@ -55,18 +60,21 @@ def run(args: argparse.Namespace) -> dict:
     size = tuple(args.size)
     timing = {"warmup": args.warmup, "repeats": args.repeats, "accelerator": accelerator}
     report: dict = {"device": device_name(device), "torch_threads": torch.get_num_threads(), "precision_default": auto_precision(accelerator)}
+    progress("the matrix-multiply ceilings")
     report["matmul_tflops_fp32"] = matmul_tflops(torch.float32, device, args.matmul_size)
     if auto_precision(accelerator) == "bf16-mixed":
         report["matmul_tflops_bf16"] = matmul_tflops(torch.bfloat16, device, args.matmul_size)
     else:  # emulated bf16 (an AVX2-only CPU) is no ceiling and takes over half an hour at 4096^3
         report["matmul_tflops_bf16"] = "skipped: bf16 is emulated on this device"
     if {"pose", "ablation", "compile"} & set(args.parts):
+        progress("pose training")
         paths = (*(ABLATION if "ablation" in args.parts else (PLAIN, DEFAULT)), *((COMPILED,) if "compile" in args.parts else ()))
         for path in paths:
             report[f"pose_train_windows_per_s_{path.name}"] = pose_windows_per_s(paper_overrides(size), path, args.batch_size, **timing)
         report["pose_train_speedup"] = report["pose_train_windows_per_s_default"] / report["pose_train_windows_per_s_plain"]
         report["pose_batch_size"], report["pose_size"] = args.batch_size, f"{size[0]}x{size[1]}"
     if "quickstart" in args.parts:
+        progress("quickstart training")
         overrides = quickstart_overrides(args.quickstart_size)
         for path in (PLAIN, DEFAULT):
             report[f"pose_train_windows_per_s_{path.name}_quickstart"] = pose_windows_per_s(overrides, path, args.quickstart_batch_size, **timing)
@@ -74,16 +82,19 @@ def run(args: argparse.Namespace) -> dict:
             report["pose_train_windows_per_s_default_quickstart"] / report["pose_train_windows_per_s_plain_quickstart"]
         )
     if "dehazer" in args.parts:
+        progress("dehazer training")
         overrides = [f"dehazer/backbone={args.dehazer_backbone}", f"data.image_size=[{size[0]},{size[1]}]"]
         report["dehazer_train_frames_per_s"] = dehazer_frames_per_s(overrides, DEFAULT, args.dehazer_batch_size, **timing)
         report["dehazer_backbone"] = args.dehazer_backbone
     if "data" in args.parts:
+        progress("the data pipeline")
         with tempfile.TemporaryDirectory(prefix="duvio-bench-data-") as scratch:
             root = args.root or small_dataset(Path(scratch))
             report.update(data_windows_per_s(root, size, args.data_batch_size, args.workers, args.data_batches, args.scenario, args.sequences, device))
         if "pose_train_windows_per_s_default" in report:
             report["data_over_step_ratio"] = report["data_windows_per_s"] / report["pose_train_windows_per_s_default"]
     if "stream" in args.parts:
+        progress("streaming latency")
         bf16 = auto_precision(accelerator) == "bf16-mixed"
         stream = {"frames": args.stream_frames, "warmup": args.warmup + 1, "device": device, "bf16": bf16}
         report["stream_latency_ms_uvio"] = stream_latency_ms(paper_overrides(size), None, **stream)
@@ -93,6 +104,7 @@ def run(args: argparse.Namespace) -> dict:
         report["stream_latency_ms_duvio"], report["stream_backbone"] = report[f"stream_latency_ms_duvio_{fastest}"], fastest
         report["stream_bf16"] = bf16
     if "hardware" in args.parts:
+        progress("what streaming costs (hardware)")
         report.update(hardware(paper_overrides(size), args.dehazer_backbone, args.hardware_frames, args.warmup + 1, device,
                                auto_precision(accelerator) == "bf16-mixed"))
     report["peak_rss_mb"] = peak_rss_mb()

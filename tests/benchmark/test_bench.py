@@ -98,6 +98,9 @@ def test_bench_prints_a_table_by_default_and_skips_an_emulated_bf16_ceiling(caps
     monkeypatch.setattr(bench, "auto_precision", lambda accelerator: "32-true")  # an AVX2-only CPU
     assert bench.main(["--parts", "stream", "--size", "64", "32", "--warmup", "0", "--stream-frames", "3", "--backbones", "mobilenet_v2",
                        "--matmul-size", "64"]) == 0
-    out = capsys.readouterr().out
+    captured = capsys.readouterr()
+    out = captured.out
+    assert captured.err.splitlines() == ["duvio-bench: measuring the matrix-multiply ceilings ...",
+                                         "duvio-bench: measuring streaming latency ..."]  # each part as it goes
     assert out.startswith("| measure | value |") and "| stream_backbone | mobilenet_v2 |" in out
     assert "| matmul_tflops_bf16 | skipped: bf16 is emulated on this device |" in out

@@ -111,7 +111,7 @@ def test_loader_workers_share_the_frame_cache(tiny_dataset, tmp_path):
 
 
 def test_missing_sequences_fail_without_synthesis(tiny_dataset, tmp_path):
-    data = OmegaConf.merge(_data(tiny_dataset[0], tmp_path), {"train_sequences": [2], "synthesize_if_missing": False})
+    data = OmegaConf.merge(_data(tiny_dataset[0], tmp_path), {"train_sequences": [2], "generate": False})
     with pytest.raises(DataFormatError, match=r"sequences \[2\] not found"):
         PoseDataModule(data, ScenarioConfig(), progress=False).prepare_data()
 
