@@ -181,7 +181,7 @@ def synchronize(name: str, images: ImageIndex, imu: ImuData, groundtruth: PoseTr
     poses = geometry.interpolate_poses((gt_ns - base) / 1e9, groundtruth.poses, frame_s)
     nearest = np.clip(np.searchsorted(gt_ns, images.timestamps_ns[kept]), 1, len(gt_ns) - 1)
     gap = np.minimum(np.abs(gt_ns[nearest] - images.timestamps_ns[kept]), np.abs(gt_ns[nearest - 1] - images.timestamps_ns[kept]))
-    has_gt = gap <= MEASURED_WITHIN_NS if len(gt_ns) > 1 else images.timestamps_ns[kept] == gt_ns[0]
+    has_gt = gap <= MEASURED_WITHIN_NS  # two or more kept frames lie inside the span: two or more stamps
 
     per_frame = grid_intervals(images.timestamps_ns, imu)
     grid_ns = imu_grid(frame_imu_ns[kept], per_frame)
