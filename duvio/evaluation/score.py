@@ -7,6 +7,7 @@ scored with :func:`duvio.evaluation.metrics.pose_metrics`, the code ``duvio-eval
 
 from __future__ import annotations
 
+import logging
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -19,6 +20,8 @@ from duvio.data.sync import load_sequence
 from duvio.data.trajectory_files import read_tum
 from duvio.errors import DataFormatError
 from duvio.evaluation.metrics import pose_metrics
+
+log = logging.getLogger(__name__)
 
 MAX_DIFF_S = 0.01
 """Largest time difference of an associated pair (evo's default)."""
@@ -70,6 +73,10 @@ def score(
     Raises:
         DataFormatError: fewer than two poses associate.
     """
+    interval = float(np.median(np.diff(reference.times_s)))
+    if max_diff_s >= interval / 2:
+        log.warning(f"max-diff {max_diff_s} s is half the ground truth's frame interval ({interval:.4f} s) or more: "
+                    "a pose can pair with a neighbouring frame's estimate")
     mine, theirs = associate(times_s, reference.times_s, max_diff_s)
     if len(mine) < 2:
         raise DataFormatError(
