@@ -4,6 +4,8 @@ Examples::
 
     duvio-score CameraTrajectory.txt --gt data/synthetic --sequence 1 --align sim3
     duvio-score poses.txt --format kitti --times times.txt --gt h01_original_gt_measured.tum --out scores/
+    duvio-score vins_result.csv --gt export/h01 --frame body           # a EuRoC export: one clock
+    duvio-score vins_result.csv --gt data/synthetic --sequence 1 --frame body --t-offset 0.0404
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from duvio.errors import write_text_atomic
 from duvio.evaluation.metrics import ALIGNMENTS
 from duvio.evaluation.score import (
     MAX_DIFF_S,
+    body_to_camera,
     reference_from_dataset,
     reference_from_tum,
     score,
@@ -46,8 +49,13 @@ def format_score(metrics: dict) -> str:
 def main(argv: list[str] | None = None) -> int:
     parser = command_parser("duvio-score", __doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("estimate", type=Path, help="the estimated trajectory (camera-to-world poses)")
-    parser.add_argument("--gt", required=True, type=Path, help="an AQUALOC folder (with --sequence) or a TUM file of ground truth")
-    parser.add_argument("--sequence", type=int, help="the sequence number, with an AQUALOC folder")
+    parser.add_argument("--gt", required=True, type=Path,
+                        help="an AQUALOC folder (with --sequence), a EuRoC ASL folder (mav0, its parent, or a folder of recordings), or a TUM file")
+    parser.add_argument("--sequence", type=int, help="the sequence number in a dataset folder (a single EuRoC recording needs none)")
+    parser.add_argument("--t-offset", type=float, default=0.0, metavar="S",
+                        help="seconds added to the estimate's stamps (an IMU-clock estimate against AQUALOC: minus timeshift_cam_imu)")
+    parser.add_argument("--frame", choices=("camera", "body"), default="camera",
+                        help="what the estimate's poses are of: the camera (default) or the body / IMU (VINS-Mono, OpenVINS, ORB-SLAM3's IMU modes); body needs a dataset --gt for the extrinsic")
     parser.add_argument("--site", default="harbor", choices=sorted(SITES))
     parser.add_argument("--format", choices=FORMATS, help="of the estimate (default: euroc for .csv, else tum)")
     parser.add_argument("--times", type=Path, help="the times file of KITTI poses (seconds, one per line)")
@@ -55,12 +63,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--max-diff", type=float, default=MAX_DIFF_S, help="largest time difference of an associated pair (s)")
     parser.add_argument("--out", type=Path, help="folder that receives metrics.json")
     args = parser.parse_args(argv)
-    if args.gt.is_dir() and args.sequence is None:
-        parser.error(f"{args.gt} is a folder: give the sequence number (--sequence N), or a TUM file to --gt")
     with user_errors("duvio-score"):
         times, poses = read_estimate(args.estimate, args.format, args.times)
         reference = reference_from_dataset(args.gt, args.sequence, args.site) if args.gt.is_dir() else reference_from_tum(args.gt)
-        metrics, matched = score(times, poses, reference, args.align, args.max_diff)
+        if args.frame == "body":
+            if reference.calibration is None:
+                raise ValueError(f"--frame body needs the camera-IMU extrinsic: give a dataset folder to --gt, not {args.gt}")
+            poses = body_to_camera(poses, reference.calibration)
+        metrics, matched = score(times + args.t_offset, poses, reference, args.align, args.max_diff)
     print(f"{args.estimate} against {reference.name}: {matched} of {len(reference.times_s)} ground-truth poses "
           f"associated within {args.max_diff} s, {args.align} alignment")
     print(format_score(metrics))

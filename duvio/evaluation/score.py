@@ -16,7 +16,10 @@ import numpy as np
 
 from duvio import geometry
 from duvio.data import aqualoc
-from duvio.data.sync import load_sequence
+from duvio.data.aqualoc import AqualocSource
+from duvio.data.euroc import EurocSource
+from duvio.data.records import Calibration
+from duvio.data.sync import read_synchronized
 from duvio.data.trajectory_files import read_tum
 from duvio.errors import DataFormatError
 from duvio.evaluation.metrics import pose_metrics
@@ -29,18 +32,40 @@ MAX_DIFF_S = 0.01
 
 @dataclass(frozen=True)
 class Reference:
-    """Ground truth to score against: (N,) times (s), (N, 4, 4) poses, (N,) measured (not interpolated)."""
+    """Ground truth to score against: (N,) times (s), (N, 4, 4) camera poses, (N,) measured (not
+    interpolated), and the calibration where it came from a dataset (for body-frame estimates)."""
 
     name: str
     times_s: np.ndarray
     poses: np.ndarray
     measured: np.ndarray
+    calibration: Calibration | None = None
 
 
-def reference_from_dataset(root: str | os.PathLike, number: int, site: str = "harbor") -> Reference:
-    """A sequence's ground truth on every kept frame (camera clock), as ``duvio-eval`` writes it."""
-    sequence = load_sequence(root, number, aqualoc.get_site(site), check_files=False)
-    return Reference(sequence.name, sequence.timestamps_ns / 1e9, sequence.poses, sequence.has_groundtruth)
+def reference_from_dataset(root: str | os.PathLike, number: int | None, site: str = "harbor") -> Reference:
+    """A sequence's ground truth on every kept frame, as ``duvio-eval`` writes it: of an AQUALOC folder
+    (camera clock), or of a EuRoC ASL folder (a ``mav0`` folder, its parent, or a folder of recordings;
+    one clock)."""
+    root = Path(root)
+    euroc_root = root.parent if root.name == "mav0" else root
+    if (euroc_root / "mav0").is_dir() or any((p / "mav0").is_dir() for p in euroc_root.iterdir()):
+        source = EurocSource(euroc_root)
+    else:
+        source = AqualocSource(root, aqualoc.get_site(site).name)
+    if number is None:
+        available = source.available()
+        if not available:
+            raise DataFormatError(f"{root}: no sequences found (an AQUALOC or EuRoC ASL folder?)")
+        if len(available) > 1:
+            raise ValueError(f"{root} holds sequences {available}: give the sequence number (--sequence N)")
+        number = available[0]
+    sequence = read_synchronized(source, number, check_files=False)
+    return Reference(sequence.name, sequence.timestamps_ns / 1e9, sequence.poses, sequence.has_groundtruth, sequence.calibration)
+
+
+def body_to_camera(poses: np.ndarray, calibration: Calibration) -> np.ndarray:
+    """(N, 4, 4) body (IMU) poses -> the camera's: ``T_wc = T_wb T_bc``."""
+    return poses @ geometry.invert_pose(calibration.T_cam_imu)
 
 
 def reference_from_tum(path: str | os.PathLike) -> Reference:

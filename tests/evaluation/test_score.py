@@ -37,3 +37,30 @@ def test_a_tolerance_of_half_the_frame_interval_or_more_is_warned_about(caplog):
     with caplog.at_level("WARNING", logger="duvio.evaluation.score"):
         score(FRAMES_S, poses, reference, max_diff_s=0.01)
     assert "max-diff" not in caplog.text
+
+
+def test_the_euroc_exports_body_frame_imu_clock_ground_truth_scores_zero_against_both_layouts(tiny_dataset, tmp_path):
+    """What VINS-Mono or OpenVINS write (body poses on the IMU clock), here the export's own ground truth."""
+    import json
+
+    from duvio.cli.score import main
+    from duvio.data.export import export_degraded
+    from duvio.data.sync import load_sequence
+    from duvio.data.trajectory_files import write_tum
+
+    export = export_degraded(tiny_dataset[0], 1, tmp_path / "h01", "original", progress=False, fmt="euroc")
+    estimate = export / "mav0" / "state_groundtruth_estimate0" / "data.csv"
+    shift = load_sequence(tiny_dataset[0], 1).calibration.timeshift_cam_imu  # t_imu = t_cam + shift
+
+    def ate(*args: str) -> float:
+        main([str(estimate), "--frame", "body", *args, "--out", str(tmp_path / "s")])
+        return json.loads((tmp_path / "s" / "metrics.json").read_text())["ate_rmse_m"]
+
+    assert ate("--gt", str(export)) < 1e-9  # one clock, the extrinsic from its sensor.yaml
+    assert ate("--gt", str(export / "mav0")) < 1e-9
+    assert ate("--gt", str(tiny_dataset[0]), "--sequence", "1", "--t-offset", f"{-shift}") < 1e-9  # onto the camera clock
+    assert ate("--gt", str(tiny_dataset[0]), "--sequence", "1") > 1e-5  # without the offset: each pose pairs with the frame before
+    sequence = load_sequence(tiny_dataset[0], 1)
+    write_tum(tmp_path / "gt.tum", sequence.timestamps_ns / 1e9, sequence.poses)
+    with pytest.raises(SystemExit, match="--frame body needs the camera-IMU extrinsic: give a dataset folder"):
+        main([str(estimate), "--frame", "body", "--gt", str(tmp_path / "gt.tum")])

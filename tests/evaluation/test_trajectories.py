@@ -246,7 +246,7 @@ def test_duvio_score_reproduces_duvio_eval_and_undoes_a_scale_with_sim3(evaluate
     assert ate(est, "sim3") <= ate(est, "se3") < ate(tmp_path / "mono.tum", "se3") / 2
 
 
-def test_duvio_score_reads_kitti_and_euroc_and_refuses_bad_files(evaluated, tmp_path, capsys):
+def test_duvio_score_reads_kitti_and_euroc_and_refuses_bad_files(evaluated, tiny_dataset, tmp_path):
     from duvio.cli.score import main
 
     out, _ = evaluated
@@ -278,9 +278,10 @@ def test_duvio_score_reads_kitti_and_euroc_and_refuses_bad_files(evaluated, tmp_
             main([str(tmp_path / name), "--gt", str(gt)])
     with pytest.raises(SystemExit, match="KITTI poses carry no times"):
         main([str(tmp_path / "poses.txt"), "--format", "kitti", "--gt", str(gt)])
-    with pytest.raises(SystemExit):
+    with pytest.raises(SystemExit, match=rf"{tmp_path}: no sequences found"):
         main([str(tmp_path / "poses.txt"), "--gt", str(tmp_path)])
-    assert "give the sequence number" in capsys.readouterr().err
+    with pytest.raises(SystemExit, match=r"holds sequences \[1, 7\]: give the sequence number"):
+        main([str(tmp_path / "poses.txt"), "--gt", str(tiny_dataset[0])])
 
 
 def _evo(command: str) -> str | None:
