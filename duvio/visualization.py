@@ -8,6 +8,7 @@ import cv2
 import numpy as np
 import torch
 import torchvision
+from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 from torch import Tensor
 
@@ -48,21 +49,18 @@ def scenario_grid(
     return torch.cat([top, torch.cat(columns, dim=2)], dim=1)
 
 
-def restoration_grid(degraded: Tensor, restored: Tensor, clean: Tensor, shown: int = 4) -> Tensor:
-    """Rows of degraded | dehazed | clean for the first ``shown`` frames.
+def restoration_grid(columns: Sequence[Tensor], shown: int = 4) -> Tensor:
+    """Rows of images side by side (e.g. degraded | dehazed | clean) for the first ``shown`` frames.
 
     Shape:
-        - Inputs: (N, 1, H, W) in [0, 1].
-        - Output: (1, rows, 3 * W + padding) on the CPU.
+        - Inputs: each (N, 1, H, W) in [0, 1].
+        - Output: (1, rows, len(columns) * W + padding) on the CPU.
     """
-    rows = torch.cat([degraded[:shown], restored[:shown], clean[:shown]], dim=3)
-    return torchvision.utils.make_grid(rows.float().cpu(), nrow=1, padding=2)
+    rows = torch.cat([c[:shown].float().clamp(0, 1).cpu() for c in columns], dim=3)
+    return torchvision.utils.make_grid(rows, nrow=1, padding=2)
 
 
-def plot_trajectories(reference: np.ndarray, estimates: dict[str, np.ndarray], title: str) -> Figure:
-    """Top view (x, y) of the reference and the chained estimates, scaled to the reference."""
-    figure = Figure(figsize=(6, 6))
-    axes = figure.add_subplot()
+def _top_view(axes, reference: np.ndarray, estimates: dict[str, np.ndarray]) -> None:
     axes.plot(reference[:, 0, 3], reference[:, 1, 3], "k-", lw=2, label="ground truth")
     for name, poses in estimates.items():
         axes.plot(poses[:, 0, 3], poses[:, 1, 3], lw=1, label=name)
@@ -73,8 +71,39 @@ def plot_trajectories(reference: np.ndarray, estimates: dict[str, np.ndarray], t
     axes.set_aspect("equal")
     axes.set_xlabel("x (m)")
     axes.set_ylabel("y (m)")
-    axes.set_title(title)
-    axes.legend(loc="best", fontsize=8)
+
+
+def position_errors(reference: np.ndarray, estimate: np.ndarray) -> np.ndarray:
+    """(N,) distance (m) between the positions of (N, 4, 4) poses at the same times."""
+    return np.linalg.norm(estimate[:, :3, 3] - reference[:, :3, 3], axis=1)
+
+
+def plot_trajectories(reference: np.ndarray, aligned: dict[str, np.ndarray], title: str, coloured: str | None = None) -> Figure:
+    """Top views (x, y), scaled to the reference: left, the reference and the aligned estimates; right, the
+    ``coloured`` estimate's path (default: the first) coloured by its position error (evo's ``-p``).
+
+    Args:
+        reference: (N, 4, 4) ground-truth poses.
+        aligned: name -> (N, 4, 4) estimates at the same times, already aligned to the reference.
+        title: of the figure.
+        coloured: the estimate whose error colours the right view.
+    """
+    figure = Figure(figsize=(11, 5))
+    left, right = figure.subplots(1, 2)
+    _top_view(left, reference, aligned)
+    left.set_title("aligned estimates")
+    left.legend(loc="best", fontsize=8)
+    name = coloured or next(iter(aligned))
+    errors = position_errors(reference, aligned[name])
+    points = aligned[name][:, :2, 3]
+    path = LineCollection(np.stack([points[:-1], points[1:]], axis=1), cmap="viridis", linewidths=2)
+    path.set_array((errors[:-1] + errors[1:]) / 2)  # each segment: the mean of its ends' errors
+    _top_view(right, reference, {})
+    right.lines[0].set(lw=1, ls="--", color="0.5")
+    right.add_collection(path)
+    right.set_title(f"{name}: position error")
+    figure.colorbar(path, ax=right, label="position error (m)")
+    figure.suptitle(title)
     figure.tight_layout()
     return figure
 

@@ -119,7 +119,7 @@ def test_a_command_without_its_extra_names_the_extra_and_the_install(monkeypatch
     rosbag._rosbags.cache_clear()
     try:
         with pytest.raises(SystemExit) as stop:
-            data_cli.main(["degrade", str(tiny_dataset[0]), str(tmp_path / "out"), "--sequence", "7", "--scenario", "original",
+            data_cli.main(["degrade", "--root", str(tiny_dataset[0]), "--out", str(tmp_path / "out"), "--sequence", "7", "--scenario", "original",
                            "--format", "rosbag"])
     finally:
         rosbag._rosbags.cache_clear()
@@ -161,6 +161,6 @@ def test_every_command_has_the_one_version_and_duvio_release_reports_a_bad_file_
             assert stop.code == 0, command
         assert capsys.readouterr().out.strip() == f"{command} {project['version']}", command
     (tmp_path / "empty.ckpt").write_bytes(b"")
-    result = run_cli("duvio-release", str(tmp_path / "empty.ckpt"), str(tmp_path / "out.ckpt"), cwd=tmp_path, ok=False)
+    result = run_cli("duvio-release", "--ckpt", str(tmp_path / "empty.ckpt"), "--out", str(tmp_path / "out.ckpt"), cwd=tmp_path, ok=False)
     assert result.returncode == 1 and "Traceback" not in result.stderr and not (tmp_path / "out.ckpt").exists()
     assert result.stderr.strip().splitlines()[-1] == f"duvio-release: error: {tmp_path / 'empty.ckpt'}: empty file, not a checkpoint"

@@ -61,12 +61,12 @@ def main(argv: list[str] | None = None) -> int:
     commands = parser.add_subparsers(dest="command", required=True)
 
     info = commands.add_parser("info", help="one row per sequence: frames, IMU, ground truth, path length")
-    info.add_argument("root", help="the Harbor_sites_sequences folder or its parent")
+    info.add_argument("--root", required=True, help="the Harbor_sites_sequences folder or its parent")
     info.add_argument("--json", action="store_true", help="print a JSON list of objects instead of a table")
     info.set_defaults(run=_info)
 
     preview = commands.add_parser("preview", help="render clean | distortion | turbid for one window to a PNG")
-    preview.add_argument("root")
+    preview.add_argument("--root", required=True, help="the dataset folder")
     preview.add_argument("--sequence", type=int, default=1)
     preview.add_argument("--start", type=int, default=0, help="first frame of the window (kept frames)")
     preview.add_argument("--seq-len", type=int, default=11)
@@ -75,8 +75,8 @@ def main(argv: list[str] | None = None) -> int:
     preview.set_defaults(run=_preview)
 
     degrade = commands.add_parser("degrade", help="write a degraded copy of a sequence: AQUALOC layout, EuRoC ASL or ROS 1 bag")
-    degrade.add_argument("root")
-    degrade.add_argument("out", help="folder that receives the copy (its site folder, its mav0 folder, or its bag)")
+    degrade.add_argument("--root", required=True, help="the dataset folder")
+    degrade.add_argument("--out", required=True, help="folder that receives the copy (its site folder, its mav0 folder, or its bag)")
     degrade.add_argument("--sequence", type=int, required=True)
     degrade.add_argument("--scenario", required=True, help=f"one of {sorted(SCENARIOS)} or a '+' composition")
     degrade.add_argument("--window", type=int, default=11, help="frames that share one medium and warp")
@@ -84,8 +84,8 @@ def main(argv: list[str] | None = None) -> int:
     degrade.set_defaults(run=_degrade)
 
     bag = commands.add_parser("import-bag", help="read a ROS 1 bag's camera and IMU messages into the AQUALOC layout")
-    bag.add_argument("bag")
-    bag.add_argument("out", help="folder that receives the site folder")
+    bag.add_argument("--bag", required=True, help="the ROS 1 bag")
+    bag.add_argument("--out", required=True, help="folder that receives the site folder")
     bag.add_argument("--sequence", type=int, required=True, help="the number the imported sequence gets")
     bag.add_argument("--image-topic", help="default: the bag's only sensor_msgs/Image topic")
     bag.add_argument("--imu-topic", help="default: the bag's only sensor_msgs/Imu topic")

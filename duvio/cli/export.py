@@ -1,4 +1,4 @@
-"""``duvio-export CKPT OUT [--format onnx torchscript]``: the pose network's streaming step and the dehazer for a vehicle."""
+"""``duvio-export --ckpt CKPT --out OUT [--format onnx torchscript]``: the pose network's streaming step and the dehazer for a vehicle."""
 
 from __future__ import annotations
 
@@ -12,12 +12,12 @@ from duvio.tasks.pose import PoseTask
 
 def main(argv: list[str] | None = None) -> int:
     parser = command_parser("duvio-export", __doc__)
-    parser.add_argument("checkpoint", type=Path, help="a duvio-train checkpoint (or a released one)")
-    parser.add_argument("out", type=Path, help="folder that receives the exported files")
+    parser.add_argument("--ckpt", required=True, type=Path, help="a duvio-train checkpoint (or a released one)")
+    parser.add_argument("--out", required=True, type=Path, help="folder that receives the exported files")
     parser.add_argument("--format", nargs="+", choices=FORMATS, default=list(FORMATS))
     args = parser.parse_args(argv)
     with user_errors("duvio-export"):
-        task = PoseTask.load_from_checkpoint(args.checkpoint, map_location="cpu", weights_only=True)
+        task = PoseTask.load_from_checkpoint(args.ckpt, map_location="cpu", weights_only=True)
         for path in export_task(task, args.out, tuple(args.format)):
             print(f"wrote {path}")
     return 0

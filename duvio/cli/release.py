@@ -1,4 +1,4 @@
-"""``duvio-release RUN/checkpoints/last.ckpt OUT.ckpt``: a pose checkpoint's weights and hyperparameters
+"""``duvio-release --ckpt RUN/checkpoints/last.ckpt --out OUT.ckpt``: a pose checkpoint's weights and hyperparameters
 only (what ``duvio-eval`` and ``init_from=`` need), written atomically."""
 
 from __future__ import annotations
@@ -12,13 +12,13 @@ from duvio.training.release import release
 
 def main(argv: list[str] | None = None) -> int:
     parser = command_parser("duvio-release", __doc__)
-    parser.add_argument("source", type=Path, help="a duvio-train checkpoint")
-    parser.add_argument("target", type=Path, help="the released file")
+    parser.add_argument("--ckpt", required=True, type=Path, help="a duvio-train checkpoint")
+    parser.add_argument("--out", required=True, type=Path, help="the released file")
     args = parser.parse_args(argv)
     with user_errors("duvio-release"):
-        released = release(args.source, args.target)
-    size = args.target.stat().st_size / 2**20
-    print(f"wrote {args.target} ({size:.1f} MiB, epoch {released.get('epoch')}, step {released.get('global_step')})")
+        released = release(args.ckpt, args.out)
+    size = args.out.stat().st_size / 2**20
+    print(f"wrote {args.out} ({size:.1f} MiB, epoch {released.get('epoch')}, step {released.get('global_step')})")
     return 0
 
 

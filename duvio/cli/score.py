@@ -6,6 +6,7 @@ Examples::
     duvio-score poses.txt --format kitti --times times.txt --gt h01_original_gt_measured.tum --out scores/
     duvio-score vins_result.csv --gt export/h01 --frame body           # a EuRoC export: one clock
     duvio-score vins_result.csv --gt data/synthetic --sequence 1 --frame body --t-offset 0.0404
+    duvio-score KeyFrameTrajectory.txt --gt data/synthetic --sequence 1 --align sim3 --delta 1 --delta-unit m
 """
 
 from __future__ import annotations
@@ -19,19 +20,20 @@ from duvio.cli import command_parser, user_errors
 from duvio.data.aqualoc import SITES
 from duvio.data.trajectory_files import FORMATS, read_estimate
 from duvio.errors import write_text_atomic
-from duvio.evaluation.metrics import ALIGNMENTS
+from duvio.evaluation.metrics import ALIGNMENTS, DELTA_UNITS
 from duvio.evaluation.score import (
     MAX_DIFF_S,
     body_to_camera,
     reference_from_dataset,
     reference_from_tum,
     score,
+    score_figure,
 )
 
 ROWS = (
     ("ATE (m)", "ate_rmse_m"),
-    ("RPE per frame, translation (m)", "rpe_trans_m"),
-    ("RPE per frame, rotation (deg)", "rpe_rot_deg"),
+    ("RPE over the delta, translation (m)", "rpe_trans_m"),
+    ("RPE over the delta, rotation (deg)", "rpe_rot_deg"),
     ("RPE between measured poses, translation (m)", "gt_rpe_trans_m"),
     ("RPE between measured poses, rotation (deg)", "gt_rpe_rot_deg"),
     ("drift (% of the path)", "drift_pct"),
@@ -61,7 +63,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--times", type=Path, help="the times file of KITTI poses (seconds, one per line)")
     parser.add_argument("--align", choices=ALIGNMENTS, default="se3", help="se3 (default), sim3 for monocular systems, none")
     parser.add_argument("--max-diff", type=float, default=MAX_DIFF_S, help="largest time difference of an associated pair (s)")
+    parser.add_argument("--delta", type=float, default=1, help="the RPE's motion length in --delta-unit (default: 1 pose)")
+    parser.add_argument("--delta-unit", choices=DELTA_UNITS, default="f",
+                        help="f: associated poses (default), m: metres of the ground truth's path, s: seconds")
     parser.add_argument("--out", type=Path, help="folder that receives metrics.json")
+    parser.add_argument("--plot", type=Path, metavar="FILE.png",
+                        help="the aligned estimate over the ground truth, and its path coloured by its position error")
     args = parser.parse_args(argv)
     with user_errors("duvio-score"):
         times, poses = read_estimate(args.estimate, args.format, args.times)
@@ -70,14 +77,19 @@ def main(argv: list[str] | None = None) -> int:
             if reference.calibration is None:
                 raise ValueError(f"--frame body needs the camera-IMU extrinsic: give a dataset folder to --gt, not {args.gt}")
             poses = body_to_camera(poses, reference.calibration)
-        metrics, matched = score(times + args.t_offset, poses, reference, args.align, args.max_diff)
+        times = times + args.t_offset
+        metrics, matched = score(times, poses, reference, args.align, args.max_diff, args.delta, args.delta_unit)
     print(f"{args.estimate} against {reference.name}: {matched} of {len(reference.times_s)} ground-truth poses "
-          f"associated within {args.max_diff} s, {args.align} alignment")
+          f"associated within {args.max_diff} s, {args.align} alignment, RPE over {args.delta:g} {args.delta_unit}")
     print(format_score(metrics))
     if args.out:
         args.out.mkdir(parents=True, exist_ok=True)
         write_text_atomic(args.out / "metrics.json", json.dumps(metrics, indent=2))
         print(f"wrote {args.out / 'metrics.json'}")
+    if args.plot:
+        args.plot.parent.mkdir(parents=True, exist_ok=True)
+        score_figure(times, poses, reference, args.estimate.name, args.align, args.max_diff).savefig(args.plot, dpi=100)
+        print(f"wrote {args.plot}")
     return 0
 
 

@@ -1,4 +1,4 @@
-"""``duvio-stream CKPT ROOT --sequence N [--realtime] [--out EST.tum]``: replays a recorded sequence
+"""``duvio-stream --ckpt CKPT --root ROOT --sequence N [--realtime] [--out EST.tum]``: replays a recorded sequence
 through :class:`duvio.streaming.StreamingVIO` (frames decoded as they come, IMU samples in time order)
 and reports the latency per frame."""
 
@@ -16,6 +16,7 @@ from duvio.cli import command_parser, user_errors
 from duvio.data import aqualoc
 from duvio.data.cache import decode_frame
 from duvio.data.trajectory_files import write_tum
+from duvio.hardware import resolve_device
 from duvio.streaming import StreamingVIO
 
 
@@ -39,25 +40,26 @@ def replay(stream: StreamingVIO, files: aqualoc.SequenceFiles, realtime: bool, p
 
 def main(argv: list[str] | None = None) -> int:
     parser = command_parser("duvio-stream", __doc__)
-    parser.add_argument("checkpoint", type=Path)
-    parser.add_argument("root", type=Path, help="the AQUALOC folder")
+    parser.add_argument("--ckpt", required=True, type=Path, help="a duvio-train checkpoint (or a released one)")
+    parser.add_argument("--root", required=True, type=Path, help="the AQUALOC folder")
     parser.add_argument("--sequence", type=int, required=True)
     parser.add_argument("--site", default="harbor", choices=sorted(aqualoc.SITES))
     parser.add_argument("--realtime", action="store_true", help="wait for each sample's time, as on the vehicle")
-    parser.add_argument("--device", default="cpu")
+    parser.add_argument("--device", default="auto", help="auto (cuda when available), cpu or cuda")
     parser.add_argument("--bf16", action="store_true", help="bfloat16 autocast (faster on CUDA and CPUs with bf16 units)")
     parser.add_argument("--out", type=Path, help="a TUM file for the streamed trajectory (camera clock)")
     args = parser.parse_args(argv)
     with user_errors("duvio-stream"):
         files = aqualoc.locate_sequence(args.root, args.sequence, aqualoc.get_site(args.site))
         calibration = aqualoc.read_calibration(files.camera_yaml, files.imu_camera_yaml)
-        stream = StreamingVIO.from_checkpoint(args.checkpoint, calibration, device=args.device, bf16=args.bf16)
+        device = resolve_device(args.device)
+        stream = StreamingVIO.from_checkpoint(args.ckpt, calibration, device=device, bf16=args.bf16)
         steps = replay(stream, files, args.realtime)
     latency = np.array([s.latency_ms for s in steps[1:]])
     if not len(latency):
         sys.exit("duvio-stream: error: fewer than two frames were streamed")
     report = {"frames": len(steps), "latency_ms_median": float(np.median(latency)), "latency_ms_p95": float(np.percentile(latency, 95)),
-              "latency_ms_max": float(latency.max()), "realtime": args.realtime, "device": args.device, "bf16": args.bf16}
+              "latency_ms_max": float(latency.max()), "realtime": args.realtime, "device": str(device), "bf16": args.bf16}
     print(json.dumps(report, indent=2))
     if args.out:
         write_tum(args.out, np.array([s.stamp_ns for s in steps]) / 1e9, np.stack([s.pose for s in steps]))

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import torch
 from torch import nn
+from torchvision.utils import save_image
 from tqdm import tqdm
 
 from duvio.config import DataConfig
@@ -14,6 +15,7 @@ from duvio.data.datamodule import DehazeDataModule
 from duvio.evaluation.classical_dehazers import BASELINES
 from duvio.evaluation.metrics_file import write_metrics
 from duvio.image_metrics import PIXEL_RANGE, image_metrics
+from duvio.visualization import restoration_grid
 
 
 def _sync(device: torch.device) -> None:
@@ -32,14 +34,18 @@ def evaluate_dehazer(
     test_every: int = 5,
     device: torch.device = torch.device("cpu"),
     progress: bool = True,
+    grid_frames: int = 4,
 ) -> dict:
     """PSNR, SSIM, MSE, RMSE (0-255) and latency per frame of every method under every scenario.
 
     Every ``test_every``-th frame of ``data.test_sequences`` is degraded by each scenario (seeded per
     frame) and restored by the model and by each of :data:`duvio.evaluation.classical_dehazers.BASELINES`.
+    The first ``grid_frames`` frames of each scenario are saved as ``frames/<scenario>.png``
+    (:func:`duvio.visualization.restoration_grid`): a row per frame, a column per method (model,
+    identity, i.e. the degraded frame, the baselines), then the clean frame.
 
     Returns:
-        ``{scenario: {method: {"psnr", "ssim", "mse", "rmse", "latency_ms"}}}``, also in ``metrics.json``.
+        ``{scenario: {method: {"psnr", "psnr_pooled", "ssim", "mse", "rmse", "latency_ms"}}}``, also in ``metrics.json``.
     """
     generator = generator.to(device).eval()
     methods = {"model": generator, **BASELINES}
@@ -53,6 +59,7 @@ def evaluate_dehazer(
         frames = dict.fromkeys(methods, 0)
         for k, raw in enumerate(tqdm(module.test_dataloader(), desc=f"evaluate dehazers ({scenario})", disable=not progress)):
             batch = module.prepare_batch({key: v.to(device) for key, v in raw.items()}, "test")
+            shown = {}
             for name, method in methods.items():
                 _sync(device)
                 started = time.perf_counter()
@@ -62,6 +69,10 @@ def evaluate_dehazer(
                     seconds[name] += time.perf_counter() - started
                     frames[name] += len(restored)
                 metrics[name].update(restored.clamp(0, 1) * PIXEL_RANGE, batch["clean"] * PIXEL_RANGE)
+                shown[name] = restored
+            if k == 0 and grid_frames:
+                (out_dir / "frames").mkdir(parents=True, exist_ok=True)
+                save_image(restoration_grid([*shown.values(), batch["clean"]], grid_frames), out_dir / "frames" / f"{scenario}.png")
         results[scenario] = {
             name: {
                 **{key: float(value) for key, value in metrics[name].compute().items()},
@@ -71,3 +82,4 @@ def evaluate_dehazer(
         }
     write_metrics(out_dir / "metrics.json", "dehazer", results)
     return results
+

@@ -94,6 +94,47 @@ def rpe(estimate: np.ndarray, reference: np.ndarray, delta: int = 1) -> tuple[fl
     return relative_pose_error(estimate, reference, frames, frames + delta)
 
 
+DELTA_UNITS = ("f", "m", "s")
+"""Units of an RPE delta: frames (poses of the trajectory), metres of the reference's path, seconds."""
+
+
+def delta_pairs(reference: np.ndarray, times_s: np.ndarray, delta: float, unit: str = "f") -> tuple[np.ndarray, np.ndarray]:
+    """Consecutive motions of at least ``delta`` :data:`DELTA_UNITS`, each starting where the last ended
+    (evo's ``--delta``/``--delta_unit`` without ``--all_pairs``, paths taken along the reference as
+    evo's ``--pairs_from_reference``).
+
+    Args:
+        reference: (N, 4, 4) reference poses.
+        times_s: (N,) their times (s).
+        delta: the motion's length, > 0 (a whole number of frames for ``f``).
+        unit: ``f``, ``m`` or ``s``.
+
+    Returns:
+        (K,) start and (K,) end indices.
+
+    Raises:
+        ValueError: an unknown unit, a delta that is not positive, or one longer than the trajectory.
+    """
+    if unit not in DELTA_UNITS:
+        raise ValueError(f"delta unit {unit!r}: expected one of {', '.join(DELTA_UNITS)}")
+    if not delta > 0 or (unit == "f" and delta != int(delta)):
+        raise ValueError(f"delta {delta} {unit}: expected a positive {'whole number' if unit == 'f' else 'number'}")
+    if unit == "f":
+        ids = np.arange(0, len(reference), int(delta))
+    else:
+        steps = np.linalg.norm(np.diff(reference[:, :3, 3], axis=0), axis=1) if unit == "m" else np.diff(times_s)
+        ids, travelled = [0], 0.0
+        for end, step in enumerate(steps, start=1):
+            travelled += float(step)
+            if travelled >= delta * (1 - 1e-9):  # a whole number of frame intervals in seconds despite rounding
+                ids.append(end)
+                travelled = 0.0
+        ids = np.array(ids)
+    if len(ids) < 2:
+        raise ValueError(f"a delta of {delta:g} {unit} is longer than the trajectory: no motion to compare")
+    return ids[:-1], ids[1:]
+
+
 def groundtruth_rpe(estimate: np.ndarray, reference: np.ndarray, groundtruth_frames: np.ndarray) -> tuple[float, float]:
     """Relative pose error between consecutive ground-truth frames (the measured poses only).
 
@@ -119,7 +160,11 @@ def drift_pct(estimate: np.ndarray, reference: np.ndarray) -> float:
 
 
 def pose_metrics(
-    estimate: np.ndarray, reference: np.ndarray, groundtruth_frames: np.ndarray | None = None, alignment: str = "se3"
+    estimate: np.ndarray,
+    reference: np.ndarray,
+    groundtruth_frames: np.ndarray | None = None,
+    alignment: str = "se3",
+    rpe_motions: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> dict:
     """Every metric of (N, 4, 4) estimated poses against the (N, 4, 4) reference at the same times.
 
@@ -127,14 +172,15 @@ def pose_metrics(
     change under a rigid motion, and the drift is the end-point error of the estimate as it is.
     With ``sim3`` the estimate is aligned and scaled first, and every metric is of the result.
     ``groundtruth_frames`` (the frames with a measured pose; default: all) gives
-    ``gt_rpe_trans_m`` and ``gt_rpe_rot_deg``.
+    ``gt_rpe_trans_m`` and ``gt_rpe_rot_deg``. ``rpe_motions`` (start and end indices, see
+    :func:`delta_pairs`; default: every frame to the next) gives ``rpe_trans_m`` and ``rpe_rot_deg``.
     """
     if alignment == "sim3":
         estimate, alignment = align(estimate, reference, "sim3"), "none"
     relative = geometry.pose_to_vector(geometry.consecutive_relative_poses(estimate))
     reference_relative = geometry.pose_to_vector(geometry.consecutive_relative_poses(reference))
     translation, rotation = subsequence_rmse(relative, reference_relative)
-    rpe_t, rpe_r = rpe(estimate, reference)
+    rpe_t, rpe_r = relative_pose_error(estimate, reference, *rpe_motions) if rpe_motions else rpe(estimate, reference)
     if groundtruth_frames is None:
         groundtruth_frames = np.arange(len(reference))
     gt_rpe_t, gt_rpe_r = groundtruth_rpe(estimate, reference, groundtruth_frames)

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from matplotlib.figure import Figure
 
 from duvio import geometry
 from duvio.data import aqualoc
@@ -22,7 +23,8 @@ from duvio.data.records import Calibration
 from duvio.data.sync import read_synchronized
 from duvio.data.trajectory_files import read_tum
 from duvio.errors import DataFormatError
-from duvio.evaluation.metrics import pose_metrics
+from duvio.evaluation.metrics import align, delta_pairs, pose_metrics
+from duvio.visualization import plot_trajectories
 
 log = logging.getLogger(__name__)
 
@@ -86,14 +88,13 @@ def associate(times_s: np.ndarray, reference_s: np.ndarray, max_diff_s: float = 
     return nearest[keep], keep
 
 
-def score(
+def associated_poses(
     times_s: np.ndarray, poses: np.ndarray, reference: Reference, alignment: str = "se3", max_diff_s: float = MAX_DIFF_S
-) -> tuple[dict, int]:
-    """Metrics of an estimate against ``reference``, and the number of associated poses.
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The (M, 4, 4) estimated and reference poses at the M associated times, and the reference's indices.
 
-    With ``se3`` the estimate is first anchored at the reference's first associated pose (as
-    ``duvio-eval`` chains its estimates), so that the drift means something for a system that starts
-    in its own frame. ``gt_rpe_*`` are NaN when fewer than two measured poses are associated.
+    With ``se3`` the estimate is anchored at the reference's first associated pose (as ``duvio-eval``
+    chains its estimates), so that the drift means something for a system that starts in its own frame.
 
     Raises:
         DataFormatError: fewer than two poses associate.
@@ -112,8 +113,42 @@ def score(
     estimate, truth = poses[mine], reference.poses[theirs]
     if alignment == "se3":
         estimate = truth[0] @ geometry.invert_pose(estimate[0]) @ estimate
+    return estimate, truth, theirs
+
+
+def score(
+    times_s: np.ndarray,
+    poses: np.ndarray,
+    reference: Reference,
+    alignment: str = "se3",
+    max_diff_s: float = MAX_DIFF_S,
+    delta: float = 1,
+    delta_unit: str = "f",
+) -> tuple[dict, int]:
+    """Metrics of an estimate against ``reference``, and the number of associated poses.
+
+    Every metric is taken over the associated poses only (:func:`associated_poses`), so a sparse
+    (keyframe) estimate is scored over the span and the motions it has. The RPE is over ``delta``
+    associated poses, metres or seconds (:func:`duvio.evaluation.metrics.delta_pairs`), recorded as
+    ``rpe_delta`` and ``rpe_delta_unit``. ``gt_rpe_*`` are NaN when fewer than two measured poses are
+    associated.
+
+    Raises:
+        DataFormatError: fewer than two poses associate.
+        ValueError: a delta unit or length that gives no motion.
+    """
+    estimate, truth, theirs = associated_poses(times_s, poses, reference, alignment, max_diff_s)
     measured = np.flatnonzero(reference.measured[theirs])
-    metrics = pose_metrics(estimate, truth, measured if len(measured) >= 2 else None, alignment)
+    motions = delta_pairs(truth, reference.times_s[theirs], delta, delta_unit)
+    metrics = pose_metrics(estimate, truth, measured if len(measured) >= 2 else None, alignment, motions)
     if len(measured) < 2:
         metrics["gt_rpe_trans_m"] = metrics["gt_rpe_rot_deg"] = float("nan")
-    return metrics, len(mine)
+    return {**metrics, "rpe_delta": delta, "rpe_delta_unit": delta_unit}, len(theirs)
+
+
+def score_figure(
+    times_s: np.ndarray, poses: np.ndarray, reference: Reference, name: str, alignment: str = "se3", max_diff_s: float = MAX_DIFF_S
+) -> Figure:
+    """:func:`duvio.visualization.plot_trajectories` of the associated, aligned estimate over the reference."""
+    estimate, truth, _ = associated_poses(times_s, poses, reference, alignment, max_diff_s)
+    return plot_trajectories(truth, {name: align(estimate, truth, alignment)}, f"{name} against {reference.name} ({alignment} alignment)")

@@ -12,6 +12,7 @@ model and each baseline:
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from contextlib import nullcontext
 from pathlib import Path
 
@@ -26,7 +27,7 @@ from duvio.data.datamodule import PoseDataModule
 from duvio.data.trajectory_files import write_tum
 from duvio.data.windows import inverse_motion, reverse_in_time
 from duvio.evaluation import baselines
-from duvio.evaluation.metrics import trajectory_metrics
+from duvio.evaluation.metrics import align, trajectory_metrics
 from duvio.evaluation.metrics_file import write_metrics
 from duvio.hardware import resolve_device
 from duvio.tasks.pose import PoseTask
@@ -39,11 +40,11 @@ BASELINES = (*baselines.POSE_BASELINES, "vision_only", "inertial_only")
 
 def _run_windows(
     task: PoseTask, module: PoseDataModule, items: list[int], device: torch.device, bf16: bool, carry_state: bool,
-    runs: dict[str, str], backwards: bool,
+    runs: dict[str, str], backwards: bool, on_window: Callable[[], object],
 ) -> dict[str, list[np.ndarray]]:
     """The network over ``items`` in the order given, each window's (T-1, 6) motions per run; ``backwards``
     plays every prepared (degraded, dehazed) window backwards and returns the motions it implies for the
-    forward pairs (inverted, in forward order)."""
+    forward pairs (inverted, in forward order). ``on_window`` is called after each window."""
     dataset = module.datasets["test"]
     states = dict.fromkeys(runs)
     outputs: dict[str, list[np.ndarray]] = {name: [] for name in runs}
@@ -63,13 +64,14 @@ def _run_windows(
                 prediction, states[name] = task.net(frames, imu, state, modality, gyro_rotation)
                 motion = prediction[0].float().cpu().numpy().astype(np.float64)
                 outputs[name].append(inverse_motion(motion)[::-1] if backwards else motion)
+        on_window()
     return outputs
 
 
 @torch.no_grad()
 def predict(
     task: PoseTask, module: PoseDataModule, sequence: int, device: torch.device, bf16: bool, carry_state: bool = True,
-    runs: dict[str, str] = NETWORK_RUNS, time_symmetric: bool = False,
+    runs: dict[str, str] = NETWORK_RUNS, time_symmetric: bool = False, on_window: Callable[[], object] = lambda: None,
 ) -> dict[str, np.ndarray]:
     """Runs the network over one test sequence, window after window, carrying the LSTM state
     (or starting every window afresh, as in training, without ``carry_state``).
@@ -78,15 +80,16 @@ def predict(
     reversed as :func:`~duvio.data.windows.reverse_in_time` does in training) and each frame pair's motion
     is the mean of the forward estimate and the inverse of the backward one (:func:`geometry.halfway_motion`):
     an error the network makes whichever way the frames run, such as a constant bias, cancels.
+    ``on_window`` is called after each window the network runs (a progress bar's ``update``).
 
     Returns:
         (N-1, 6) relative poses for each of ``runs`` (name: modality; default :data:`NETWORK_RUNS`).
     """
     items = [i for i, (s, _, _) in enumerate(module.datasets["test"].index) if s == sequence]
-    forward = _run_windows(task, module, items, device, bf16, carry_state, runs, backwards=False)
+    forward = _run_windows(task, module, items, device, bf16, carry_state, runs, False, on_window)
     result = {name: np.concatenate(chunks) for name, chunks in forward.items()}
     if time_symmetric:
-        backward = _run_windows(task, module, items[::-1], device, bf16, carry_state, runs, backwards=True)
+        backward = _run_windows(task, module, items[::-1], device, bf16, carry_state, runs, True, on_window)
         for name, chunks in backward.items():
             result[name] = geometry.halfway_motion(result[name], np.concatenate(chunks[::-1]))
     return result
@@ -112,7 +115,8 @@ def _write_sequence(out_dir: Path, sequence: str, scenario: str, relative: dict[
     write_tum(trajectories / f"{name}_est.tum", times, chained["model"])
     for method in BASELINES:
         write_tum(trajectories / f"{name}_{method}.tum", times, chained[method])
-    figure = plot_trajectories(reference, chained, f"{sequence}, {scenario}")
+    aligned = {method: align(poses, reference) for method, poses in chained.items()}
+    figure = plot_trajectories(reference, aligned, f"{sequence}, {scenario} (SE(3)-aligned)")
     figure.savefig(out_dir / "plots" / f"{name}.png", dpi=100)
     if writer is not None:
         writer.add_figure(f"trajectory/{name}", figure, step)
@@ -136,19 +140,21 @@ def evaluate(task: PoseTask, cfg: EvalConfig, out_dir: Path, writer=None, step: 
     statistics = baselines.training_statistics(task)
     results: dict = {}
     (out_dir / "plots").mkdir(parents=True, exist_ok=True)
-    jobs = [(scenario, n) for scenario in cfg.scenarios for n in cfg.data.test_sequences]
-    bar = tqdm(total=len(jobs), desc="evaluate", disable=not cfg.progress)
+    bar = tqdm(desc="evaluate", unit="window", disable=not cfg.progress)
     for scenario in cfg.scenarios:
         module = PoseDataModule.test_split(cfg.data, ScenarioConfig(test=scenario, severity=cfg.severity, seed=cfg.seed), cfg.progress)
+        if bar.total is None:  # every scenario has the same windows
+            bar.reset(total=len(module.datasets["test"]) * len(cfg.scenarios) * (2 if cfg.time_symmetric else 1))
         for index, sequence in enumerate(module.store.load(list(cfg.data.test_sequences))):
-            relative = predict(task, module, index, device, cfg.bf16, cfg.carry_state, time_symmetric=cfg.time_symmetric)
+            bar.set_postfix_str(f"{sequence.name} {scenario}")
+            relative = predict(task, module, index, device, cfg.bf16, cfg.carry_state, time_symmetric=cfg.time_symmetric,
+                               on_window=bar.update)
             relative.update(baselines.baseline_motions(sequence, statistics))
             reference, measured = sequence.poses, np.flatnonzero(sequence.has_groundtruth)
             scores = {name: trajectory_metrics(relative[name], reference, measured) for name in ("model", *BASELINES)}
             results.setdefault(sequence.name, {})[scenario] = scores
             _write_sequence(out_dir, sequence.name, scenario, relative, reference, measured, sequence.timestamps_ns / 1e9,
                             scores, writer, step)
-            bar.update()
     bar.close()
     write_metrics(out_dir / "metrics.json", "pose", results)
     return results

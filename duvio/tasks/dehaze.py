@@ -180,7 +180,7 @@ class DehazeGAN(L.LightningModule):
                     self.metrics[name].update(restored[members].float() * PIXEL_RANGE, clean)
                     self.untouched[name].update(batch["degraded"][members].float() * PIXEL_RANGE, clean)
         if batch_idx == 0:
-            grid = restoration_grid(batch["degraded"], restored, batch["clean"])
+            grid = restoration_grid([batch["degraded"], restored, batch["clean"]])
             for logger in self.loggers:
                 if isinstance(logger, TensorBoardLogger):
                     logger.experiment.add_image("dehazer/degraded_dehazed_clean", grid, self.global_step)

@@ -19,7 +19,7 @@ def test_synth_then_info(tmp_path):
     assert "h07" in result.stdout and "ready in" in result.stdout
     assert (out / "Harbor_sites_sequences" / "harbor_sequence_07_raw_data" / "raw_data" / "harbor_images_sequence_07" / "frame000019.png").is_file()
     for root in (out, out / "Harbor_sites_sequences"):
-        info = run_cli("duvio-data", "info", str(root), "--json", cwd=tmp_path)
+        info = run_cli("duvio-data", "info", "--root", str(root), "--json", cwd=tmp_path)
         assert info.returncode == 0, info.stderr
         rows = json.loads(info.stdout)
         assert [r["sequence"] for r in rows] == ["h01", "h07"]
@@ -43,12 +43,12 @@ def test_synth_rejects_a_bad_trajectory_before_rendering(tmp_path):
 
 def test_info_reports_a_missing_folder(tmp_path, capsys):
     with pytest.raises(SystemExit) as stop:
-        data_cli.main(["info", str(tmp_path / "missing")])
+        data_cli.main(["info", "--root", str(tmp_path / "missing")])
     assert str(stop.value.code).startswith("duvio-data: error: ") and "does not exist" in str(stop.value.code)
 
 
 def test_info_table(tiny_dataset, capsys):
-    assert data_cli.main(["info", str(tiny_dataset[0])]) == 0
+    assert data_cli.main(["info", "--root", str(tiny_dataset[0])]) == 0
     table = capsys.readouterr().out
     assert "interpolated" in table and "h01" in table and "h07" in table
 

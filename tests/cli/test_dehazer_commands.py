@@ -2,6 +2,8 @@
 
 from pathlib import Path
 
+import cv2
+import numpy as np
 import pytest
 import torch
 
@@ -9,7 +11,7 @@ from duvio.evaluation.metrics_file import load_metrics
 from duvio.models.dehazer import read_dehazer
 from tests.conftest import hparams_tab, run_cli
 
-IMAGE_METRICS = {"psnr", "ssim", "mse", "rmse", "latency_ms"}
+IMAGE_METRICS = {"psnr", "psnr_pooled", "ssim", "mse", "rmse", "latency_ms"}
 
 
 
@@ -53,6 +55,15 @@ def test_eval_dehazer_writes_metrics_for_every_method(dehazer_run, tiny_dataset,
     for by_method in metrics.values():
         assert set(by_method) == {"model", "identity", "clahe", "dark_channel_prior"}
         assert all(set(values) == IMAGE_METRICS for values in by_method.values())
+    # A grid of restored frames per scenario: rows of model | identity (the degraded frame) | clahe | dark channel | clean
+    grid = cv2.imread(str(out / "frames" / "turbid.png"), cv2.IMREAD_GRAYSCALE)
+    assert grid.shape == (4 * 34 + 2, 5 * 64 + 4)  # 64 x 32 frames, rows 2 px apart
+    cells = [[grid[2 + 34 * r : 34 * (r + 1), 2 + 64 * c : 2 + 64 * (c + 1)].astype(float) for c in range(5)] for r in range(4)]
+    degraded, clean = np.stack([row[1] for row in cells]), np.stack([row[4] for row in cells])
+    identity_psnr = 10 * np.log10(255**2 / np.mean((degraded - clean) ** 2, axis=(1, 2)))
+    # The grid holds the evaluated frames: its 8-bit identity and clean columns give the identity's PSNR of those frames
+    assert metrics["turbid"]["identity"]["psnr"] < 40 and abs(identity_psnr.mean() - metrics["turbid"]["identity"]["psnr"]) < 3
+    assert not np.array_equal(cells[0][0], cells[0][1]) and not np.array_equal(cells[0][1], cells[0][4])
 
 
 def test_duvio_trains_with_the_dehazer_in_front(dehazer_run, tiny_dataset, tmp_path):

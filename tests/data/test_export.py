@@ -38,14 +38,14 @@ def test_degraded_copy_reads_back_with_the_same_timing_and_poses(tiny_dataset, t
 
 def test_preview_writes_a_png(tiny_dataset, tmp_path):
     out = tmp_path / "preview.png"
-    assert data_cli.main(["preview", str(tiny_dataset[0]), "--sequence", "1", "--size", "128", "64", "--out", str(out)]) == 0
+    assert data_cli.main(["preview", "--root", str(tiny_dataset[0]), "--sequence", "1", "--size", "128", "64", "--out", str(out)]) == 0
     image = decode_frame(out, None)
     assert image.shape == (24 + 3 * 64, 3 * 128)
 
 
 def test_degrade_command_writes_a_copy_and_refuses_the_source(tiny_dataset, tmp_path):
     root, _ = tiny_dataset
-    result = run_cli("duvio-data", "degrade", str(root), str(tmp_path / "copy"), "--sequence", "7", "--scenario", "turbid",
+    result = run_cli("duvio-data", "degrade", "--root", str(root), "--out", str(tmp_path / "copy"), "--sequence", "7", "--scenario", "turbid",
                      "--severity", "0.8", "--seed", "3", cwd=tmp_path)
     copy = load_sequence(tmp_path / "copy", 7)
     np.testing.assert_allclose(copy.poses, load_sequence(root, 7).poses)
@@ -55,10 +55,10 @@ def test_degrade_command_writes_a_copy_and_refuses_the_source(tiny_dataset, tmp_
     before = sorted(p.relative_to(root) for p in root.rglob("*"))
     for source, out in ((root, root), (root.parent, root.parent), (root, root / "copies")):  # itself, or inside it
         with pytest.raises(SystemExit, match="must not overwrite the source dataset, nor lie inside it"):
-            data_cli.main(["degrade", str(source), str(out), "--sequence", "7", "--scenario", "turbid"])
+            data_cli.main(["degrade", "--root", str(source), "--out", str(out), "--sequence", "7", "--scenario", "turbid"])
     assert sorted(p.relative_to(root) for p in root.rglob("*")) == before, "nothing was written into the dataset"
     with pytest.raises(SystemExit, match="unknown scenario 'murky'"):
-        data_cli.main(["degrade", str(root), str(tmp_path / "x"), "--sequence", "7", "--scenario", "murky"])
+        data_cli.main(["degrade", "--root", str(root), "--out", str(tmp_path / "x"), "--sequence", "7", "--scenario", "murky"])
     assert not (tmp_path / "x").exists()
 
 

@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from duvio import geometry
+from duvio.evaluation.metrics import delta_pairs
 from duvio.evaluation.score import Reference, associate, score
 
 FRAMES_S = 100.0 + 0.05 * np.arange(40)  # 20 Hz
@@ -52,15 +54,43 @@ def test_the_euroc_exports_body_frame_imu_clock_ground_truth_scores_zero_against
     estimate = export / "mav0" / "state_groundtruth_estimate0" / "data.csv"
     shift = load_sequence(tiny_dataset[0], 1).calibration.timeshift_cam_imu  # t_imu = t_cam + shift
 
-    def ate(*args: str) -> float:
+    def scores(*args: str) -> dict:
         main([str(estimate), "--frame", "body", *args, "--out", str(tmp_path / "s")])
-        return json.loads((tmp_path / "s" / "metrics.json").read_text())["ate_rmse_m"]
+        return json.loads((tmp_path / "s" / "metrics.json").read_text())
+
+    def ate(*args: str) -> float:
+        return scores(*args)["ate_rmse_m"]
 
     assert ate("--gt", str(export)) < 1e-9  # one clock, the extrinsic from its sensor.yaml
     assert ate("--gt", str(export / "mav0")) < 1e-9
-    assert ate("--gt", str(tiny_dataset[0]), "--sequence", "1", "--t-offset", f"{-shift}") < 1e-9  # onto the camera clock
-    assert ate("--gt", str(tiny_dataset[0]), "--sequence", "1") > 1e-5  # without the offset: each pose pairs with the frame before
+    # The export's ground truth holds the measured poses only (every 5th frame): a sparse estimate, as ORB-SLAM's
+    # keyframes are. Over the associated poses, every metric of it is zero, whatever the delta.
     sequence = load_sequence(tiny_dataset[0], 1)
+    assert len(estimate.read_text().splitlines()) - 1 < len(sequence.timestamps_ns) / 4
+    third = f"{geometry.path_length(sequence.poses) / 3:.4f}"
+    for delta in (("--delta", "1"), ("--delta", "2", "--delta-unit", "f"), ("--delta", third, "--delta-unit", "m"),
+                  ("--delta", "0.5", "--delta-unit", "s")):
+        got = scores("--gt", str(tiny_dataset[0]), "--sequence", "1", "--t-offset", f"{-shift}", *delta)  # onto the camera clock
+        assert max(got["ate_rmse_m"], got["rpe_trans_m"], got["rpe_rot_deg"], got["drift_pct"], *got["trans_rmse_m"]) < 1e-6
+        assert (got["rpe_delta"], got["rpe_delta_unit"]) == (float(delta[1]), delta[3] if len(delta) > 2 else "f")
+    assert ate("--gt", str(tiny_dataset[0]), "--sequence", "1") > 1e-5  # without the offset: each pose pairs with the frame before
+    main([str(estimate), "--frame", "body", "--gt", str(export), "--plot", str(tmp_path / "plots" / "score.png")])
+    assert (tmp_path / "plots" / "score.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     write_tum(tmp_path / "gt.tum", sequence.timestamps_ns / 1e9, sequence.poses)
     with pytest.raises(SystemExit, match="--frame body needs the camera-IMU extrinsic: give a dataset folder"):
         main([str(estimate), "--frame", "body", "--gt", str(tmp_path / "gt.tum")])
+
+
+def test_delta_pairs_follow_frames_metres_and_seconds_without_overlap():
+    poses = np.tile(np.eye(4), (9, 1, 1))
+    poses[:, 0, 3] = [0, 0.1, 0.3, 0.6, 0.6, 0.6, 1.0, 1.1, 1.3]  # a stop between frames 3 and 5
+    times = 0.1 * np.arange(9)
+    np.testing.assert_array_equal(np.stack(delta_pairs(poses, times, 3, "f"), axis=1), [[0, 3], [3, 6]])
+    np.testing.assert_array_equal(np.stack(delta_pairs(poses, times, 0.3, "m"), axis=1), [[0, 2], [2, 3], [3, 6], [6, 8]])
+    np.testing.assert_array_equal(np.stack(delta_pairs(poses, times, 0.2, "s"), axis=1), [[0, 2], [2, 4], [4, 6], [6, 8]])
+    with pytest.raises(ValueError, match="a delta of 2 m is longer than the trajectory"):
+        delta_pairs(poses, times, 2, "m")
+    with pytest.raises(ValueError, match="delta 1.5 f: expected a positive whole number"):
+        delta_pairs(poses, times, 1.5, "f")
+    with pytest.raises(ValueError, match="delta unit 'd'"):
+        delta_pairs(poses, times, 1, "d")

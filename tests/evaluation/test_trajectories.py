@@ -14,6 +14,7 @@ from omegaconf import OmegaConf
 from scipy.spatial.transform import Rotation
 
 from duvio import geometry
+from duvio.cli.score import main as score_main
 from duvio.config import DataConfig, EvalConfig, ScenarioConfig
 from duvio.data import aqualoc
 from duvio.data.datamodule import PoseDataModule
@@ -228,7 +229,7 @@ def test_duvio_score_reproduces_duvio_eval_and_undoes_a_scale_with_sim3(evaluate
                 cwd=tmp_path)
         scored = json.loads((tmp_path / sequence / "metrics.json").read_text())
         expected = written[sequence][scenario]["model"]
-        assert set(scored) == set(expected)
+        assert set(scored) == {*expected, "rpe_delta", "rpe_delta_unit"} and (scored["rpe_delta"], scored["rpe_delta_unit"]) == (1, "f")
         for key, value in expected.items():
             assert scored[key] == pytest.approx(value, rel=1e-7, abs=1e-12), (sequence, key)
     times, poses = read_tum(out / "trajectories" / "h07_original_est.tum")
@@ -311,6 +312,12 @@ def test_evo_computes_the_same_ate_and_rpe_from_our_files(evaluated, tmp_path):
         assert ape["rmse"] == pytest.approx(ours["ate_rmse_m"], rel=1e-6)
         assert rpe_t["rmse"] == pytest.approx(ours["rpe_trans_m"], rel=1e-6)
         assert rpe_r["rmse"] == pytest.approx(ours["rpe_rot_deg"], rel=1e-6)
+    # RPE over a path length: evo's consecutive pairs along the reference
+    score_main([est, "--gt", gt, "--delta", "0.3", "--delta-unit", "m", "--out", str(tmp_path / "delta")])
+    ours = json.loads((tmp_path / "delta" / "metrics.json").read_text())
+    rpe_t = _evo_stats("evo_rpe", "tum", gt, est, "--delta", "0.3", "--delta_unit", "m", "--pairs_from_reference",
+                       "-r", "trans_part", cwd=tmp_path)
+    assert rpe_t["rmse"] == pytest.approx(ours["rpe_trans_m"], rel=1e-6) and rpe_t["rmse"] != pytest.approx(ours["ate_rmse_m"])
 
 
 def test_checkpoints_can_be_chosen_by_the_validation_sequences_trajectory_error(tiny_dataset, tmp_path):
@@ -386,9 +393,12 @@ def test_the_time_symmetric_estimate_cancels_a_constant_bias_and_keeps_the_gyros
     task = PoseTask.load_from_checkpoint(trained / "checkpoints" / "last.ckpt", map_location="cpu").eval()
     task.net = _ConstantTranslation()
     module = _h07_test_module(tiny_dataset, tmp_path)
-    run = {"runs": {"model": "both"}}
+    windows = []  # the progress callback: once per window, forward and backward
+    run = {"runs": {"model": "both"}, "on_window": lambda: windows.append(1)}
     forward = predict(task, module, 0, torch.device("cpu"), bf16=False, **run)["model"]
+    assert len(windows) == len(module.datasets["test"]) > 1
     symmetric = predict(task, module, 0, torch.device("cpu"), bf16=False, time_symmetric=True, **run)["model"]
+    assert len(windows) == 3 * len(module.datasets["test"])
     assert len(symmetric) == len(load_sequence(tiny_dataset[0], 7).poses) - 1
     np.testing.assert_allclose(symmetric[:, 3:], forward[:, 3:], atol=1e-6)  # each pair's own gyro rotation, in order
     # Backwards the network again says +c, i.e. -R c forwards: the mean keeps only (c - R c) / 2, zero without rotation.
@@ -406,7 +416,7 @@ def test_the_exported_step_and_dehazer_agree_with_pytorch_over_carried_states(tr
 
     task = PoseTask.load_from_checkpoint(trained / "checkpoints" / "last.ckpt", map_location="cpu").eval()
     task.dehazer = DehazeGenerator(backbone="mobilenet_v2", decoder_channels=[16, 8, 8, 8, 8]).eval()
-    run_cli("duvio-export", str(trained / "checkpoints" / "last.ckpt"), str(tmp_path / "plain"), cwd=tmp_path)
+    run_cli("duvio-export", "--ckpt", str(trained / "checkpoints" / "last.ckpt"), "--out", str(tmp_path / "plain"), cwd=tmp_path)
     assert sorted(p.name for p in (tmp_path / "plain").iterdir()) == ["pose_step.onnx", "pose_step.pt"]
     export_task(task, tmp_path / "out")
     step, (frames, imu, gyro, h, c) = PoseStep(task), pose_example(task)
@@ -433,7 +443,7 @@ def test_the_exported_step_and_dehazer_agree_with_pytorch_over_carried_states(tr
 
 def test_duvio_stream_replays_a_sequence_to_duvio_evals_trajectory(trained, evaluated, tiny_dataset, tmp_path):
     out, _ = evaluated
-    result = run_cli("duvio-stream", str(trained / "checkpoints" / "last.ckpt"), str(tiny_dataset[0]), "--sequence", "7",
+    result = run_cli("duvio-stream", "--ckpt", str(trained / "checkpoints" / "last.ckpt"), "--root", str(tiny_dataset[0]), "--sequence", "7",
                      "--out", str(tmp_path / "stream.tum"), cwd=tmp_path)
     report = json.loads(result.stdout[result.stdout.index("{") : result.stdout.index("}") + 1])
     assert report["frames"] == 36 and 0 < report["latency_ms_median"] <= report["latency_ms_p95"] <= report["latency_ms_max"]

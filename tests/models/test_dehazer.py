@@ -94,6 +94,14 @@ def test_metrics_against_hand_computed_values():
     textured = torch.rand(2, 1, 32, 32) * 255
     metrics.update(textured, textured)
     assert float(metrics.compute()["ssim"]) == pytest.approx(1.0, abs=1e-4)
+    metrics.reset()
+    errors = torch.tensor([1.0, 10.0]).view(2, 1, 1, 1)  # one image off by 1, one by 10, over two batches
+    for k in range(2):
+        metrics.update(clean[k : k + 1] + errors[k], clean[k : k + 1])
+    values = metrics.compute()
+    per_image = [20 * math.log10(255 / e) for e in (1.0, 10.0)]
+    assert float(values["psnr"]) == pytest.approx(sum(per_image) / 2, abs=0.01)  # 38.13 dB: the mean per image
+    assert float(values["psnr_pooled"]) == pytest.approx(10 * math.log10(255**2 / 50.5), abs=0.01)  # 31.11 dB
 
 
 def test_classical_baselines_run_and_dark_channel_prior_undoes_haze():
