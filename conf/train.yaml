@@ -9,6 +9,7 @@ defaults:
   - callbacks: default
   - _self_
   - experiment: null
+  - hparams_search: null
   - debug: null
 
 hydra:

@@ -9,6 +9,7 @@ defaults:
   - dehazer/backbone: densenet121
   - _self_
   - experiment: null
+  - hparams_search: null
   - debug: null
 
 hydra:

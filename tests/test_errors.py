@@ -164,3 +164,14 @@ def test_every_command_has_the_one_version_and_duvio_release_reports_a_bad_file_
     result = run_cli("duvio-release", "--ckpt", str(tmp_path / "empty.ckpt"), "--out", str(tmp_path / "out.ckpt"), cwd=tmp_path, ok=False)
     assert result.returncode == 1 and "Traceback" not in result.stderr and not (tmp_path / "out.ckpt").exists()
     assert result.stderr.strip().splitlines()[-1] == f"duvio-release: error: {tmp_path / 'empty.ckpt'}: empty file, not a checkpoint"
+
+
+def test_a_logger_without_its_package_names_the_extra(monkeypatch, tmp_path):
+    from duvio.errors import MissingExtra
+    from duvio.training.fit import build_loggers
+
+    monkeypatch.setitem(sys.modules, "wandb", None)  # import wandb now fails
+    with pytest.raises(MissingExtra, match=r"logger wandb needs the 'loggers' extra .*pip install 'duvio\[loggers\]'"):
+        build_loggers({"csv": {"_target_": "lightning.pytorch.loggers.CSVLogger"},
+                       "wandb": {"_target_": "lightning.pytorch.loggers.WandbLogger"}}, tmp_path)
+    assert not (tmp_path / "lightning_logs").exists()  # nothing was built

@@ -154,3 +154,43 @@ def test_ddp_ranks_hold_the_same_weights_after_training(tiny_dataset, tmp_path):
     for name in first:
         assert torch.equal(first[name], second[name]), name
     assert any(not torch.equal(first[name], initial[name]) for name in first)  # it trained
+
+
+def _logged_run(logger: str, tiny_dataset, tmp_path: Path) -> tuple[Path, float]:
+    """One small training with ``logger=<logger>``; the run dir and the validation loss it ended with."""
+    overrides = ["experiment=quickstart", f"logger={logger}", "trainer.max_epochs=1", "trainer.limit_train_batches=2",
+                 f"data.root={tiny_dataset[0]}", f"data.cache_dir={tmp_path / 'cache'}", "data.train_sequences=[1]",
+                 "data.val_sequences=[7]", "data.test_sequences=[7]", "data.image_size=[64,32]", "data.cache_size=[64,32]",
+                 "data.seq_len=5", "data.num_workers=0", "data.batch_size=4", "trainer.enable_progress_bar=false"]
+    if logger == "wandb":
+        overrides.append("logger.wandb.offline=true")
+    best = train(compose_config("train", overrides), tmp_path / "run")
+    return tmp_path / "run", best
+
+
+def test_the_wandb_preset_logs_offline_into_the_run_dir(tiny_dataset, tmp_path, monkeypatch):
+    import json
+
+    pytest.importorskip("wandb")
+    monkeypatch.setenv("WANDB_DIR", str(tmp_path))  # nothing outside the run dir but W&B's own settings
+    monkeypatch.setenv("WANDB_SILENT", "true")
+    run, best = _logged_run("wandb", tiny_dataset, tmp_path)
+    (offline,) = (run / "wandb").glob("offline-run-*")
+    (log,) = offline.glob("run-*.wandb")  # W&B's record log, what `wandb sync` uploads: keys and JSON values in the clear
+    records = log.read_bytes()
+    assert b"val/loss" in records and json.dumps(best).encode() in records  # the run was finished and holds the metric
+    assert b"modality_dropout" in records  # and the hyperparameters
+
+
+def test_the_mlflow_preset_logs_to_a_database_in_the_working_directory(tiny_dataset, tmp_path, monkeypatch):
+    pytest.importorskip("mlflow")
+    from mlflow.tracking import MlflowClient
+
+    monkeypatch.delenv("MLFLOW_TRACKING_URI", raising=False)
+    monkeypatch.chdir(tmp_path)  # the default store: mlflow.db in the working directory, shared by the runs started there
+    _, best = _logged_run("mlflow", tiny_dataset, tmp_path)
+    client = MlflowClient(tracking_uri=f"sqlite:///{tmp_path / 'mlflow.db'}")
+    (experiment,) = [e for e in client.search_experiments() if e.name == "duvio"]
+    (logged,) = client.search_runs([experiment.experiment_id])
+    assert [m.value for m in client.get_metric_history(logged.info.run_id, "val/loss")][-1] == pytest.approx(best, rel=1e-6)
+    assert float(logged.data.params["lr"]) == pytest.approx(3e-4) and logged.data.params["model/lstm_layers"] == "2"

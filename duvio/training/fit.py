@@ -8,11 +8,12 @@ from pathlib import Path
 import lightning as L
 from hydra.utils import instantiate
 from lightning.pytorch.callbacks import ModelCheckpoint
+from lightning.pytorch.loggers import WandbLogger
 from lightning.pytorch.utilities import rank_zero_only
 from omegaconf import OmegaConf
 
 from duvio.config import TrainerConfig
-from duvio.errors import DataFormatError, read_torch_file
+from duvio.errors import DataFormatError, read_torch_file, require_extra
 from duvio.hardware import auto_precision
 from duvio.training.callbacks import DivergenceGuard, RandomState, RunConfigWriter
 from duvio.training.checkpoint_io import AtomicCheckpointIO
@@ -47,8 +48,20 @@ def best_score(checkpoints: ModelCheckpoint) -> float:
     return float(score) if score is not None else float("nan")
 
 
+LOGGER_MODULES = {"WandbLogger": "wandb", "MLFlowLogger": "mlflow"}
+"""What the loggers of the ``loggers`` extra import."""
+
+
 def build_loggers(configs: dict, run_dir: Path) -> list:
-    """The ``logger`` group's loggers, each writing under ``run_dir``."""
+    """The ``logger`` group's loggers, each writing under ``run_dir``.
+
+    Raises:
+        MissingExtra: a logger of the ``loggers`` extra without its package, before any work.
+    """
+    for name, config in configs.items():
+        module = LOGGER_MODULES.get(str(config.get("_target_", "")).rsplit(".", 1)[-1])
+        if module:
+            require_extra(module, "loggers", f"logger {name}")
     return [instantiate(c, save_dir=str(run_dir)) for c in configs.values()]
 
 
@@ -104,8 +117,19 @@ def fit(
         resume = resume_point(run_dir / "checkpoints") if cfg.resume else None
     if resume is not None:
         info(f"resuming from {resume}")
-    trainer.fit(task, datamodule=module, ckpt_path=str(resume) if resume else None, weights_only=True)
+    try:
+        trainer.fit(task, datamodule=module, ckpt_path=str(resume) if resume else None, weights_only=True)
+    finally:
+        finish_runs(trainer.loggers)
     return checkpoints
+
+
+def finish_runs(loggers: list) -> None:
+    """Closes the run of each logger that keeps one open per process (W&B), so that its files are complete
+    and the next job of a multirun in the same process gets a run of its own."""
+    for logger in loggers:
+        if isinstance(logger, WandbLogger):
+            logger.experiment.finish()
 
 
 def resume_point(folder: Path) -> Path | None:

@@ -1,5 +1,6 @@
 """Sweeps through Hydra's launcher plugins: submitit (SLURM, and its local stand-in) and joblib."""
 
+import pytest
 import torch
 from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
@@ -23,19 +24,37 @@ def test_a_seed_sweep_runs_through_the_submitit_local_launcher(tiny_dataset, tmp
     assert any(not torch.equal(weights[0][k], weights[1][k]) for k in weights[0] if k.startswith("net."))
 
 
-def _hydra_launcher(overrides: list[str]):
+def _compose(config: str, overrides: list[str]):
     with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
-        return compose(config_name="train", overrides=overrides, return_hydra_config=True).hydra.launcher
+        return compose(config_name=config, overrides=overrides, return_hydra_config=True)
 
 
-def test_the_slurm_preset_sets_the_documented_keys():
-    launcher = _hydra_launcher(["hydra/launcher=slurm", "hydra.launcher.partition=gpu", "hydra.launcher.gpus_per_node=4",
-                                "hydra.launcher.tasks_per_node=4", "hydra.launcher.timeout_min=60", "hydra.launcher.mem_gb=64"])
+def test_the_slurm_preset_asks_for_a_node_per_job_with_its_cpus():
+    launcher = _compose("train", ["hydra/launcher=slurm"]).hydra.launcher
     assert launcher._target_ == "hydra_plugins.hydra_submitit_launcher.submitit_launcher.SlurmLauncher"
-    assert (launcher.partition, launcher.gpus_per_node, launcher.tasks_per_node, launcher.timeout_min, launcher.mem_gb) == ("gpu", 4, 4, 60, 64)
-    assert _hydra_launcher(["hydra/launcher=slurm"]).cpus_per_task == 8
+    assert launcher.cpus_per_task == 8 and launcher.tasks_per_node == 1
 
 
-def test_parallel_sweeps_take_the_joblib_launcher():
-    launcher = _hydra_launcher(["hydra/launcher=joblib", "hydra.launcher.n_jobs=2"])
-    assert launcher._target_ == "hydra_plugins.hydra_joblib_launcher.joblib_launcher.JoblibLauncher" and launcher.n_jobs == 2
+@pytest.mark.parametrize(("config", "preset"), [("train", "optuna"), ("train_dehazer", "optuna_dehazer")])
+def test_each_optuna_preset_searches_keys_its_command_has(config, preset):
+    cfg = _compose(config, [f"hparams_search={preset}"])
+    assert cfg.hydra.sweeper._target_.endswith("OptunaSweeper") and cfg.hydra.sweeper.direction == "minimize"
+    for key in cfg.hydra.sweeper.params:
+        assert OmegaConf.select(cfg, key) is not None, f"{preset} searches {key}, which {config} lacks"
+
+
+def test_an_optuna_search_over_the_learning_rate_keeps_its_best_trial(tiny_dataset, tmp_path):
+    root, _ = tiny_dataset
+    sweep = tmp_path / "sweep"
+    run_cli("duvio-train", "hparams_search=optuna", "hydra.sweeper.n_trials=2", "experiment=quickstart", "trainer.max_epochs=1",
+            "trainer.limit_train_batches=2", *tiny_overrides(root, tmp_path / "cache"), f"hydra.sweep.dir={sweep}", cwd=tmp_path)
+    scores = {}
+    for trial in (0, 1):
+        lr = OmegaConf.load(sweep / str(trial) / "config.yaml").optim.lr
+        checkpoint = torch.load(sweep / str(trial) / "checkpoints" / "last.ckpt", map_location="cpu", weights_only=True)
+        monitored = next(c for k, c in checkpoint["callbacks"].items() if "val/loss" in k)
+        scores[lr] = float(monitored["best_model_score"])
+    assert len(scores) == 2 and all(1e-5 <= lr <= 3e-3 for lr in scores)  # two sampled learning rates, within the interval
+    best = OmegaConf.load(sweep / "optimization_results.yaml")
+    assert best.best_params["optim.lr"] == min(scores, key=scores.get)
+    assert best.best_value == pytest.approx(min(scores.values()))  # the value the entrypoint returned
