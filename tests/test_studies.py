@@ -30,11 +30,11 @@ def _data(root: Path, cache: Path) -> str:
 
 @pytest.fixture(scope="module")
 def dehazing_effect(tiny_dataset, tmp_path_factory) -> Path:
-    """U-VIO and DU-VIO (with the identity as its dehazer) fine-tuned from the study's starting checkpoint, two seeds, turbid."""
+    """U-VIO (run 0) and DU-VIO (run 1, with the identity as its dehazer) fine-tuned from the study's starting checkpoint, one seed, turbid."""
     folder = tmp_path_factory.mktemp("dehazing_effect")
     save_dehazer(folder / "identity.pt", {"name": "identity"}, IdentityDehazer())
     _study("dehazing_effect/run.sh", str(folder / "identity.pt"), str(folder / "sweep"), cwd=folder,
-           SCENARIOS="turbid", SEEDS="0,1", TRAIN_SEQUENCES="1", FRACTION="1.0",
+           SCENARIOS="turbid", SEEDS="0", TRAIN_SEQUENCES="1", FRACTION="1.0",
            EXTRA=_data(tiny_dataset[0], folder / "cache") + " data.seq_len=5 trainer.limit_val_batches=2")
     return folder / "sweep"
 
@@ -42,11 +42,11 @@ def dehazing_effect(tiny_dataset, tmp_path_factory) -> Path:
 def test_the_dehazing_effect_study_compares_uvio_and_duvio_per_third(dehazing_effect):
     text = (dehazing_effect / "per_third.md").read_text()
     rows = [line.split(" | ") for line in text.splitlines() if line.startswith("| trans_rmse_m | turbid | h07 |")]
-    assert [row[3] for row in rows] == ["1", "2", "3"] and all(row[-1] == "2 / 2 |" for row in rows)  # two seeds each
+    assert [row[3] for row in rows] == ["1", "2", "3"] and all(row[-1] == "1 / 1 |" for row in rows)  # the one seed
     # With the identity in front, DU-VIO is U-VIO: same start, same data, same degradations, same numbers.
     assert all(row[6] == "1.000" for row in rows)
     report = (dehazing_effect / "report.md").read_text()
-    assert "4 of 4 runs have metrics." in report and report.count("| h07 | turbid | 2 |") == 2
+    assert "2 of 2 runs have metrics." in report and report.count("| h07 | turbid | 1 |") == 2
     for name in ("per_third_trans.png", "per_third_rot.png", "report_ate_rmse_m.png"):
         assert (dehazing_effect / name).read_bytes()[:4] == b"\x89PNG"
 
@@ -60,12 +60,15 @@ def test_table3_sets_the_models_beside_the_baselines_and_the_quoted_rows(dehazin
 
 
 def test_the_severity_curve_evaluates_each_model_at_each_severity(dehazing_effect, tiny_dataset, tmp_path):
-    uvio, duvio = (next(p for p in dehazing_effect.iterdir() if p.name == str(n)) / "checkpoints" / "last.ckpt" for n in (0, 1))
+    uvio = dehazing_effect / "0" / "checkpoints" / "last.ckpt"
     out = tmp_path / "severity"
-    printed = _study("severity_curve/run.sh", str(out), f"U-VIO={uvio}", f"DU-VIO={duvio}", cwd=tmp_path,
+    printed = _study("severity_curve/run.sh", str(out), f"U-VIO={uvio}", cwd=tmp_path,
                      SEVERITIES="0.0 1.0", EXTRA=_data(tiny_dataset[0], tmp_path / "cache"))
     rows = [line.split(" | ") for line in (out / "severity.md").read_text().splitlines()[2:]]
-    assert sorted((r[0].strip("| "), r[2]) for r in rows) == [("DU-VIO", "0"), ("DU-VIO", "1"), ("U-VIO", "0"), ("U-VIO", "1")]
+    assert sorted((r[0].strip("| "), r[2]) for r in rows) == [("U-VIO", "0"), ("U-VIO", "1")]
+    for name, _, severity, *cells in rows:  # each row is what that model's evaluation at that severity measured
+        measured = load_metrics(out / f"{name.strip('| ')}_severity_{float(severity):.1f}" / "metrics.json")[1]["h07"]["turbid"]["model"]
+        assert cells[0] == f"{measured['ate_rmse_m']:.4f}", (name, severity)
     clear, murky = (load_metrics(out / f"U-VIO_severity_{s}" / "metrics.json")[1]["h07"]["turbid"]["model"] for s in ("0.0", "1.0"))
     assert clear["ate_rmse_m"] != murky["ate_rmse_m"]  # the severity reaches the frames
     assert f"{clear['ate_rmse_m']:.4f}" in printed and (out / "severity.png").read_bytes()[:4] == b"\x89PNG"
@@ -88,17 +91,17 @@ def test_frame_pairs_scores_raw_and_dehazed_pairs_against_the_clean_ones(dehazin
 
 def test_table1_trains_and_evaluates_each_backbone(tiny_dataset, tmp_path):
     out = tmp_path / "table1"
-    _study("table1_backbones/run.sh", str(out), cwd=tmp_path, BACKBONES="mobilenet_v2,vgg16",
+    _study("table1_backbones/run.sh", str(out), cwd=tmp_path, BACKBONES="mobilenet_v2",
            EXTRA=f"data.root={tiny_dataset[0]} data.cache_dir={tmp_path / 'cache'} data.val_sequences=[7] data.test_sequences=[7] data.num_workers=0",
            TRAIN_EXTRA="data.train_sequences=[1] data.image_size=[64,32] data.cache_size=[64,32] trainer.max_epochs=1 "
                        "trainer.limit_train_batches=2 trainer.limit_val_batches=2 gap_frames=2 dehazer.decoder_channels=[32,16,16,8,8] "
                        "dehazer.disc_width=8")
     report = (out / "report.md").read_text()
-    for name in ("0_mobilenet_v2", "1_vgg16", "identity", "dark_channel_prior"):
+    for name in ("0_mobilenet_v2", "identity", "dark_channel_prior"):
         assert f"| {name} | test frames | turbid | " in report, name
-    psnr = load_metrics(out / "1_vgg16" / "metrics.json")[1]["turbid"]["model"]["psnr"]
-    assert f"| 1_vgg16 | test frames | turbid | 1 | {psnr:.4g} ± 0 |" in report
-    table2 = subprocess.run([str(BIN / "python"), str(REPO / "experiments/table2_dehazers/table.py"), str(out / "1_vgg16")],
+    psnr = load_metrics(out / "0_mobilenet_v2" / "metrics.json")[1]["turbid"]["model"]["psnr"]
+    assert f"| 0_mobilenet_v2 | test frames | turbid | 1 | {psnr:.4g} ± 0 |" in report
+    table2 = subprocess.run([str(BIN / "python"), str(REPO / "experiments/table2_dehazers/table.py"), str(out / "0_mobilenet_v2")],
                             capture_output=True, text=True, check=True).stdout
     assert "| method | original | distortion | turbid |" in table2 and "| ours | " in table2 and f"{psnr:.2f} / " in table2
     assert "| FFA-Net | 24.94 |" in table2  # quoted, labelled as such

@@ -43,7 +43,7 @@ def test_the_wheel_holds_every_module_and_config(wheel):
     assert "duvio/conf/train.yaml" in names and "duvio/conf/experiment/quickstart.yaml" in names
 
 
-def test_the_installed_wheel_synthesises_trains_evaluates_and_scores(wheel, tmp_path):
+def test_the_installed_wheel_synthesises_evaluates_and_scores(wheel, tmp_path):
     venv = tmp_path / "venv"
     _run([sys.executable, "-m", "venv", "--without-pip", str(venv)], cwd=tmp_path)
     site = Path(sysconfig.get_path("purelib", vars={"base": str(venv), "platbase": str(venv)}))
@@ -62,9 +62,8 @@ def test_the_installed_wheel_synthesises_trains_evaluates_and_scores(wheel, tmp_
           "hydra.run.dir=runs/synth"], work, env)
     tiny = ["data.root=data/synthetic", "data.train_sequences=[7]", "data.val_sequences=[7]", "data.test_sequences=[7]",
             "data.num_workers=0", "data.batch_size=2", "data.seq_len=3"]
-    _run([str(bin_ / "duvio-train"), "experiment=quickstart", "debug=fast_dev_run", *tiny, "data.image_size=[64,32]",
-          "trainer.enable_progress_bar=false", "hydra.run.dir=runs/train"], work, env)
-    # the released weights, from the documented path in the checkout
+    # the released weights, from the documented path in the checkout (duvio-train composes its configs the same way,
+    # from the installed CONF_DIR, and trains in tests/test_presets.py)
     _run([str(bin_ / "duvio-eval"), f"ckpt_path={RELEASED}", *tiny, "scenarios=[original]", "progress=false",
           "hydra.run.dir=runs/eval"], work, env)
     (estimate,) = (work / "runs" / "eval" / "trajectories").glob("h07_original_est.tum")

@@ -60,20 +60,28 @@ def test_bench_measures_every_part_on_a_tiny_input(tiny_dataset, capsys):
         assert not any(key.startswith(f"hardware_{model}_gpu") for key in report)  # NVML only on CUDA
 
 
-def test_the_resource_monitor_tells_a_busy_block_from_an_idle_one():
+def test_the_resource_monitors_cpu_time_is_the_process_clocks_over_the_same_block():
+    """Compared with a second measurement of the same block, not with thresholds a busy machine could break."""
     import time
 
     from duvio.benchmark.resources import ResourceMonitor
 
-    with ResourceMonitor(torch.device("cpu")) as idle:
-        time.sleep(0.3)
-    with ResourceMonitor(torch.device("cpu")) as busy:
-        deadline = time.perf_counter() + 0.3
-        while time.perf_counter() < deadline:
+    def spin(cpu_s: float) -> float:  # burns cpu_s of this process's CPU time, however long that takes
+        start = time.process_time()
+        while time.process_time() - start < cpu_s:
             pass
-    assert idle.summary["wall_s"] >= 0.3 and idle.summary["cpu_time_s"] < 0.05
-    assert busy.summary["cpu_time_s"] > 0.05  # one thread spinning (less than 0.3 s when other work shares the cores)
-    assert busy.summary["cpu_use_pct"] > 5 * idle.summary["cpu_use_pct"]
+        return time.process_time() - start
+
+    with ResourceMonitor(torch.device("cpu")) as idle:
+        start = time.process_time()
+        time.sleep(0.2)
+        idle_cpu = time.process_time() - start
+    with ResourceMonitor(torch.device("cpu")) as busy:
+        busy_cpu = spin(0.3)
+    assert busy.summary["cpu_time_s"] == pytest.approx(busy_cpu, abs=0.03)  # the sampler thread's own share is small
+    assert idle.summary["cpu_time_s"] == pytest.approx(idle_cpu, abs=0.03)
+    assert idle.summary["wall_s"] >= 0.2 and busy.summary["wall_s"] >= busy.summary["cpu_time_s"] - 0.03
+    assert busy.summary["cpu_use_pct"] > idle.summary["cpu_use_pct"]
 
 
 @pytest.mark.gpu

@@ -4,7 +4,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
@@ -76,12 +75,17 @@ def test_undecodable_frame_names_the_file(dataset_copy, tmp_path):
         FrameCache(tmp_path / "cache").load(images, (64, 32), progress=False)
 
 
-_SLOW_BUILD = """
-import sys, time
+_KILLED_BUILD = """
+import os, signal, sys
 from duvio.data import cache
 from duvio.data.aqualoc import locate_sequence, read_image_csv
-real = cache.decode_frame
-cache.decode_frame = lambda path, size: (time.sleep(0.2), real(path, size))[1]
+real, decoded = cache.decode_frame, []
+def decode_then_die(path, size):
+    decoded.append(path)
+    if len(decoded) == 3:  # mid-build: its temporary file written in part, not yet renamed
+        os.kill(os.getpid(), signal.SIGKILL)
+    return real(path, size)
+cache.decode_frame = decode_then_die
 files = locate_sequence(sys.argv[1], 1)
 cache.FrameCache(sys.argv[2], workers=1).load(read_image_csv(files.image_csv, files.image_dir), (64, 32), progress=False)
 """
@@ -89,12 +93,8 @@ cache.FrameCache(sys.argv[2], workers=1).load(read_image_csv(files.image_csv, fi
 
 def test_what_a_killed_build_left_is_removed_by_the_next(dataset_copy, tmp_path):
     folder = tmp_path / "cache"
-    writer = subprocess.Popen([sys.executable, "-c", _SLOW_BUILD, str(dataset_copy), str(folder)])
-    deadline = time.monotonic() + 60
-    while not list(folder.glob(".*.tmp-*")) and time.monotonic() < deadline:
-        time.sleep(0.05)
-    writer.send_signal(signal.SIGKILL)
-    writer.wait()
+    writer = subprocess.Popen([sys.executable, "-c", _KILLED_BUILD, str(dataset_copy), str(folder)])
+    assert writer.wait(timeout=120) == -signal.SIGKILL
     assert [p.name for p in folder.glob(".*.tmp-*")] == [f".{FrameCache(folder).path_for(_images(dataset_copy), (64, 32)).name}.tmp-{writer.pid}"]
     frames = FrameCache(folder).load(_images(dataset_copy), (64, 32), progress=False)
     assert frames.shape[0] == len(_images(dataset_copy).filenames)

@@ -225,8 +225,7 @@ def test_duvio_score_reproduces_duvio_eval_and_undoes_a_scale_with_sim3(evaluate
     written = load_metrics(out / "metrics.json")[1]
     for sequence, scenario in (("h01", "turbid"), ("h07", "original")):
         est = out / "trajectories" / f"{sequence}_{scenario}_est.tum"
-        run_cli("duvio-score", str(est), "--gt", str(tiny_dataset[0]), "--sequence", sequence[-1], "--out", str(tmp_path / sequence),
-                cwd=tmp_path)
+        score_main([str(est), "--gt", str(tiny_dataset[0]), "--sequence", sequence[-1], "--out", str(tmp_path / sequence)])
         scored = json.loads((tmp_path / sequence / "metrics.json").read_text())
         expected = written[sequence][scenario]["model"]
         assert set(scored) == {*expected, "rpe_delta", "rpe_delta_unit"} and (scored["rpe_delta"], scored["rpe_delta_unit"]) == (1, "f")
@@ -239,7 +238,7 @@ def test_duvio_score_reproduces_duvio_eval_and_undoes_a_scale_with_sim3(evaluate
     gt = out / "trajectories" / "h07_original_gt.tum"
 
     def ate(path: Path, alignment: str) -> float:
-        run_cli("duvio-score", str(path), "--gt", str(gt), "--align", alignment, "--out", str(tmp_path / "s"), cwd=tmp_path)
+        score_main([str(path), "--gt", str(gt), "--align", alignment, "--out", str(tmp_path / "s")])
         return json.loads((tmp_path / "s" / "metrics.json").read_text())["ate_rmse_m"]
 
     est = out / "trajectories" / "h07_original_est.tum"

@@ -5,7 +5,6 @@ import os
 import shutil
 import signal
 import subprocess
-import time
 from pathlib import Path
 
 import pytest
@@ -22,6 +21,8 @@ from duvio.synth import on_demand
 from duvio.synth.generator import TRUTH_FOLDER, generate_dataset
 from duvio.synth.on_demand import ensure_sequences, ensure_splits
 from tests.conftest import BIN, TINY_FRAMES, TINY_TEXELS, compose_config, run_cli
+
+REPO = Path(__file__).resolve().parents[2]
 
 
 def _tree_digest(root: Path) -> dict[str, str]:
@@ -223,22 +224,21 @@ RESUMABLE = {
 
 @pytest.mark.parametrize("command", sorted(RESUMABLE))
 def test_a_killed_run_resumed_by_the_same_command_ends_bit_identical(command, tiny_dataset, tmp_path):
-    def args(run: Path) -> list[str]:
-        return [*RESUMABLE[command], "trainer.max_epochs=4", f"data.root={tiny_dataset[0]}", f"data.cache_dir={tmp_path / 'cache'}", f"hydra.run.dir={run}"]
+    def args(run: Path) -> list[str]:  # the same command for both runs: the killer fires once, where its marker is absent
+        return [*RESUMABLE[command], "trainer.max_epochs=3", f"data.root={tiny_dataset[0]}", f"data.cache_dir={tmp_path / 'cache'}",
+                "+callbacks.kill._target_=tests.training.killer.KillOnce", "+callbacks.kill.epoch=1",
+                f"+callbacks.kill.marker={run}.killed", f"hydra.run.dir={run}"]
 
-    run_cli(command, *args(tmp_path / "whole"), cwd=tmp_path)
+    env = {**os.environ, "PYTHONPATH": str(REPO)}  # the killer lives in the tests
+    (tmp_path / "whole.killed").touch()
+    subprocess.run([str(BIN / command), *args(tmp_path / "whole")], cwd=tmp_path, env=env, check=True, capture_output=True)
     killed = tmp_path / "killed"
-    writer = subprocess.Popen([str(BIN / command), *args(killed)], cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    writer = subprocess.run([str(BIN / command), *args(killed)], cwd=tmp_path, env=env, capture_output=True, text=True)
+    assert writer.returncode == -signal.SIGKILL, writer.stderr[-2000:]  # killed at the first batch of epoch 1
     last = killed / "checkpoints" / "last.ckpt"
-    deadline = time.monotonic() + 300
-    while not last.is_file() and writer.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.01)
-    time.sleep(0.3)  # into the next epoch, past the checkpoint's write
-    assert writer.poll() is None, "the run ended before it could be killed"
-    writer.send_signal(signal.SIGKILL)
-    writer.wait()
-    assert torch.load(last, weights_only=True)["epoch"] < 3
-    result = run_cli(command, *args(killed), cwd=tmp_path)
+    assert torch.load(last, weights_only=True)["epoch"] == 0
+    result = subprocess.run([str(BIN / command), *args(killed)], cwd=tmp_path, env=env, capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr[-2000:]
     assert "resuming from" in result.stdout + result.stderr
     whole = torch.load(tmp_path / "whole" / "checkpoints" / "last.ckpt", weights_only=True)
     resumed = torch.load(last, weights_only=True)
