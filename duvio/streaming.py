@@ -69,7 +69,7 @@ class StreamingVIO:
 
     @classmethod
     def from_checkpoint(cls, path: str | Path, calibration: Calibration, **kwargs) -> StreamingVIO:
-        return cls(PoseTask.load_from_checkpoint(path, map_location="cpu", weights_only=True), calibration, **kwargs)
+        return cls(PoseTask.from_checkpoint(path)[0], calibration, **kwargs)
 
     def add_imu(self, stamp_ns: int, gyro: np.ndarray, accel: np.ndarray) -> list[Step]:
         """One IMU sample: (3,) rad/s and (3,) m/s^2 at ``stamp_ns`` (IMU clock, increasing)."""

@@ -175,3 +175,21 @@ def test_a_logger_without_its_package_names_the_extra(monkeypatch, tmp_path):
         build_loggers({"csv": {"_target_": "lightning.pytorch.loggers.CSVLogger"},
                        "wandb": {"_target_": "lightning.pytorch.loggers.WandbLogger"}}, tmp_path)
     assert not (tmp_path / "lightning_logs").exists()  # nothing was built
+
+
+@pytest.mark.parametrize("command", ["export", "stream", "release"])
+def test_every_checkpoint_reading_tool_refuses_an_empty_or_foreign_file_in_one_line(command, tiny_dataset, tmp_path):
+    import importlib
+
+    import torch
+
+    main = importlib.import_module(f"duvio.cli.{command}").main
+    (tmp_path / "empty.ckpt").write_bytes(b"")
+    torch.save({"weights": torch.zeros(2)}, tmp_path / "foreign.ckpt")
+    for name, problem in (("empty.ckpt", "empty file, not a checkpoint"), ("foreign.ckpt", "not a ")):
+        rest = {"export": ["--out", str(tmp_path / "out")], "release": ["--out", str(tmp_path / "out.ckpt")],
+                "stream": ["--root", str(tiny_dataset[0]), "--sequence", "7"]}[command]
+        with pytest.raises(SystemExit) as stop:
+            main(["--ckpt", str(tmp_path / name), *rest])
+        assert str(stop.value).startswith(f"duvio-{command}: error: {tmp_path / name}: {problem}"), stop.value
+    assert not (tmp_path / "out").exists() and not (tmp_path / "out.ckpt").exists()

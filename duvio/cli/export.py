@@ -17,7 +17,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--format", nargs="+", choices=FORMATS, default=list(FORMATS))
     args = parser.parse_args(argv)
     with user_errors("duvio-export"):
-        task = PoseTask.load_from_checkpoint(args.ckpt, map_location="cpu", weights_only=True)
+        task, _ = PoseTask.from_checkpoint(args.ckpt)
         for path in export_task(task, args.out, tuple(args.format)):
             print(f"wrote {path}")
     return 0

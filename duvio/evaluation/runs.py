@@ -9,7 +9,6 @@ from torch.utils.tensorboard import SummaryWriter
 
 from duvio.config import DehazeEvalConfig, EvalConfig, absolute
 from duvio.data.transforms import recorded_frames
-from duvio.errors import DataFormatError, read_torch_file
 from duvio.evaluation.images import evaluate_dehazer
 from duvio.evaluation.report import format_dehazer_metrics, format_metrics
 from duvio.evaluation.trajectories import evaluate
@@ -25,10 +24,7 @@ def evaluate_checkpoint(cfg: EvalConfig, out_dir: Path) -> dict:
     for name in cfg.scenarios:
         build_scenario(name, cfg.severity)  # unknown names fail before any work
     ckpt = absolute(cfg.ckpt_path)
-    checkpoint = read_torch_file(ckpt, "checkpoint")  # fails in one line on a bad file, runs no code
-    if not isinstance(checkpoint, dict) or "hyper_parameters" not in checkpoint:
-        raise DataFormatError(f"{ckpt}: not a duvio-train checkpoint (no hyper_parameters)")
-    task = PoseTask.load_from_checkpoint(ckpt, map_location="cpu", weights_only=True)
+    task, checkpoint = PoseTask.from_checkpoint(ckpt)
     if cfg.dehazer_checkpoint:
         own = "its own" if task.dehazer is not None else "none"
         _, task.dehazer = load_dehazer(absolute(cfg.dehazer_checkpoint))

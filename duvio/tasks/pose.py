@@ -163,6 +163,18 @@ class PoseTask(L.LightningModule):
             task.load_network_weights(absolute(cfg.init_from))
         return task
 
+    @classmethod
+    def from_checkpoint(cls, path: str | Path) -> tuple[PoseTask, dict]:
+        """A ``duvio-train`` (or released) checkpoint's task, on the CPU, and the checkpoint's contents.
+
+        Raises:
+            DataFormatError: an empty, truncated or foreign file, in one line naming it.
+        """
+        checkpoint = read_torch_file(path, "checkpoint")  # fails in one line on a bad file, runs no code
+        if not isinstance(checkpoint, dict) or "hyper_parameters" not in checkpoint:
+            raise DataFormatError(f"{path}: not a duvio-train checkpoint (no hyper_parameters)")
+        return cls.load_from_checkpoint(path, map_location="cpu", weights_only=True), checkpoint
+
     def load_network_weights(self, path: Path) -> None:
         """Starts from the network weights of another run's checkpoint (nothing else of it)."""
         checkpoint = read_torch_file(path, "init_from checkpoint")
