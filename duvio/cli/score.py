@@ -6,6 +6,7 @@ Examples::
     duvio-score poses.txt --format kitti --times times.txt --gt h01_original_gt_measured.tum --out scores/
     duvio-score vins_result.csv --gt export/h01 --frame body           # a EuRoC export: one clock
     duvio-score vins_result.csv --gt data/synthetic --sequence 1 --frame body --t-offset 0.0404
+    duvio-score f_h01.txt --gt export/h01 --frame body                   # ORB-SLAM3 (inertial): ns stamps, IMU poses
     duvio-score KeyFrameTrajectory.txt --gt data/synthetic --sequence 1 --align sim3 --delta 1 --delta-unit m
 """
 
@@ -18,7 +19,7 @@ from pathlib import Path
 
 from duvio.cli import command_parser, user_errors
 from duvio.data.aqualoc import SITES
-from duvio.data.trajectory_files import FORMATS, read_estimate
+from duvio.data.trajectory_files import FORMATS, STAMP_UNITS, guess_format, read_estimate, stamps_in_seconds
 from duvio.errors import write_text_atomic
 from duvio.evaluation.metrics import ALIGNMENTS, DELTA_UNITS
 from duvio.evaluation.score import (
@@ -61,6 +62,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--site", default="harbor", choices=sorted(SITES))
     parser.add_argument("--format", choices=FORMATS, help="of the estimate (default: euroc for .csv, else tum)")
     parser.add_argument("--times", type=Path, help="the times file of KITTI poses (seconds, one per line)")
+    parser.add_argument("--stamps", choices=STAMP_UNITS, default="auto",
+                        help="unit of a TUM or KITTI estimate's stamps (auto: nanoseconds past 1e11, as ORB-SLAM3's EuRoC examples write)")
     parser.add_argument("--align", choices=ALIGNMENTS, default="se3", help="se3 (default), sim3 for monocular systems, none")
     parser.add_argument("--max-diff", type=float, default=MAX_DIFF_S, help="largest time difference of an associated pair (s)")
     parser.add_argument("--delta", type=float, default=1, help="the RPE's motion length in --delta-unit (default: 1 pose)")
@@ -72,6 +75,10 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     with user_errors("duvio-score"):
         times, poses = read_estimate(args.estimate, args.format, args.times)
+        if (args.format or guess_format(args.estimate)) != "euroc":
+            times, unit = stamps_in_seconds(times, args.stamps)
+            if unit == "ns" and args.stamps == "auto":
+                print(f"{args.estimate}: stamps read as nanoseconds (--stamps s to override)")
         reference = reference_from_dataset(args.gt, args.sequence, args.site) if args.gt.is_dir() else reference_from_tum(args.gt)
         if args.frame == "body":
             if reference.calibration is None:

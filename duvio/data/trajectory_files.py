@@ -119,6 +119,22 @@ def read_estimate(path: Path, fmt: str | None = None, times_path: Path | None = 
     return read_tum(path)
 
 
+NANOSECOND_STAMPS_S = 1e11
+"""A stamp above this many seconds (the year 5138) is read as nanoseconds by :func:`stamps_in_seconds`."""
+
+STAMP_UNITS = ("auto", "s", "ns")
+
+
+def stamps_in_seconds(times: np.ndarray, unit: str = "auto") -> tuple[np.ndarray, str]:
+    """Times in ``unit`` -> seconds, and the unit taken: ``auto`` takes nanoseconds where the first stamp
+    is above :data:`NANOSECOND_STAMPS_S` (ORB-SLAM3's EuRoC-style TUM files), else seconds."""
+    if unit not in STAMP_UNITS:
+        raise ValueError(f"stamp unit {unit!r}: expected one of {', '.join(STAMP_UNITS)}")
+    if unit == "auto":
+        unit = "ns" if len(times) and times[0] > NANOSECOND_STAMPS_S else "s"
+    return (times / 1e9 if unit == "ns" else times), unit
+
+
 def write_tum(path: Path, times_s: np.ndarray, poses: np.ndarray) -> None:
     """Writes (N,) times in seconds (ns resolution) and (N, 4, 4) poses (12 decimals) as a TUM file, atomically."""
     quat = geometry.quaternions_from_poses(poses)

@@ -94,3 +94,29 @@ def test_delta_pairs_follow_frames_metres_and_seconds_without_overlap():
         delta_pairs(poses, times, 1.5, "f")
     with pytest.raises(ValueError, match="delta unit 'd'"):
         delta_pairs(poses, times, 1, "d")
+
+
+def test_nanosecond_tum_stamps_are_read_as_nanoseconds_unless_told_otherwise(tmp_path, capsys):
+    """ORB-SLAM3's EuRoC examples write TUM columns with nanosecond stamps."""
+    import json
+
+    from duvio.cli.score import main
+    from duvio.data.trajectory_files import stamps_in_seconds, write_tum
+
+    stamps = 1.5e9 + FRAMES_S  # Unix time
+    poses = np.tile(np.eye(4), (len(stamps), 1, 1))
+    poses[:, 0, 3] = np.linspace(0, 1, len(stamps))
+    moved = poses.copy()
+    moved[5:, 1, 3] = 0.02  # a 2 cm error from the sixth frame on
+    write_tum(tmp_path / "gt.tum", stamps, poses)
+    write_tum(tmp_path / "seconds.tum", stamps, moved)
+    write_tum(tmp_path / "nanoseconds.tum", stamps * 1e9, moved)
+    for name in ("seconds", "nanoseconds"):
+        main([str(tmp_path / f"{name}.tum"), "--gt", str(tmp_path / "gt.tum"), "--out", str(tmp_path / name)])
+    said = capsys.readouterr().out
+    assert said.count("stamps read as nanoseconds") == 1
+    first, second = (json.loads((tmp_path / name / "metrics.json").read_text()) for name in ("seconds", "nanoseconds"))
+    assert first == second and first["ate_rmse_m"] > 0.005
+    with pytest.raises(SystemExit, match="share 0 poses"):
+        main([str(tmp_path / "nanoseconds.tum"), "--gt", str(tmp_path / "gt.tum"), "--stamps", "s"])
+    assert stamps_in_seconds(FRAMES_S, "auto")[1] == "s" and stamps_in_seconds(FRAMES_S, "ns")[0][0] == pytest.approx(1e-7)
