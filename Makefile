@@ -7,7 +7,7 @@ BIN := $(VENV)/bin
 DEMO_STAMP := $(VENV)/.installed-demo
 STAMP := $(VENV)/.installed-dev
 
-.PHONY: setup demo test mutation
+.PHONY: setup first-look demo test mutation
 
 $(BIN)/python:
 	@test -n "$(PYTHON)" || { echo "no Python >= 3.11 found: make PYTHON=/path/to/python3.11 ..."; exit 1; }
@@ -25,6 +25,13 @@ $(STAMP): pyproject.toml | $(BIN)/python
 	touch $@ $(DEMO_STAMP)
 
 setup: $(STAMP)
+
+## One minute once the venv exists: the released U-VIO on a 200-frame synthetic h07, clean and turbid.
+FIRST_LOOK ?= outputs/first_look
+first-look: $(DEMO_STAMP)
+	$(BIN)/duvio-synth out_dir=data/first_look sequences=[7] num_frames=200 progress=false hydra.run.dir=$(FIRST_LOOK)/synth
+	$(BIN)/duvio-eval ckpt_path=$(RELEASED) data.root=data/first_look data.test_sequences=[7] scenarios=[original,turbid] \
+	    hydra.run.dir=$(FIRST_LOOK)/eval
 
 ## Main job: synthetic dataset -> U-VIO -> dehazer -> DU-VIO, evaluated under three scenarios;
 ## ends with the report of its runs ($(DEMO)/report.md and its figures).

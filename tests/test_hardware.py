@@ -24,3 +24,11 @@ def test_cpu_bf16_names_the_best_instruction_set(monkeypatch):
     assert hardware.cpu_bf16() == "amx_bf16" and "amx_bf16" in hardware.device_name(torch.device("cpu"))
     monkeypatch.setattr(torch.cpu, "get_capabilities", lambda: {"avx512_bf16": False})
     assert hardware.cpu_bf16() is None and "no bf16" in hardware.device_name(torch.device("cpu"))
+
+
+def test_auto_resolves_to_cuda_only_where_cuda_is_there(monkeypatch):
+    monkeypatch.setattr(torch.cuda, "is_available", lambda: False)
+    assert hardware.resolve_device("auto") == torch.device("cpu")
+    monkeypatch.setattr(torch.cuda, "is_available", lambda: True)
+    assert hardware.resolve_device("auto") == torch.device("cuda")
+    assert hardware.resolve_device("cpu") == torch.device("cpu") and hardware.resolve_device("cuda:1") == torch.device("cuda", 1)

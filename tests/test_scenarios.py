@@ -154,6 +154,20 @@ def test_gaussian_blur_matches_kornia():
     torch.testing.assert_close(gaussian_blur(image, 1.3), expected, atol=1e-5, rtol=1e-4)
 
 
+def test_gaussian_blur_keeps_a_half_precision_image_in_its_dtype():
+    image = torch.rand(2, 1, 20, 30, generator=torch.Generator().manual_seed(3))
+    for dtype in (torch.bfloat16, torch.float16):
+        blurred = gaussian_blur(image.to(dtype), 1.3)
+        assert blurred.dtype == dtype
+        torch.testing.assert_close(blurred.float(), gaussian_blur(image, 1.3), atol=2e-2, rtol=0)
+
+
+def test_a_sub_pixel_blur_of_a_two_pixel_image_is_nearly_the_image():
+    """The smallest kernel has a radius of one pixel, which reflect padding allows down to 2 x 2 images."""
+    image = torch.tensor([[[[0.2, 0.8], [0.5, 0.1]]]])
+    torch.testing.assert_close(gaussian_blur(image, 0.2), image, atol=2e-5, rtol=0)  # neighbours weigh exp(-12.5)
+
+
 def test_defaults_and_errors():
     assert build_scenario("turbid").severity == DEFAULT_SEVERITY["turbid"]
     with pytest.raises(ValueError, match="known: \\['distortion', 'original', 'turbid'\\]"):
@@ -178,3 +192,5 @@ def test_the_formation_model_runs_on_the_gpu_like_on_the_cpu():
     on_gpu = turbid("cuda")
     assert on_gpu.device.type == "cuda"
     torch.testing.assert_close(on_gpu.cpu(), turbid("cpu"), atol=1e-5, rtol=1e-4)
+    for sigma in (1.3, 0.2):  # one float sigma for the batch, as the scenarios pass it
+        torch.testing.assert_close(gaussian_blur(image.cuda(), sigma).cpu(), gaussian_blur(image, sigma), atol=1e-5, rtol=1e-4)

@@ -87,9 +87,16 @@ def test_appearance_jitter_is_one_draw_per_window_and_only_in_training(tiny_data
 
 
 def test_fraction_shortens_every_split(tiny_dataset, tmp_path):
-    half = PoseDataModule(OmegaConf.merge(_data(tiny_dataset[0], tmp_path), {"fraction": 0.5}), ScenarioConfig(), progress=False)
+    whole, half = (PoseDataModule(OmegaConf.merge(_data(tiny_dataset[0], tmp_path), {"fraction": f}), ScenarioConfig(), progress=False)
+                   for f in (1.0, 0.5))
+    whole.setup()
     half.setup()
-    assert half.datasets["test"].index[-1][1] + half.datasets["test"].index[-1][2] == round(load_sequence(tiny_dataset[0], 7).num_frames / 2)
+    for split, number in (("train", 1), ("val", 7), ("test", 7)):
+        def end(module, split=split) -> int:  # the last frame any window of the split reaches
+            return max(start + length for _, start, length in module.datasets[split].index)
+        frames = load_sequence(tiny_dataset[0], number).num_frames
+        assert end(half) <= round(frames / 2) < end(whole), split
+    assert end(half, "test") == round(load_sequence(tiny_dataset[0], 7).num_frames / 2)  # evaluation covers its whole head
 
 
 def test_loader_workers_share_the_frame_cache(tiny_dataset, tmp_path):
@@ -132,3 +139,29 @@ def test_dehaze_pairs_and_splits(tiny_dataset, tmp_path):
     assert torch.equal(module.prepare_batch(raw, "val")["degraded"], batch["degraded"])
     test_names = {module.datasets["test"].names[s] for s, _ in module.datasets["test"].index}
     assert test_names == {"h07"}
+
+
+def test_the_current_split_follows_the_trainers_stage(tiny_dataset, tmp_path):
+    from types import SimpleNamespace
+
+    from lightning.pytorch.trainer.states import RunningStage
+
+    module = PoseDataModule(_data(tiny_dataset[0], tmp_path), ScenarioConfig(), progress=False)
+    assert module.current_split() == "test"  # no trainer: an evaluation
+    for stage, split in ((RunningStage.TRAINING, "train"), (RunningStage.VALIDATING, "val"),
+                         (RunningStage.SANITY_CHECKING, "val"), (RunningStage.TESTING, "test"), (RunningStage.PREDICTING, "test")):
+        module.trainer = SimpleNamespace(state=SimpleNamespace(stage=stage))
+        assert module.current_split() == split, stage
+
+
+def test_the_dehazer_data_refuses_no_scenario_a_bad_fraction_and_an_empty_split(tiny_dataset, tmp_path):
+    data = _data(tiny_dataset[0], tmp_path)
+    with pytest.raises(ValueError, match="at least one scenario is needed"):
+        DehazeDataModule(data, scenarios=[], progress=False)
+    for fraction in (0.0, 1.0):
+        with pytest.raises(ValueError, match=f"train_fraction must be in \\(0, 1\\), got {fraction}"):
+            DehazeDataModule(data, train_fraction=fraction, progress=False)
+    module = DehazeDataModule(data, gap_frames=1000, progress=False)  # the gap swallows the validation frames
+    module.prepare_data()
+    with pytest.raises(ValueError, match=r"the dehazer's val split is empty: sequences \['h01', 'h07'\] are too short .*gap_frames=1000"):
+        module.setup("fit")

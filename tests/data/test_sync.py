@@ -172,3 +172,16 @@ def test_the_archaeological_site_reads_like_the_harbor_and_missing_frames_can_be
     with pytest.raises(DataFormatError, match=r"frame000004\.png: frame listed at .*img_sequence_1\.csv:6 is missing"):
         load_sequence(site, 1, ARCHAEO)
     assert load_sequence(site, 1, ARCHAEO, check_files=False).num_frames == archaeo.num_frames
+
+
+def test_gyro_rotations_keep_full_precision_on_unix_time_stamps():
+    """Recorders stamp in Unix nanoseconds (about 1.7e18 today, 3e18 in 2065): only the differences may matter."""
+    from duvio.data.sync import camera_gyro_rotations, imu_grid
+
+    frames = np.arange(6) * 50_000_000
+    grid = imu_grid(frames)
+    gyro = np.column_stack([0.3 * np.sin(np.arange(len(grid))), 0.2 * np.cos(np.arange(len(grid))), np.full(len(grid), 0.5)])
+    T_cam_imu = np.eye(4)
+    near_zero = camera_gyro_rotations(grid, gyro, T_cam_imu)
+    for epoch in (1_700_000_000_000_000_000, 3_000_000_000_000_000_000):
+        np.testing.assert_allclose(camera_gyro_rotations(grid + epoch, gyro, T_cam_imu), near_zero, rtol=1e-12, atol=1e-15)

@@ -349,21 +349,50 @@ def _h07_test_module(tiny_dataset, tmp_path: Path) -> PoseDataModule:
     return PoseDataModule.test_split(data, OmegaConf.structured(ScenarioConfig()), progress=False)
 
 
-def test_streaming_frames_and_imu_gives_the_evaluations_motions(trained, tiny_dataset, tmp_path):
+class _Darken(torch.nn.Module):
+    """A stand-in dehazer with a visible effect: the encoder sees the frames at 60 % brightness."""
+
+    def forward(self, frames):
+        return 0.6 * frames
+
+
+class _Brightness(torch.nn.Module):
+    """A pose network that reads its translation off the frames' brightness (and its rotation off the gyro)."""
+
+    def __init__(self, inertial: torch.nn.Module):
+        super().__init__()
+        self.inertial = inertial  # the trained network's, whose IMU window the streaming grid follows
+
+    def forward(self, frames, imu, state, modality, gyro_rotation):
+        mean = frames.mean(dim=(2, 3, 4))  # (B, T)
+        translation = torch.stack([mean[:, 1:], -mean[:, :-1], mean[:, 1:] - 0.5 * mean[:, :-1]], dim=-1)
+        return torch.cat([translation, gyro_rotation], dim=-1), state
+
+
+@pytest.mark.parametrize("delivery", ["imu_ahead", "imu_in_bursts", "dehazer_in_front"])
+def test_streaming_frames_and_imu_gives_the_evaluations_motions(delivery, trained, tiny_dataset, tmp_path):
     from duvio.evaluation.trajectories import predict
     from duvio.streaming import StreamingVIO
 
     task = PoseTask.load_from_checkpoint(trained / "checkpoints" / "last.ckpt", map_location="cpu").eval()
+    if delivery == "dehazer_in_front":
+        task.net, task.dehazer = _Brightness(task.net.inertial), _Darken()
     module = _h07_test_module(tiny_dataset, tmp_path)
     expected = predict(task, module, 0, torch.device("cpu"), bf16=False, runs={"model": "both"})["model"]
+    if delivery == "dehazer_in_front":  # the dehazer changes what the network sees, in both paths alike
+        task.dehazer = None
+        assert np.abs(predict(task, module, 0, torch.device("cpu"), bf16=False, runs={"model": "both"})["model"] - expected).max() > 1e-3
+        task.dehazer = _Darken()
     sequence = load_sequence(tiny_dataset[0], 7)
     raw = aqualoc.read_imu_csv(aqualoc.locate_sequence(tiny_dataset[0], 7).imu_csv)
     cached = module.datasets["test"].frames[0]
     stream = StreamingVIO(task, sequence.calibration, initial_pose=sequence.poses[0])
     shift_ns = round(sequence.calibration.timeshift_cam_imu * 1e9)
     steps, k = [], 0
-    for stamp, row in zip(sequence.timestamps_ns, sequence.frame_rows):
+    for n, (stamp, row) in enumerate(zip(sequence.timestamps_ns, sequence.frame_rows)):
         steps += stream.add_frame(int(stamp), np.asarray(cached[row]))
+        if delivery == "imu_in_bursts" and n % 5 != 4 and n != len(sequence.timestamps_ns) - 1:
+            continue  # a driver that hands over the IMU every fifth frame: frames wait for their samples
         while k < len(raw.timestamps_ns) and raw.timestamps_ns[k] <= stamp + shift_ns + 20_000_000:  # the IMU runs ahead
             steps += stream.add_imu(int(raw.timestamps_ns[k]), raw.gyro[k], raw.accel[k])
             k += 1
@@ -374,6 +403,8 @@ def test_streaming_frames_and_imu_gives_the_evaluations_motions(trained, tiny_da
     assert all(s.latency_ms > 0 for s in steps[1:])
     with pytest.raises(ValueError, match="does not follow"):
         stream.add_frame(int(sequence.timestamps_ns[0]), np.asarray(cached[0]))
+    with pytest.raises(ValueError, match=f"IMU stamp {int(raw.timestamps_ns[0])} does not follow {int(raw.timestamps_ns[k - 1])}"):
+        stream.add_imu(int(raw.timestamps_ns[0]), raw.gyro[0], raw.accel[0])
 
 
 class _ConstantTranslation(torch.nn.Module):

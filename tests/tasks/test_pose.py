@@ -169,3 +169,34 @@ def test_the_frame_size_is_the_datas_and_older_files_that_kept_it_in_the_model_s
     assert task.net.visual.image_size == (96, 64) and task.frames["cache_size"] == [128, 96]
     legacy = PoseTask(model={**SMALL, "image_size": [64, 32]})  # hyperparameters written before the size moved
     assert legacy.net.visual.image_size == (64, 32) and legacy.frames == {"image_size": [64, 32], "cache_size": None}
+
+
+def _rotation_steps(*rotations) -> torch.Tensor:
+    """(1, len, 6) pose vectors of pure rotations (scipy rotation objects), one per frame pair."""
+    poses = np.stack([geometry.make_pose(r.as_matrix(), np.zeros(3)) for r in rotations])
+    return torch.from_numpy(geometry.pose_to_vector(poses))[None]
+
+
+def test_the_measured_losss_rotation_term_chains_non_commuting_steps_in_order():
+    from scipy.spatial.transform import Rotation
+
+    rx, ry, still = Rotation.from_euler("x", 0.4), Rotation.from_euler("y", 0.7), Rotation.identity()
+    measured = torch.tensor([[True, False, True]])
+    target = _rotation_steps(still, rx * ry)  # R_01 R_12 = Rx Ry over the measured interval 0 -> 2
+    _, _, rotation = measured_pose_loss(_rotation_steps(rx, ry), target, measured)
+    assert float(rotation) == pytest.approx(0.0, abs=1e-12)  # Rx then Ry chains to Rx Ry: nothing to learn
+    _, _, rotation = measured_pose_loss(_rotation_steps(ry, rx), target, measured)
+    by_hand = np.sum(((ry * rx).as_matrix() - (rx * ry).as_matrix()) ** 2) / 2  # |R_hat - R|_F^2 / 2
+    assert by_hand > 0.01 and float(rotation) == pytest.approx(by_hand, rel=1e-9)
+
+
+def test_a_measured_target_trains_on_the_measured_loss_and_validates_on_the_per_frame_one():
+    task = PoseTask(model=SMALL, frames=FRAMES, target="measured", alpha=10.0)
+    prediction = 0.01 * torch.randn(2, 3, 6, generator=torch.Generator().manual_seed(0))
+    batch = {**_batch(), "measured": torch.tensor([[True, False, True, True], [True, True, False, True]])}
+    task.forward = lambda *args, **kwargs: (prediction, None)
+    measured = measured_pose_loss(prediction, batch["target"], batch["measured"], 10.0)[0]
+    per_frame = pose_loss(prediction, batch["target"], 10.0)[0]
+    assert float(measured) != pytest.approx(float(per_frame))
+    assert float(task._step(batch, "train")) == pytest.approx(float(measured))
+    assert float(task._step(batch, "val")) == pytest.approx(float(per_frame))
