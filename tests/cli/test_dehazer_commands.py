@@ -77,3 +77,37 @@ def test_duvio_trains_with_the_dehazer_in_front(dehazer_run, tiny_dataset, tmp_p
     torch.testing.assert_close(checkpoint["state_dict"][f"dehazer.{key}"], state[key])  # frozen: unchanged
     settings, _ = hparams_tab(tmp_path / "duvio" / "tensorboard")
     assert settings["model"] == "DU-VIO" and settings["backbone"] == "mobilenet_v2" and settings["dehazer"] == dehazer_run.name
+
+
+def test_the_identitys_scores_are_those_of_the_degraded_frames_and_another_size_is_said(dehazer_run, tiny_dataset, tmp_path, caplog):
+    """An identity model scores exactly as the identity baseline, whose PSNR is the per-image mean of PSNR(degraded, clean)."""
+    from omegaconf import OmegaConf
+
+    from duvio.config import DataConfig
+    from duvio.data.datamodule import DehazeDataModule
+    from duvio.evaluation.images import evaluate_dehazer
+    from duvio.evaluation.runs import evaluate_dehazer_file
+    from duvio.models.dehazer import IdentityDehazer
+    from tests.conftest import compose_config
+
+    data = OmegaConf.structured(DataConfig(root=str(tiny_dataset[0]), cache_dir=str(tmp_path / "cache"), test_sequences=[7],
+                                           image_size=[64, 32], cache_size=[64, 32], num_workers=0, batch_size=8))
+    results = evaluate_dehazer(IdentityDehazer(), data, ["turbid"], tmp_path / "identity", progress=False)["turbid"]
+    drop = {"latency_ms"}
+    assert {k: v for k, v in results["model"].items() if k not in drop} == {k: v for k, v in results["identity"].items() if k not in drop}
+    module = DehazeDataModule(data, ["turbid"], test_every=5, progress=False, stages=("test",))
+    module.prepare_data()
+    module.setup("test")
+    psnrs = []
+    for raw in module.test_dataloader():
+        batch = module.prepare_batch(raw, "test")
+        error = ((batch["degraded"].clamp(0, 1) - batch["clean"]) * 255).double() ** 2
+        psnrs += (10 * torch.log10(255**2 / error.mean(dim=(1, 2, 3)))).tolist()
+    assert len(psnrs) > 4 and results["identity"]["psnr"] == pytest.approx(np.mean(psnrs), rel=1e-5)
+    with caplog.at_level("WARNING"):
+        at_twice = evaluate_dehazer_file(compose_config("eval_dehazer", [
+            f"ckpt_path={dehazer_run / 'dehazer.pt'}", *_data(tiny_dataset[0], tmp_path / "cache"), "scenarios=[turbid]",
+            "image_size=[128,64]"]), tmp_path / "twice")
+    assert "evaluating at [128, 64] instead of the size" in caplog.text
+    grid = cv2.imread(str(tmp_path / "twice" / "frames" / "turbid.png"), cv2.IMREAD_GRAYSCALE)
+    assert grid.shape[1] == 5 * 128 + 4 and at_twice["turbid"]["identity"]["psnr"] != pytest.approx(results["identity"]["psnr"])

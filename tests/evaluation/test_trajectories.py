@@ -446,8 +446,15 @@ def test_the_exported_step_and_dehazer_agree_with_pytorch_over_carried_states(tr
 
     task = PoseTask.load_from_checkpoint(trained / "checkpoints" / "last.ckpt", map_location="cpu").eval()
     task.dehazer = DehazeGenerator(backbone="mobilenet_v2", decoder_channels=[16, 8, 8, 8, 8]).eval()
+    from duvio.cli.export import main as export_main
+
     run_cli("duvio-export", "--ckpt", str(trained / "checkpoints" / "last.ckpt"), "--out", str(tmp_path / "plain"), cwd=tmp_path)
     assert sorted(p.name for p in (tmp_path / "plain").iterdir()) == ["pose_step.onnx", "pose_step.pt"]
+    export_main(["--ckpt", str(trained / "checkpoints" / "last.ckpt"), "--out", str(tmp_path / "script"), "--format", "torchscript"])
+    assert [p.name for p in (tmp_path / "script").iterdir()] == ["pose_step.pt"]  # only the format asked for
+    with pytest.raises(ValueError, match=r"unknown export formats \['tflite'\]; known: \('onnx', 'torchscript'\)"):
+        export_task(task, tmp_path / "none", ("onnx", "tflite"))
+    assert not (tmp_path / "none").exists()  # refused before anything was written
     export_task(task, tmp_path / "out")
     step, (frames, imu, gyro, h, c) = PoseStep(task), pose_example(task)
     onnx = onnxruntime.InferenceSession(str(tmp_path / "out" / "pose_step.onnx"))

@@ -189,6 +189,19 @@ def test_bad_values_fail_naming_the_key_before_any_work(override, message):
         check_train(compose_config("train", ["experiment=quickstart", override]))
 
 
+def test_unknown_scenarios_fail_naming_the_known_ones_before_any_work(tmp_path):
+    from duvio.evaluation.runs import evaluate_checkpoint
+    from duvio.training.runs import train_pose
+
+    known = r"known: \['distortion', 'original', 'turbid'\]"
+    with pytest.raises(ValueError, match=f"murky.*{known}"):
+        train_pose(compose_config("train", ["experiment=quickstart", "test_scenarios=[turbid,murky]",
+                                            f"data.root={tmp_path / 'nowhere'}"]), tmp_path / "run")
+    with pytest.raises(ValueError, match=f"murky.*{known}"):  # before the (missing) checkpoint is read
+        evaluate_checkpoint(compose_config("eval", [f"ckpt_path={tmp_path / 'missing.ckpt'}", "scenarios=[original,murky]"]), tmp_path / "eval")
+    assert not any(tmp_path.iterdir())  # nothing written
+
+
 def test_bad_dehazer_values_fail_naming_the_key():
     with pytest.raises(ValueError, match=r"dehazer.lr=0.0 is out of range"):
         check_train_dehazer(compose_config("train_dehazer", ["dehazer.lr=0"]))
