@@ -52,6 +52,17 @@ def test_train_leaves_checkpoints_logs_and_the_resolved_config(trained):
     assert config.data.image_size == [64, 32] and "image_size" not in config.model and config.optim.schedule == "cosine"
 
 
+def test_the_checkpoint_records_the_training_splits_mean_translation(trained):
+    """What ``mean_motion`` predicts: the mean of h01's (training) pair translations, not h07's (validation)."""
+    config = OmegaConf.load(trained / "config.yaml")
+    module = PoseDataModule(config.data, ScenarioConfig(), progress=False)
+    module.setup("fit")
+    means = {split: np.concatenate(module.datasets[split].targets)[:, geometry.TRANSLATION].mean(axis=0) for split in ("train", "val")}
+    recorded = torch.load(trained / "checkpoints" / "last.ckpt", weights_only=True)["state_dict"]["train_mean_translation"]
+    np.testing.assert_allclose(recorded.numpy(), means["train"], rtol=1e-5)
+    assert np.abs(means["train"] - means["val"]).max() > 1e-3 and np.abs(means["train"]).max() > 1e-3
+
+
 def test_training_resumes_from_last_checkpoint(trained, tiny_dataset, tmp_path):
     run = Path(shutil.copytree(trained, tmp_path / "run"))  # the shared run stays as it is
     before = torch.load(run / "checkpoints" / "last.ckpt", weights_only=True)
@@ -152,6 +163,40 @@ def test_a_reset_state_per_window_differs_from_the_carried_state(trained, tiny_d
     reset = evaluate(task, _eval_config(data, scenarios=["original"], progress=False, carry_state=False), tmp_path / "b")["h07"]["original"]
     assert reset["model"] != carried["model"]  # later windows start from a zero state
     assert reset["zero_motion"] == carried["zero_motion"] and reset["mean_motion"] == carried["mean_motion"]
+
+
+class _WindowCounter(torch.nn.Module):
+    """Moves every frame pair of a window 0.1 + 0.01 k along x, k the windows its carried state has seen."""
+
+    def forward(self, frames, imu, state, modality, gyro_rotation):
+        seen = torch.zeros(()) if state is None else state
+        motion = torch.zeros(1, frames.shape[1] - 1, 6)
+        motion[..., 0] = 0.1 + 0.01 * seen
+        return motion, seen + 1
+
+
+@pytest.mark.parametrize("carry_state", [True, False])
+def test_time_symmetry_cancels_a_constant_bias_and_keeps_what_the_carried_state_adds(tiny_dataset, tmp_path, carry_state):
+    """Forward, window w moves 0.1 + 0.01 w (carried) or 0.1 (reset); backwards (last window first), the
+    inverse of the same; their mean cancels the constant 0.1 and keeps half the state's difference."""
+    from types import SimpleNamespace
+
+    from duvio.evaluation.trajectories import predict
+
+    data = OmegaConf.structured(DataConfig(root=str(tiny_dataset[0]), cache_dir=str(tmp_path / "cache"),
+                                           test_sequences=[7], image_size=[64, 32], num_workers=0, seq_len=5))
+    module = PoseDataModule.test_split(data, ScenarioConfig(test="original"), False)
+    task = SimpleNamespace(net=_WindowCounter(), dehaze=lambda frames: frames)
+    pairs = [len(window["target"]) for window in module.datasets["test"]]  # the last window may be shorter
+    windows = len(pairs)
+    step = np.repeat(np.arange(windows, dtype=float), pairs) if carry_state else np.zeros(sum(pairs))
+    forward = predict(task, module, 0, torch.device("cpu"), False, carry_state)
+    symmetric = predict(task, module, 0, torch.device("cpu"), False, carry_state, time_symmetric=True)
+    assert windows > 2 and set(forward) == set(symmetric) == {"model", "vision_only", "inertial_only"}
+    for run in forward:  # every run carries its own state
+        np.testing.assert_allclose(forward[run][:, 0], 0.1 + 0.01 * step, atol=1e-7)
+        np.testing.assert_allclose(symmetric[run][:, 0], 0.005 * (2 * step - (windows - 1)) if carry_state else 0.0, atol=1e-7)
+        assert not forward[run][:, 1:].any() and not symmetric[run][:, 1:].any()
 
 
 def test_a_duvio_preset_without_a_dehazer_is_refused(tmp_path):
