@@ -57,7 +57,7 @@ def main(argv: list[str] | None = None) -> int:
         steps = replay(stream, files, args.realtime)
     latency = np.array([s.latency_ms for s in steps[1:]])
     if not len(latency):
-        sys.exit("duvio-stream: error: fewer than two frames were streamed")
+        sys.exit("duvio-stream: error: fewer than two frames were streamed (a frame is estimated once IMU samples reach its time: does the IMU cover the frames?)")
     report = {"frames": len(steps), "latency_ms_median": float(np.median(latency)), "latency_ms_p95": float(np.percentile(latency, 95)),
               "latency_ms_max": float(latency.max()), "realtime": args.realtime, "device": str(device), "bf16": args.bf16}
     print(json.dumps(report, indent=2))

@@ -535,3 +535,42 @@ def test_duvio_stream_replays_a_sequence_to_duvio_evals_trajectory(trained, eval
     expected = load_metrics(out / "metrics.json")[1]["h07"]["original"]["model"]
     assert streamed["ate_rmse_m"] == pytest.approx(expected["ate_rmse_m"], rel=1e-5)
     assert streamed["rpe_trans_m"] == pytest.approx(expected["rpe_trans_m"], rel=1e-5)
+
+
+def test_duvio_stream_in_realtime_feeds_each_sample_at_its_time(tiny_dataset, monkeypatch):
+    """On a fake clock that only sleeping advances: with --realtime each sample goes in at its time on the
+    IMU clock after the first, frames included (shifted onto it); without, all at once."""
+    from types import SimpleNamespace
+
+    from duvio.cli import stream as stream_cli
+
+    files = aqualoc.locate_sequence(tiny_dataset[0], 7)
+    imu = aqualoc.read_imu_csv(files.imu_csv).timestamps_ns
+    frames = aqualoc.read_image_csv(files.image_csv, files.image_dir).timestamps_ns
+    for realtime in (True, False):
+        now, fed = [0.0], []
+
+        def sleep(seconds: float) -> None:
+            assert seconds >= 0, "time.sleep refuses a negative wait"
+            now[0] += seconds
+
+        monkeypatch.setattr(stream_cli, "time", SimpleNamespace(perf_counter=lambda: now[0], sleep=sleep))
+        stream = SimpleNamespace(shift_ns=-40_000_000, add_imu=lambda t, g, a: fed.append((now[0], t, "imu")) or [],
+                                 add_frame=lambda t, f: fed.append((now[0], t - 40_000_000, "frame")) or [])
+        stream_cli.replay(stream, files, realtime, progress=False)
+        assert sorted(t for _, t, kind in fed if kind == "imu") == imu.tolist() and len(fed) == len(imu) + len(frames)
+        start = min(imu.min(), frames.min() - 40_000_000)
+        expected = [(t - start) / 1e9 if realtime else 0.0 for _, t, _ in fed]
+        np.testing.assert_allclose([when for when, _, _ in fed], expected, atol=1e-9)
+        assert [t for _, t, _ in fed] == sorted(t for _, t, _ in fed)  # in time order on the IMU clock
+
+
+def test_duvio_stream_says_when_fewer_than_two_frames_could_be_streamed(trained, dataset_copy, capsys):
+    """An IMU recording that stops after 0.02 s leaves every frame after the first without its IMU."""
+    from duvio.cli.stream import main as stream_main
+
+    imu_csv = aqualoc.locate_sequence(dataset_copy.parent, 7).imu_csv
+    lines = imu_csv.read_text().splitlines(keepends=True)
+    imu_csv.write_text("".join(lines[:6]))
+    with pytest.raises(SystemExit, match="duvio-stream: error: fewer than two frames were streamed"):
+        stream_main(["--ckpt", str(trained / "checkpoints" / "last.ckpt"), "--root", str(dataset_copy.parent), "--sequence", "7"])
