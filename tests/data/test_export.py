@@ -88,9 +88,13 @@ def test_euroc_and_bag_exports_read_back_to_the_same_frames_and_imu(tiny_dataset
     body = original.poses[original.has_groundtruth] @ original.calibration.T_cam_imu
     np.testing.assert_allclose(truth[:, 1:4], body[:, :3, 3], atol=1e-9)
 
-    bag = export_degraded(root, 7, tmp_path / "bag", "turbid", seed=2, progress=False, fmt="rosbag")
-    assert bag.name == "h07_turbid.bag"
-    raw = import_bag(bag, tmp_path / "imported", 7)
+    # the bag through duvio-data's own commands (their flags reach the library in order)
+    data_cli.main(["degrade", "--root", str(root), "--out", str(tmp_path / "bag"), "--sequence", "7", "--scenario", "turbid",
+                   "--seed", "2", "--format", "rosbag"])
+    bag = tmp_path / "bag" / "h07_turbid.bag"
+    data_cli.main(["import-bag", "--bag", str(bag), "--out", str(tmp_path / "imported"), "--sequence", "7",
+                   "--image-topic", "/cam0/image_raw", "--imu-topic", "/imu0"])
+    raw = tmp_path / "imported" / HARBOR.folder / HARBOR.raw_archive_folder(7) / "raw_data"
     back = aqualoc.read_image_csv(raw / HARBOR.image_csv(7), raw / HARBOR.images_folder(7))
     np.testing.assert_array_equal(back.timestamps_ns, images.timestamps_ns + shift_ns)
     for path, frame in zip(back.paths(), degraded):
@@ -100,3 +104,5 @@ def test_euroc_and_bag_exports_read_back_to_the_same_frames_and_imu(tiny_dataset
     np.testing.assert_array_equal(np.hstack([again.gyro, again.accel]), np.hstack([imu.gyro, imu.accel]))
     with pytest.raises(DataFormatError, match=r"no sensor_msgs/msg/Image topic '/cam1'"):
         import_bag(bag, tmp_path / "other", 7, image_topic="/cam1")
+    with pytest.raises(SystemExit, match=r"no sensor_msgs/msg/Imu topic '/imu1'"):
+        data_cli.main(["import-bag", "--bag", str(bag), "--out", str(tmp_path / "other"), "--sequence", "7", "--imu-topic", "/imu1"])
