@@ -5,6 +5,7 @@ import math
 import lightning as L
 import pytest
 import torch
+import torch.nn.functional as F
 import torchvision.models as tvm
 from torch.utils.data import DataLoader
 
@@ -307,3 +308,26 @@ def test_the_generator_loss_weighs_its_terms_as_configured(weight):
     logged = trainer.callback_metrics
     expected = weight * logged["train/adversarial"] + 50.0 * logged["train/l1"] + 2.0 * log_mse(degraded, clean)  # untrained: the identity
     assert float(logged["train/loss_g"]) == pytest.approx(float(expected), rel=1e-5)
+
+
+@pytest.mark.parametrize("conditional", [True, False])
+def test_the_discriminator_loss_is_pix2pixs_on_the_clean_and_the_generated_frame(conditional):
+    """loss_d = (BCE(D(clean), 1) + BCE(D(G(degraded)), 0)) / 2 with the discriminator before its step; a
+    conditional discriminator also sees the degraded frame, an unconditional one only the judged frame."""
+    import copy
+
+    torch.manual_seed(0)
+    gan = DehazeGAN(generator={"backbone": "mobilenet_v2", "decoder_channels": [16, 8, 8, 8, 8], "output": "affine"}, disc_width=8,
+                    conditional=conditional)
+    judge = copy.deepcopy(gan.discriminator).train()
+    clean = torch.rand(2, 1, 64, 64)
+    degraded = clean * 0.5 + 0.3
+    trainer = L.Trainer(max_steps=2, logger=False, enable_checkpointing=False, enable_progress_bar=False, accelerator="cpu")
+    trainer.fit(gan, train_dataloaders=DataLoader([{"degraded": degraded, "clean": clean}], batch_size=None))
+    with torch.no_grad():  # untrained, the generator returns the degraded frame
+        real, fake = judge(clean, degraded), judge(degraded, degraded)
+        expected = 0.5 * (F.softplus(-real).mean() + F.softplus(fake).mean())
+        other = judge(clean, torch.zeros_like(degraded))
+    assert float(trainer.callback_metrics["train/loss_d"]) == pytest.approx(float(expected), rel=1e-5)
+    assert judge.net[0].in_channels == (2 if conditional else 1)
+    assert torch.equal(other, real) != conditional  # only a conditional discriminator depends on the degraded frame
