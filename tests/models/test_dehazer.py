@@ -23,15 +23,16 @@ from duvio.models.dehazer import (
 from duvio.tasks.dehaze import LOG_MSE_FLOOR, DehazeGAN, log_mse
 
 
-@pytest.mark.parametrize("name", BACKBONES)
-@pytest.mark.parametrize("channels", [1, 3])
-def test_every_backbone_maps_a_batch_to_the_same_shape_in_unit_range(name, channels):
-    generator = DehazeGenerator(name, in_channels=channels, decoder_channels=[32, 16, 16, 8, 8]).eval()
-    images = torch.rand(2, channels, 40, 72)  # not a multiple of 32: padded, then cropped
+@pytest.mark.parametrize(("name", "channels"), [*((name, 1) for name in BACKBONES), ("mobilenet_v2", 3)])
+def test_every_backbone_carries_a_frame_of_any_size_through_its_maps_exactly(name, channels):
+    """40 x 72 is not a multiple of 32: padded, then cropped. Untrained, the generator is the identity;
+    with a log-gain bias of log(0.5) it halves every pixel, so the maps reach every pixel of the frame."""
+    generator = DehazeGenerator(name, in_channels=channels, decoder_channels=[32, 16, 16, 8, 8], output="affine").eval()
+    images = torch.rand(2, channels, 40, 72)
     with torch.no_grad():
-        restored = generator(images)
-    assert restored.shape == images.shape
-    assert 0.0 <= float(restored.min()) and float(restored.max()) <= 1.0
+        torch.testing.assert_close(generator(images), images)
+        generator.head.bias.copy_(torch.tensor([math.log(0.5)] * channels + [0.0] * channels))  # gains, then offsets
+        torch.testing.assert_close(generator(images), 0.5 * images)
 
 
 def test_unknown_backbone_lists_the_known_ones():

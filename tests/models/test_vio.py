@@ -15,14 +15,26 @@ SMALL = dict(
 )
 
 
-def test_paper_preset_shapes_and_parameter_count():
-    net = DUVIONet(ModelConfig(), (512, 256))  # the paper network at the paper size
+def _count(module: torch.nn.Module) -> int:
+    return sum(p.numel() for p in module.parameters())
+
+
+def test_the_paper_preset_has_the_specs_layers_part_by_part():
+    """SPEC section 2 by hand: bias-free FlowNetS convs with BatchNorm, its Linear to 512 over 1024 x 4 x 8
+    at 512 x 256 (16.8 M weights), the inertial convs and Linear, LSTM(768 -> 1024, 2 layers), MLP 1024-128-6."""
+    net = DUVIONet(ModelConfig(), (512, 256))  # built only: no forward pass at the paper size
+    widths, kernels = [2, 64, 128, 256, 256, 512, 512, 512, 512, 1024], [k for _, k, _ in FLOWNETS_LAYERS]
+    convs = sum(cin * cout * k * k + 2 * cout for cin, cout, k in zip(widths, widths[1:], kernels))
     assert net.visual.feature_shape == (1024, 4, 8)
-    assert sum(p.numel() for p in net.parameters()) == pytest.approx(48e6, rel=0.02)
-    net.eval()
-    poses, (h, c) = net(torch.rand(1, 3, 1, 256, 512), torch.randn(1, 2, 11, 6))
-    assert poses.shape == (1, 2, 6)
-    assert h.shape == c.shape == (2, 1, 1024)
+    assert _count(net.visual) == convs + 1024 * 4 * 8 * 512 + 512
+    inertial = [6, 64, 128, 256]
+    assert _count(net.inertial) == sum(cin * cout * 3 + 3 * cout for cin, cout in zip(inertial, inertial[1:])) + 256 * 11 * 256 + 256
+    assert _count(net.lstm) == 4 * 1024 * (768 + 1024 + 2) + 4 * 1024 * (1024 + 1024 + 2)
+    assert _count(net.head) == 1024 * 128 + 128 + 128 * 6 + 6
+    assert _count(net) == pytest.approx(48e6, rel=0.02)  # SPEC: about 48 M
+    small = DUVIONet(ModelConfig(), (128, 64)).eval()  # the same widths at a size that runs quickly
+    poses, (h, c) = small(torch.rand(1, 3, 1, 64, 128), torch.randn(1, 2, 11, 6))
+    assert poses.shape == (1, 2, 6) and h.shape == c.shape == (2, 1, 1024)
 
 
 def test_wrong_input_size_is_a_clear_error():
