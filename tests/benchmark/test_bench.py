@@ -112,3 +112,40 @@ def test_bench_prints_a_table_by_default_and_skips_an_emulated_bf16_ceiling(caps
                                          "duvio-bench: measuring streaming latency ..."]  # each part as it goes
     assert out.startswith("| measure | value |") and "| stream_backbone | mobilenet_v2 |" in out
     assert "| matmul_tflops_bf16 | skipped: bf16 is emulated on this device |" in out
+
+
+def test_the_timers_measure_the_median_of_what_they_time_after_the_warmup(monkeypatch):
+    """On a fake clock that only the timed work advances: median_seconds and timed_fit (a training batch
+    per cost) give the median of the timed costs; the warm-up's cost is not among them."""
+    from types import SimpleNamespace
+
+    import lightning as L
+
+    from duvio.benchmark import timing
+    from duvio.benchmark.training import timed_fit
+
+    now = [0.0]
+    monkeypatch.setattr(timing, "time", SimpleNamespace(perf_counter=lambda: now[0]))
+    costs = iter([100.0, 3.0, 1.0, 2.0])
+
+    def work() -> None:
+        now[0] += next(costs)
+
+    assert timing.median_seconds(work, warmup=1, repeats=3) == 2.0
+    with pytest.raises(ValueError, match="repeats must be at least 1"):
+        timing.median_seconds(work, warmup=0, repeats=0)
+
+    class Costly(L.LightningModule):
+        def __init__(self) -> None:
+            super().__init__()
+            self.weight = torch.nn.Parameter(torch.zeros(1))
+
+        def training_step(self, batch, batch_idx):
+            now[0] += float(batch["cost"])
+            return (self.weight * 0).sum()
+
+        def configure_optimizers(self):
+            return torch.optim.SGD(self.parameters(), lr=0.1)
+
+    batches = [{"cost": torch.tensor(c)} for c in (50.0, 4.0, 9.0, 5.0, 6.0)]
+    assert timed_fit(Costly(), batches, "32-true", "cpu", warmup=1) == 5.5
