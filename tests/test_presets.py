@@ -7,10 +7,12 @@ from pathlib import Path
 
 import pytest
 import torch
+from lightning.pytorch import Callback
 from omegaconf import OmegaConf
 
 from duvio.config import CONF_DIR
 from duvio.data.datamodule import PoseDataModule
+from duvio.models.vio import DUVIONet
 from duvio.models.dehazer import IdentityDehazer, save_dehazer
 from duvio.tasks.pose import PoseTask
 from duvio.training.runs import train_dehazer
@@ -45,23 +47,50 @@ def test_no_preset_pins_the_precision(command, preset):
         assert compose_config(command, overrides).trainer.precision == "auto"
 
 
+class StepWitness(Callback):
+    """Records, per fit, which of the module's children a training step changed and their sizes."""
+
+    fits: list[dict] = []
+
+    def on_train_start(self, trainer, pl_module) -> None:
+        self.before = {k: v.detach().clone() for k, v in pl_module.named_parameters()}
+
+    def on_train_end(self, trainer, pl_module) -> None:
+        changed = {k.split(".")[0] for k, v in pl_module.named_parameters() if not torch.equal(v, self.before[k])}
+        sizes = {name: sum(p.numel() for p in child.parameters()) for name, child in pl_module.named_children()}
+        StepWitness.fits.append({"changed": changed, "sizes": sizes, "steps": trainer.global_step})
+
+
+WITNESS = "+callbacks.witness._target_=tests.test_presets.StepWitness"
+
+
 @pytest.mark.parametrize("preset", POSE_PRESETS)
-def test_pose_preset_runs_a_fast_dev_run(preset, tiny_dataset, tmp_path):
-    overrides = [f"experiment={preset}", *_tiny(tiny_dataset[0], tmp_path)]
+def test_pose_preset_trains_its_own_network_for_one_step(preset, tiny_dataset, tmp_path):
+    overrides = [f"experiment={preset}", *_tiny(tiny_dataset[0], tmp_path), WITNESS]
     if preset == "paper_duvio":
         save_dehazer(tmp_path / "identity.pt", {"name": "identity"}, IdentityDehazer())
         overrides.append(f"dehazer.checkpoint={tmp_path / 'identity.pt'}")
     cfg = compose_config("train", overrides)
     assert cfg.trainer.fast_dev_run and not cfg.resume
-    train(cfg, tmp_path / "run")  # one training and one validation batch through the preset's network
+    StepWitness.fits.clear()
+    train(cfg, tmp_path / "run")  # fast_dev_run: no checkpoint, so no best value to return
+    (fit,) = StepWitness.fits
+    assert fit["steps"] == 1 and fit["changed"] == {"net"}  # the dehazer in front (if any) stays frozen
+    assert fit["sizes"]["net"] == sum(p.numel() for p in DUVIONet(cfg.model, tuple(cfg.data.image_size)).parameters())
     written = OmegaConf.load(tmp_path / "run" / "config.yaml")
     assert written.model == OmegaConf.to_container(cfg.model, resolve=True)
 
 
 @pytest.mark.parametrize("preset", DEHAZER_PRESETS)
-def test_dehazer_preset_runs_a_fast_dev_run(preset, tiny_dataset, tmp_path):
-    cfg = compose_config("train_dehazer", [f"experiment={preset}", *_tiny(tiny_dataset[0], tmp_path), "gap_frames=2"])
+def test_dehazer_preset_trains_both_networks_for_one_step(preset, tiny_dataset, tmp_path):
+    from duvio.tasks.dehaze import DehazeGAN
+
+    cfg = compose_config("train_dehazer", [f"experiment={preset}", *_tiny(tiny_dataset[0], tmp_path), "gap_frames=2", WITNESS])
+    StepWitness.fits.clear()
     train_dehazer(cfg, tmp_path / "run")
+    (fit,) = StepWitness.fits
+    assert fit["changed"] == {"generator", "discriminator"} and fit["steps"] == 2  # one step of each optimiser
+    assert fit["sizes"]["generator"] == sum(p.numel() for p in DehazeGAN.from_config(cfg).generator.parameters())
     written = OmegaConf.load(tmp_path / "run" / "config.yaml")
     assert written.dehazer == OmegaConf.to_container(cfg.dehazer, resolve=True)
 
@@ -129,6 +158,7 @@ from hydra import compose, initialize_config_dir
 from duvio.tasks.pose import PoseTask
 from duvio.config import CONF_DIR
 from duvio.data.datamodule import PoseDataModule
+from duvio.models.vio import DUVIONet
 
 out, overrides = sys.argv[1], sys.argv[2:]
 with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
