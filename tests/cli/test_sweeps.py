@@ -1,5 +1,7 @@
 """Sweeps through Hydra's launcher plugins: submitit (SLURM, and its local stand-in) and joblib."""
 
+import os
+
 import pytest
 import torch
 from hydra import compose, initialize_config_dir
@@ -29,10 +31,25 @@ def _compose(config: str, overrides: list[str]):
         return compose(config_name=config, overrides=overrides, return_hydra_config=True)
 
 
-def test_the_slurm_preset_asks_for_a_node_per_job_with_its_cpus():
-    launcher = _compose("train", ["hydra/launcher=slurm"]).hydra.launcher
-    assert launcher._target_ == "hydra_plugins.hydra_submitit_launcher.submitit_launcher.SlurmLauncher"
-    assert launcher.cpus_per_task == 8 and launcher.tasks_per_node == 1
+def test_the_slurm_preset_writes_the_sbatch_header_it_promises(tmp_path, monkeypatch):
+    """The preset's keys go to submitit as hydra-submitit-launcher passes them (shared keys plain, the rest
+    prefixed ``slurm_``), so a misspelt key fails here, and sbatch would get one task per node with 8 CPUs."""
+    import submitit
+    from hydra_plugins.hydra_submitit_launcher.config import BaseQueueConf
+
+    launcher = OmegaConf.to_container(_compose("train", ["hydra/launcher=slurm", "hydra.launcher.partition=gpu"]).hydra.launcher)
+    assert launcher.pop("_target_").endswith("submitit_launcher.SlurmLauncher")
+    srun = tmp_path / "bin" / "srun"  # submitit looks for it before it writes anything
+    srun.parent.mkdir()
+    srun.write_text("#!/bin/sh\n")
+    srun.chmod(0o755)
+    monkeypatch.setenv("PATH", f"{srun.parent}:{os.environ['PATH']}")
+    executor = submitit.AutoExecutor(folder=tmp_path / "jobs", cluster="slurm")
+    shared, init = set(OmegaConf.structured(BaseQueueConf).keys()), {"submitit_folder", "max_num_timeout"}
+    executor.update_parameters(**{k if k in shared else f"slurm_{k}": v for k, v in launcher.items() if k not in init})
+    header = {line for line in executor._executor._make_submission_file_text("duvio-train", "0").splitlines() if line.startswith("#SBATCH")}
+    assert {"#SBATCH --partition=gpu", "#SBATCH --nodes=1", "#SBATCH --ntasks-per-node=1", "#SBATCH --cpus-per-task=8",
+            "#SBATCH --gpus-per-node=1", "#SBATCH --mem=32GB", "#SBATCH --time=720"} <= header
 
 
 @pytest.mark.parametrize(("config", "preset"), [("train", "optuna"), ("train_dehazer", "optuna_dehazer")])
