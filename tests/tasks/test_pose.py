@@ -127,14 +127,17 @@ def test_init_from_takes_the_weights_but_not_the_optimiser(tmp_path, tiny_datase
         task.load_network_weights(tmp_path / "missing.ckpt")
 
 
-def test_a_released_checkpoint_keeps_weights_and_hyperparameters_only(tmp_path):
+def test_a_released_checkpoint_keeps_weights_and_hyperparameters_only(tmp_path, capsys):
+    from duvio.cli.release import main as release_main
     from duvio.training.release import release
 
     task = PoseTask(frames=FRAMES, model={**SMALL})
     full = {"state_dict": task.state_dict(), "hyper_parameters": dict(task.hparams), "optimizer_states": [{"a": 1}],
             "pytorch-lightning_version": "2.5.0", "epoch": 3, "global_step": 7}
     torch.save(full, tmp_path / "full.ckpt")
-    release(tmp_path / "full.ckpt", tmp_path / "released.ckpt")
+    assert release_main(["--ckpt", str(tmp_path / "full.ckpt"), "--out", str(tmp_path / "released.ckpt")]) == 0
+    size = (tmp_path / "released.ckpt").stat().st_size / 2**20
+    assert capsys.readouterr().out.strip() == f"wrote {tmp_path / 'released.ckpt'} ({size:.1f} MiB, epoch 3, step 7)"
     loaded = PoseTask.load_from_checkpoint(tmp_path / "released.ckpt", map_location="cpu")
     for key, value in task.state_dict().items():
         torch.testing.assert_close(loaded.state_dict()[key], value)
