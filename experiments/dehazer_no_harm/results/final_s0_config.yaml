@@ -1,5 +1,8 @@
 data:
   root: data/synthetic
+  source:
+    _target_: duvio.data.aqualoc.AqualocSource
+    site: harbor
   site: harbor
   train_sequences:
   - 2
@@ -13,7 +16,7 @@ data:
   - 7
   fraction: 1.0
   cache_dir: data/cache
-  synthesize_if_missing: true
+  generate: null
   seed: 0
   seq_len: 11
   stride: 1
@@ -25,6 +28,7 @@ data:
   cache_size:
   - 128
   - 64
+  check_frame_size: true
   batch_size: 16
   num_workers: 1
 trainer:
@@ -34,7 +38,7 @@ trainer:
   devices: auto
   strategy: auto
   num_nodes: 1
-  precision: bf16-mixed
+  precision: auto
   limit_train_batches: 1.0
   limit_val_batches: 1.0
   val_check_interval: 1.0
