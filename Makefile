@@ -55,7 +55,7 @@ test: $(STAMP)
 	$(BIN)/python -m pytest
 
 ## Mutation testing of the numerical core (slow; not part of `make test`): the score per module and
-## the surviving mutants. `mutmut show NAME` prints one; tests/equivalent_mutants.txt lists the judged ones.
+## the surviving mutants. `mutmut show NAME` prints one; tests/judged_mutants.toml records the judged ones by content.
 mutation: $(STAMP)
 	$(BIN)/python -m pip install --quiet -e '.[dev,mutation]'
 	$(BIN)/mutmut run

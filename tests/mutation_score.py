@@ -77,8 +77,9 @@ def changes(names: list[str], root: Path = MUTANTS) -> dict[str, Change]:
         if file not in sources:
             sources[file] = _functions((root / file).read_text())
         functions = sources[file]
-        original = functions[f"{mangled}__mutmut_orig"].splitlines()[1:]  # the def line carries the variant's name
-        mutated = functions[f"{mangled}__mutmut_{number}"].splitlines()[1:]
+        # each variant's def line carries its own name: named alike, a changed default argument shows
+        original, mutated = (functions[f"{mangled}__mutmut_{variant}"].replace(f"{mangled}__mutmut_{variant}", mangled, 1).splitlines()
+                             for variant in ("orig", number))
         removed, added = [], []
         for line in difflib.ndiff(original, mutated):
             if line.startswith("- "):

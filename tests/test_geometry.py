@@ -107,3 +107,9 @@ def test_the_halfway_motion_averages_translations_and_halves_the_rotation_betwee
     half = (r_a.inv() * r_h).magnitude()  # as far from either end, half the way between them
     np.testing.assert_allclose(half, (r_h.inv() * r_b).magnitude(), atol=1e-12)
     np.testing.assert_allclose(2 * half, (r_a.inv() * r_b).magnitude(), atol=1e-12)
+
+
+def test_halfway_motion_keeps_the_shape_it_is_given():
+    a, b = np.array([0.2, 0.0, 0.0, 0.0, 0.0, 0.1]), np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.3])
+    np.testing.assert_allclose(geometry.halfway_motion(a, b), [0.1, 0.0, 0.0, 0.0, 0.0, 0.2], atol=1e-12)
+    assert geometry.halfway_motion(np.tile(a, (2, 3, 1)), np.tile(b, (2, 3, 1))).shape == (2, 3, 6)

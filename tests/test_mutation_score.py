@@ -74,3 +74,24 @@ def test_a_record_with_an_unknown_verdict_is_refused(tmp_path):
     path.write_text(path.read_text().replace('verdict = "equivalent"', 'verdict = "probably fine"'))
     with pytest.raises(ValueError, match="mutant record 1: verdict 'probably fine'"):
         read_judged(path)
+
+
+def test_every_committed_record_names_a_line_the_current_code_still_has():
+    """Without a mutmut run (CI has none): each judged mutant's original line is still in its function,
+    so an edit under a record shows here, not only at the next ``make mutation``."""
+    import ast
+
+    repo = Path(__file__).resolve().parents[1]
+    judged = read_judged()
+    assert len(judged) > 30 and {j.verdict for j in judged} == {"equivalent", "cuda-only"}
+    for judgement in judged:
+        change = judgement.change
+        tree = ast.parse((repo / change.file).read_text())
+        name = change.function.split(".")[-1]
+        sources = [ast.get_source_segment((repo / change.file).read_text(), node) for node in ast.walk(tree)
+                   if isinstance(node, ast.FunctionDef) and node.name == name]
+        assert sources, f"{change.file}: no function {change.function}"
+        lines = {line.strip() for source in sources for line in source.splitlines()}
+        original = change.original.replace(f"def x_{name}(", f"def {name}(")
+        assert all(line in lines for line in original.splitlines()), f"{change.file} {change.function}: {change.original!r} is gone"
+        assert judgement.reason

@@ -185,3 +185,46 @@ def test_gyro_rotations_keep_full_precision_on_unix_time_stamps():
     near_zero = camera_gyro_rotations(grid, gyro, T_cam_imu)
     for epoch in (1_700_000_000_000_000_000, 3_000_000_000_000_000_000):
         np.testing.assert_allclose(camera_gyro_rotations(grid + epoch, gyro, T_cam_imu), near_zero, rtol=1e-12, atol=1e-15)
+
+
+def test_grid_intervals_round_the_rate_ratio_and_an_imu_slower_than_the_camera_is_named():
+    """20 Hz frames: a 200 Hz IMU gives 10 intervals, a 20 Hz one 1; a 5 Hz one is refused with both rates."""
+    from duvio.data.records import ImuData
+    from duvio.data.sync import grid_intervals
+
+    frames = np.arange(21, dtype=np.int64) * 50_000_000
+
+    def imu(rate_hz: int) -> ImuData:
+        stamps = np.arange(rate_hz + 1, dtype=np.int64) * (1_000_000_000 // rate_hz)  # one second
+        return ImuData(Path("imu.csv"), stamps, np.zeros((len(stamps), 3)), np.zeros((len(stamps), 3)))
+
+    assert (grid_intervals(frames, imu(200)), grid_intervals(frames, imu(20)), grid_intervals(frames, imu(30))) == (10, 1, 2)
+    with pytest.raises(DataFormatError) as error:
+        grid_intervals(frames, imu(5))
+    assert str(error.value) == "imu.csv: the IMU (5.0 Hz) is slower than the camera (20.0 Hz)"
+
+
+def test_a_100_hz_imu_gets_five_grid_intervals_per_frame_and_the_same_gyro_rotations():
+    images, imu, truth, calibration = hand_made_inputs()
+    at_200 = synchronize("h", images, imu, truth, calibration)
+    half = type(imu)(imu.path, imu.timestamps_ns[::2], imu.gyro[::2], imu.accel[::2])
+    at_100 = synchronize("h", images, half, truth, calibration)
+    assert (at_200.imu_per_frame, at_100.imu_per_frame) == (10, 5)
+    assert len(at_100.imu_timestamps_ns) == 5 * (len(at_100.timestamps_ns) - 1) + 1
+    np.testing.assert_array_equal(at_100.imu_timestamps_ns, at_200.imu_timestamps_ns[::2])
+    np.testing.assert_allclose(at_100.gyro_rotations(), at_200.gyro_rotations(), atol=1e-4)  # a gyro linear in time
+
+
+def test_the_sequence_states_its_duration_and_imu_rate_in_seconds_and_hertz():
+    sequence = synchronize("h", *hand_made_inputs())  # 20 frames at 20 Hz, a 200 Hz IMU over the same span
+    assert sequence.report.duration_s == 0.95 and sequence.report.imu_rate_hz == pytest.approx(200.0, rel=1e-12)
+
+
+def test_a_source_read_by_default_checks_that_every_listed_frame_is_on_disk(dataset_copy):
+    from duvio.data.aqualoc import AqualocSource, locate_sequence
+    from duvio.data.sync import read_synchronized
+
+    files = locate_sequence(dataset_copy.parent, 7)
+    (files.image_dir / "frame000003.png").unlink()
+    with pytest.raises(DataFormatError, match="frame000003.png"):
+        read_synchronized(AqualocSource(dataset_copy.parent, "harbor"), 7)

@@ -36,7 +36,7 @@ def test_mean_translation_pools_every_pair_of_every_sequence(noise_free_dataset)
     a, b = load_sequence(root, 1, HARBOR), load_sequence(root, 7, HARBOR)
     pooled = np.concatenate([a.relative_poses(), b.relative_poses()])[:, TRANSLATION].mean(0)
     np.testing.assert_allclose(mean_translation([a.relative_poses(), b.relative_poses()]), pooled)
-    with pytest.raises(ValueError, match="at least one"):
+    with pytest.raises(ValueError, match="^mean_motion needs at least one training sequence$"):
         mean_translation([])
 
 

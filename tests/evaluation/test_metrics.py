@@ -7,6 +7,7 @@ from scipy.spatial.transform import Rotation
 from duvio import geometry
 from duvio.data.trajectory_files import read_tum, write_tum
 from duvio.evaluation.metrics import (
+    align,
     ate_rmse,
     drift_pct,
     groundtruth_rpe,
@@ -194,3 +195,31 @@ def test_sim3_alignment_undoes_scale_and_se3_cannot():
     assert ate_rmse(offset @ reference, reference, "none") > 1.0
     with pytest.raises(ValueError, match="unknown alignment 'affine'"):
         ate_rmse(copy, reference, "affine")
+
+
+def test_alignment_is_rigid_unless_asked_to_scale():
+    """A copy at twice the size, turned and moved: by default SE(3) (scale 1, the size error stays), Sim(3) on request."""
+    rng = np.random.default_rng(3)
+    reference = geometry.make_pose(Rotation.random(20, random_state=4).as_matrix(), rng.normal(size=(20, 3)))
+    turn = geometry.make_pose(Rotation.from_euler("z", 30, degrees=True).as_matrix(), np.array([1.0, -2.0, 0.5]))
+    copy = turn @ reference
+    copy[:, :3, 3] *= 2.0
+    assert umeyama_alignment(copy[:, :3, 3], reference[:, :3, 3])[2] == 1.0
+    assert umeyama_alignment(copy[:, :3, 3], reference[:, :3, 3], with_scale=True)[2] == pytest.approx(0.5)
+    np.testing.assert_array_equal(align(copy, reference), align(copy, reference, "se3"))
+    assert ate_rmse(align(copy, reference, "sim3"), reference, "none") < 1e-9 < ate_rmse(align(copy, reference), reference, "none")
+
+
+def test_pose_metrics_take_the_alignment_and_the_motions_they_are_given():
+    """A jitter on every odd frame: each consecutive motion is wrong, every two-frame motion right;
+    a rigidly moved copy has ATE 0 after SE(3) alignment only."""
+    reference = np.tile(np.eye(4), (9, 1, 1))
+    reference[:, 0, 3] = 0.1 * np.arange(9)
+    jittered = reference.copy()
+    jittered[1::2, 1, 3] += 0.01
+    every_other = (np.arange(0, 8, 2), np.arange(2, 9, 2))
+    assert pose_metrics(jittered, reference)["rpe_trans_m"] == pytest.approx(0.01)
+    assert pose_metrics(jittered, reference, rpe_motions=every_other)["rpe_trans_m"] < 1e-12
+    moved = geometry.make_pose(np.eye(3), np.array([0.0, 0.0, 1.0])) @ reference
+    assert pose_metrics(moved, reference)["ate_rmse_m"] < 1e-12
+    assert pose_metrics(moved, reference, alignment="none")["ate_rmse_m"] == pytest.approx(1.0)

@@ -90,10 +90,15 @@ def test_delta_pairs_follow_frames_metres_and_seconds_without_overlap():
     np.testing.assert_array_equal(np.stack(delta_pairs(poses, times, 0.2, "s"), axis=1), [[0, 2], [2, 4], [4, 6], [6, 8]])
     with pytest.raises(ValueError, match="a delta of 2 m is longer than the trajectory"):
         delta_pairs(poses, times, 2, "m")
-    with pytest.raises(ValueError, match="delta 1.5 f: expected a positive whole number"):
-        delta_pairs(poses, times, 1.5, "f")
-    with pytest.raises(ValueError, match="delta unit 'd'"):
-        delta_pairs(poses, times, 1, "d")
+    np.testing.assert_array_equal(np.stack(delta_pairs(poses, times, 8), axis=1), [[0, 8]])  # frames by default; one pair is enough
+    step = 0.5 * (1 - 1e-9)  # a motion as long as the delta to within its rounding tolerance ends a pair
+    np.testing.assert_array_equal(np.stack(delta_pairs(poses[:3], np.array([0.0, step, 2 * step]), 0.5, "s"), axis=1), [[0, 1], [1, 2]])
+    for delta, unit, message in ((1.5, "f", "delta 1.5 f: expected a positive whole number"), (0, "f", "delta 0 f: expected a positive whole number"),
+                                 (0.0, "m", "delta 0.0 m: expected a positive number"), (-1, "s", "delta -1 s: expected a positive number"),
+                                 (1, "d", "delta unit 'd': expected one of f, m, s")):
+        with pytest.raises(ValueError) as error:
+            delta_pairs(poses, times, delta, unit)
+        assert str(error.value) == message
 
 
 def test_nanosecond_tum_stamps_are_read_as_nanoseconds_unless_told_otherwise(tmp_path, capsys):
