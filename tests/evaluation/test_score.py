@@ -41,6 +41,21 @@ def test_a_tolerance_of_half_the_frame_interval_or_more_is_warned_about(caplog):
     assert "max-diff" not in caplog.text
 
 
+def test_measured_pose_rpe_is_taken_between_the_measured_poses_the_estimate_spans_and_nan_below_two():
+    """Every 10th pose measured; an estimate 0.01 m off at every odd pose (none measured) scores
+    0 between measured poses; one that spans a single measured pose has no such RPE (NaN), the rest as usual."""
+    poses = np.tile(np.eye(4), (len(FRAMES_S), 1, 1))
+    poses[:, 0, 3] = np.arange(len(FRAMES_S)) * 0.01
+    measured = np.arange(len(FRAMES_S)) % 10 == 0
+    reference = Reference("h99", FRAMES_S, poses, measured)
+    off = poses.copy()
+    off[1::2, 1, 3] += 0.01
+    metrics, _ = score(FRAMES_S, off, reference)
+    assert metrics["gt_rpe_trans_m"] == pytest.approx(0.0, abs=1e-12) and metrics["rpe_trans_m"] == pytest.approx(0.01)
+    short, pairs = score(FRAMES_S[12:19], off[12:19], reference)  # frames 12-18: none measured
+    assert pairs == 7 and np.isnan(short["gt_rpe_trans_m"]) and np.isnan(short["gt_rpe_rot_deg"]) and short["rpe_trans_m"] == pytest.approx(0.01)
+
+
 def test_the_euroc_exports_body_frame_imu_clock_ground_truth_scores_zero_against_both_layouts(tiny_dataset, tmp_path):
     """What VINS-Mono or OpenVINS write (body poses on the IMU clock), here the export's own ground truth."""
     import json

@@ -414,7 +414,7 @@ class _Brightness(torch.nn.Module):
         return torch.cat([translation, gyro_rotation], dim=-1), state
 
 
-@pytest.mark.parametrize("delivery", ["imu_ahead", "imu_in_bursts", "dehazer_in_front"])
+@pytest.mark.parametrize("delivery", ["imu_ahead", "imu_in_bursts", "dehazer_in_front", "bf16"])
 def test_streaming_frames_and_imu_gives_the_evaluations_motions(delivery, trained, tiny_dataset, tmp_path):
     from duvio.evaluation.trajectories import predict
     from duvio.streaming import StreamingVIO
@@ -423,7 +423,10 @@ def test_streaming_frames_and_imu_gives_the_evaluations_motions(delivery, traine
     if delivery == "dehazer_in_front":
         task.net, task.dehazer = _Brightness(task.net.inertial), _Darken()
     module = _h07_test_module(tiny_dataset, tmp_path)
-    expected = predict(task, module, 0, torch.device("cpu"), bf16=False, runs={"model": "both"})["model"]
+    bf16 = delivery == "bf16"
+    expected = predict(task, module, 0, torch.device("cpu"), bf16=bf16, runs={"model": "both"})["model"]
+    if bf16:  # bfloat16 autocast rounds the network's activations: both paths alike, unlike fp32
+        assert np.abs(predict(task, module, 0, torch.device("cpu"), bf16=False, runs={"model": "both"})["model"] - expected).max() > 1e-5
     if delivery == "dehazer_in_front":  # the dehazer changes what the network sees, in both paths alike
         task.dehazer = None
         assert np.abs(predict(task, module, 0, torch.device("cpu"), bf16=False, runs={"model": "both"})["model"] - expected).max() > 1e-3
@@ -431,7 +434,7 @@ def test_streaming_frames_and_imu_gives_the_evaluations_motions(delivery, traine
     sequence = load_sequence(tiny_dataset[0], 7)
     raw = aqualoc.read_imu_csv(aqualoc.locate_sequence(tiny_dataset[0], 7).imu_csv)
     cached = module.datasets["test"].frames[0]
-    stream = StreamingVIO(task, sequence.calibration, initial_pose=sequence.poses[0])
+    stream = StreamingVIO(task, sequence.calibration, initial_pose=sequence.poses[0], bf16=bf16)
     shift_ns = round(sequence.calibration.timeshift_cam_imu * 1e9)
     steps, k = [], 0
     for n, (stamp, row) in enumerate(zip(sequence.timestamps_ns, sequence.frame_rows)):
@@ -442,7 +445,7 @@ def test_streaming_frames_and_imu_gives_the_evaluations_motions(delivery, traine
             steps += stream.add_imu(int(raw.timestamps_ns[k]), raw.gyro[k], raw.accel[k])
             k += 1
     assert [s.stamp_ns for s in steps] == list(sequence.timestamps_ns)
-    np.testing.assert_allclose(np.stack([s.motion for s in steps[1:]]), expected, atol=2e-5)
+    np.testing.assert_allclose(np.stack([s.motion for s in steps[1:]]), expected, atol=2e-3 if bf16 else 2e-5)
     chained = geometry.chain(sequence.poses[0], geometry.vector_to_pose(expected))
     np.testing.assert_allclose(steps[-1].pose, chained[-1], atol=1e-4)
     assert all(s.latency_ms > 0 for s in steps[1:])
