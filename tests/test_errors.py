@@ -193,3 +193,16 @@ def test_every_checkpoint_reading_tool_refuses_an_empty_or_foreign_file_in_one_l
             main(["--ckpt", str(tmp_path / name), *rest])
         assert str(stop.value).startswith(f"duvio-{command}: error: {tmp_path / name}: {problem}"), stop.value
     assert not (tmp_path / "out").exists() and not (tmp_path / "out.ckpt").exists()
+
+
+def test_duvio_eval_refuses_a_checkpoint_without_hyperparameters_naming_it(tmp_path):
+    import torch
+
+    from duvio.errors import DataFormatError
+    from duvio.evaluation.runs import evaluate_checkpoint
+    from tests.conftest import compose_config
+
+    torch.save({"state_dict": {"net.w": torch.zeros(2)}}, tmp_path / "weights_only.ckpt")
+    with pytest.raises(DataFormatError, match=rf"^{tmp_path / 'weights_only.ckpt'}: not a duvio-train checkpoint \(no hyper_parameters\)$"):
+        evaluate_checkpoint(compose_config("eval", [f"ckpt_path={tmp_path / 'weights_only.ckpt'}", "scenarios=[original]"]), tmp_path / "eval")
+    assert not (tmp_path / "eval" / "metrics.json").exists()
