@@ -82,4 +82,3 @@ def evaluate_dehazer(
         }
     write_metrics(out_dir / "metrics.json", "dehazer", results)
     return results
-
