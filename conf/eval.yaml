@@ -2,6 +2,7 @@
 defaults:
   - eval_schema
   - data: synthetic
+  - scenario/water@water: harbour
   - _self_
 
 hydra:

@@ -2,6 +2,7 @@
 defaults:
   - train_schema
   - data: synthetic
+  - scenario/water@water: harbour
   - scenario: original
   - model: paper
   - trainer: default

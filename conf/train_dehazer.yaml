@@ -3,6 +3,7 @@
 defaults:
   - train_dehazer_schema
   - data: synthetic
+  - scenario/water@water: harbour
   - trainer: default
   - logger: tensorboard
   - callbacks: default

@@ -140,6 +140,48 @@ class ScenarioConfig:
 
 
 @dataclass
+class WaterConfig:
+    """The ``turbid`` scenario's water: ranges drawn per window (``[low, high]``, at severity 1 where
+    a value grows with severity), group ``scenario/water`` (key ``water``). Formation model: :mod:`duvio.formation`.
+
+    Attributes:
+        altitude_m: camera altitude above the seabed.
+        beta: attenuation of the direct signal, 1/m (times the severity).
+        backscatter_ratio: backscatter coefficient over ``beta``.
+        veil: backscatter at infinite range.
+        density_contrast: relative spread of the medium's density map (0: uniform water).
+        density_drift: largest drift of the density map per frame, as a fraction of the image (times the severity).
+        forward_scatter: ``g``: the share ``1 - exp(-g beta d)`` of the direct signal spread by the wide PSF.
+        psf_width: the wide PSF's sigma as a fraction of the image width.
+        light: light level at severity 1 (``light ** severity``: 1 in clear water).
+        read_std: sensor read noise before the gain (times the severity).
+        shot_std: sensor shot noise before the gain, times the square root of the signal (times the severity).
+        max_gain: the camera's largest auto-gain.
+        snow_particles: marine snow particles per 512 x 256 frame at severity 1.
+        snow_speed: the particles' common drift per frame, as a fraction of the image height.
+        snow_spread: each particle's own velocity, relative to the common drift.
+        snow_brightness: a particle's peak brightness at severity 1.
+    """
+
+    altitude_m: list[float] = field(default_factory=lambda: [1.5, 2.5])
+    beta: list[float] = field(default_factory=lambda: [0.35, 0.6])
+    backscatter_ratio: list[float] = field(default_factory=lambda: [1.0, 1.6])
+    veil: list[float] = field(default_factory=lambda: [0.5, 0.85])
+    density_contrast: float = 0.5
+    density_drift: float = 0.01
+    forward_scatter: list[float] = field(default_factory=lambda: [0.4, 0.8])
+    psf_width: list[float] = field(default_factory=lambda: [0.02, 0.05])
+    light: list[float] = field(default_factory=lambda: [0.15, 0.5])
+    read_std: float = 0.01
+    shot_std: float = 0.02
+    max_gain: float = 16.0
+    snow_particles: int = 250
+    snow_speed: list[float] = field(default_factory=lambda: [0.002, 0.02])
+    snow_spread: float = 0.3
+    snow_brightness: list[float] = field(default_factory=lambda: [0.2, 0.8])
+
+
+@dataclass
 class ModelConfig:
     """Widths and dropout of the pose network; defaults are the paper's. Its input size is the data's
     (``data.image_size``, recorded in the checkpoint's ``frames``).
@@ -257,10 +299,12 @@ class TrainConfig:
         test_scenarios: after training, evaluate the best checkpoint on the test sequences under these
             scenarios as ``duvio-eval`` does, into the run dir (``metrics.json``, ``trajectories/``,
             TensorBoard scalars): what ``duvio-report`` reads from a sweep. Empty: no evaluation.
+        water: the ``turbid`` scenario's ranges (group ``scenario/water``).
     """
 
     data: DataConfig = field(default_factory=DataConfig)
     scenario: ScenarioConfig = field(default_factory=ScenarioConfig)
+    water: WaterConfig = field(default_factory=WaterConfig)
     model: ModelConfig = field(default_factory=ModelConfig)
     optim: OptimConfig = field(default_factory=OptimConfig)
     trainer: TrainerConfig = field(default_factory=TrainerConfig)
@@ -285,6 +329,7 @@ class EvalConfig:
         data: the data (its ``image_size`` and ``cache_size`` are taken from the checkpoint).
         scenarios: one evaluation per scenario.
         severity: their severity (``None``: paper defaults).
+        water: the ``turbid`` scenario's ranges (group ``scenario/water``).
         seed: seeds the degradations (the same seed gives the same frames).
         device: ``auto``, ``cpu`` or ``cuda``.
         bf16: bfloat16 autocast.
@@ -301,6 +346,7 @@ class EvalConfig:
     data: DataConfig = field(default_factory=DataConfig)
     scenarios: list[str] = field(default_factory=lambda: ["original", "distortion", "turbid"])
     severity: float | None = None
+    water: WaterConfig = field(default_factory=WaterConfig)
     seed: int = 0
     device: str = "auto"
     bf16: bool = False
@@ -374,6 +420,7 @@ class DehazeTrainConfig:
     Attributes:
         scenarios: the disturbances it learns to undo (``original``: clean frames, which it must leave alone).
         severity: their severity (``None``: paper defaults).
+        water: the ``turbid`` scenario's ranges (group ``scenario/water``).
         train_fraction: share of each sequence used for training (paper: 80 % of the images).
         gap_frames: frames left out between the training and validation parts of a sequence.
         seed: fixes data order, degradations and initialisation.
@@ -387,6 +434,7 @@ class DehazeTrainConfig:
     dehazer: DehazerConfig = field(default_factory=DehazerConfig)
     scenarios: list[str] = field(default_factory=lambda: ["original", "distortion", "turbid"])
     severity: float | None = None
+    water: WaterConfig = field(default_factory=WaterConfig)
     train_fraction: float = 0.8
     gap_frames: int = 10
     seed: int = 0
@@ -405,6 +453,7 @@ class DehazeEvalConfig:
         image_size: (W, H) to evaluate at instead of the size the dehazer was trained at.
         scenarios: one evaluation per scenario.
         severity: their severity (``None``: paper defaults).
+        water: the ``turbid`` scenario's ranges (group ``scenario/water``).
         seed: seeds the degradations.
         test_every: frame step on the test sequences.
         device: ``auto``, ``cpu`` or ``cuda``.
@@ -415,6 +464,7 @@ class DehazeEvalConfig:
     image_size: list[int] | None = None
     scenarios: list[str] = field(default_factory=lambda: ["original", "distortion", "turbid"])
     severity: float | None = None
+    water: WaterConfig = field(default_factory=WaterConfig)
     seed: int = 0
     test_every: int = 5
     device: str = "auto"
@@ -445,6 +495,23 @@ def check_data(data: DataConfig) -> None:
     for split in ("train", "val", "test"):
         numbers = list(getattr(data, f"{split}_sequences"))
         _require(bool(numbers) and all(n >= 1 for n in numbers), f"data.{split}_sequences", numbers, "a non-empty list of sequence numbers (1 or more)")
+
+
+def check_water(water: WaterConfig) -> None:
+    """Fails in one line naming the key when a ``water`` range or value is out of range."""
+    bounds = {"altitude_m": (0.0, None), "beta": (0.0, None), "backscatter_ratio": (0.0, None), "veil": (0.0, 1.0),
+              "forward_scatter": (0.0, None), "psf_width": (0.0, 0.25), "light": (0.0, 1.0), "snow_speed": (0.0, 1.0),
+              "snow_brightness": (0.0, 1.0)}
+    for key, (low, high) in bounds.items():
+        value = list(getattr(water, key))
+        ok = len(value) == 2 and low <= value[0] <= value[1] and (high is None or value[1] <= high)
+        _require(ok and (key != "light" or value[0] > 0), f"water.{key}", value,
+                 f"[low, high] with {low} {'<' if key == 'light' else '<='} low <= high" + ("" if high is None else f" <= {high}"))
+    for key in ("density_contrast", "density_drift", "read_std", "shot_std", "snow_spread"):
+        _require(getattr(water, key) >= 0, f"water.{key}", getattr(water, key), "0 or more")
+    _require(water.density_contrast < 1, "water.density_contrast", water.density_contrast, "below 1 (the density stays positive)")
+    _require(water.max_gain >= 1, "water.max_gain", water.max_gain, "1 or more")
+    _require(water.snow_particles >= 0, "water.snow_particles", water.snow_particles, "0 or more")
 
 
 def check_optim(lr: float, betas: list[float], prefix: str, weight_decay: float = 0.0) -> None:
@@ -495,6 +562,7 @@ def register_configs() -> None:
     store.store(name="synth_schema", node=SynthConfig)
     store.store(group="data", name="schema", node=DataConfig)
     store.store(group="scenario", name="schema", node=ScenarioConfig)
+    store.store(group="scenario/water", name="schema", node=WaterConfig)
     store.store(group="model", name="schema", node=ModelConfig)
     store.store(group="trainer", name="schema", node=TrainerConfig)
     store.store(name="train_schema", node=TrainConfig)

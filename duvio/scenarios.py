@@ -6,12 +6,14 @@ model, marine snow, low-light noise). Each has a ``severity`` in [0, 1] (0 = no 
 takes :data:`DEFAULT_SEVERITY`, the condition used for the paper's experiments. Scenarios compose
 with ``+`` (``"distortion+turbid"``).
 
-Temporal consistency: within one window (the T axis) the medium and the warp are drawn once and
-shared by its frames (kornia ``VideoSequential(same_on_frame=True)``); noise and marine snow are
-drawn per frame. All draws come from torch's global generator, so ``torch.manual_seed(s)`` before a
-call fixes the result on a given device.
+Temporal consistency: within one window (the T axis) the warp, the medium, the light and the
+marine snow are drawn once and shared by its frames (the medium's density and the snow drift from
+frame to frame); noise is drawn per frame. All draws come from torch's global generator, so
+``torch.manual_seed(s)`` before a call fixes the result on a given device.
 
-Turbid image formation: :mod:`duvio.formation`.
+Turbid image formation: :mod:`duvio.formation`; its ranges: :class:`duvio.config.WaterConfig`
+(``conf/scenario/water/``). Degrade frames at 256 x 192 or more (:func:`duvio.data.transforms.degradation_size`):
+the wide PSF, the snow and the noise are defined per pixel of the sensor, not of the network.
 """
 
 from __future__ import annotations
@@ -26,7 +28,8 @@ from kornia.augmentation import AugmentationBase2D, IntensityAugmentationBase2D
 from kornia.contrib import diamond_square
 from torch import Tensor, nn
 
-from duvio.formation import medium_maps, turbid_medium
+from duvio.config import WaterConfig, check_water
+from duvio.formation import auto_gain_sensor, drifting_density, medium_maps, turbid_medium
 
 DEFAULT_SEVERITY = {"original": 0.0, "distortion": 0.5, "turbid": 0.5}
 """The paper's conditions (its amounts are not published; these give clearly degraded, still textured frames)."""
@@ -44,48 +47,6 @@ def _unique_rows(keys: Tensor) -> tuple[Tensor, Tensor, Tensor]:
     first = torch.full((len(unique),), len(keys), dtype=torch.long, device=keys.device)
     first.scatter_reduce_(0, inverse, torch.arange(len(keys), device=keys.device), reduce="amin")
     return unique, first, inverse
-
-
-class RandomUnderwaterTurbidity(IntensityAugmentationBase2D):
-    """A random scattering medium per image (per window inside :class:`Scenario`).
-
-    Args:
-        severity: 0 (clear water) to 1 (extreme turbidity).
-        p: probability of applying the medium to an image.
-    """
-
-    PARAMETERS = ("altitude_m", "beta_direct", "beta_backscatter", "veil", "medium", "blur_sigma")
-
-    def __init__(self, severity: float, p: float = 1.0) -> None:
-        super().__init__(p=p, same_on_batch=False)
-        self.severity = severity
-
-    def generate_parameters(self, batch_shape: tuple[int, ...]) -> dict[str, Tensor]:
-        n, s = batch_shape[0], self.severity
-        beta = s * torch.empty(n).uniform_(0.35, 0.6)
-        return {
-            "altitude_m": torch.empty(n).uniform_(1.5, 2.5),
-            "beta_direct": beta,
-            "beta_backscatter": beta * torch.empty(n).uniform_(1.0, 1.6),
-            "veil": torch.empty(n).uniform_(0.5, 0.85),
-            "medium": diamond_square((n, 1, 17, 33), roughness=0.6),
-            "blur_sigma": s * torch.empty(n).uniform_(0.5, 2.0),
-        }
-
-    def apply_transform(
-        self, input: Tensor, params: dict[str, Tensor], flags: dict[str, Any], transform: Tensor | None = None
-    ) -> Tensor:
-        h, w = input.shape[-2:]
-        to = {k: params[k].to(input.device, input.dtype) for k in self.PARAMETERS}
-        # A window's frames share their medium: build the maps once per distinct draw.
-        keys = torch.cat([to[k].flatten(1) if to[k].ndim > 1 else to[k][:, None] for k in self.PARAMETERS], dim=1)
-        _, first, inverse = _unique_rows(keys)
-        medium = F.interpolate(to["medium"][first], size=(h, w), mode="bilinear", align_corners=True)
-        transmission, backscatter = medium_maps(
-            to["altitude_m"][first], to["beta_direct"][first], to["beta_backscatter"][first], to["veil"][first],
-            density=1.0 + 0.5 * (2.0 * medium - 1.0),
-        )
-        return turbid_medium(input, transmission[inverse], backscatter[inverse], to["blur_sigma"] * h / 256.0)
 
 
 def refraction_field(coarse: Tensor, waves: Tensor, height: int, width: int) -> Tensor:
@@ -176,39 +137,6 @@ class RandomRefraction(AugmentationBase2D):
         return refraction_warp(input, coarse, waves, amplitude=0.04 * self.severity)
 
 
-class RandomMarineSnow(IntensityAugmentationBase2D):
-    """Bright, blurred particles near the camera, new in every frame.
-
-    Args:
-        severity: 0 (none) to 1 (a blizzard of particles).
-        particles: particles per 512 x 256 frame at severity 1.
-    """
-
-    def __init__(self, severity: float, particles: int = 250, p: float = 1.0) -> None:
-        super().__init__(p=p, same_on_batch=False)
-        self.severity = severity
-        self.particles = particles
-
-    def generate_parameters(self, batch_shape: tuple[int, ...]) -> dict[str, Tensor]:
-        n, _, h, w = batch_shape
-        count = max(1, round(self.severity * self.particles * h * w / (512 * 256)))
-        return {
-            "position": torch.rand(n, count, 2),
-            "brightness": torch.empty(n, count).uniform_(0.2, 0.8) * math.sqrt(self.severity),
-            "large": torch.rand(n, count) < 0.2,
-        }
-
-    def apply_transform(
-        self, input: Tensor, params: dict[str, Tensor], flags: dict[str, Any], transform: Tensor | None = None
-    ) -> Tensor:
-        n, _, h, w = input.shape
-        position = params["position"].to(input.device, input.dtype) * input.new_tensor([w - 1, h - 1])
-        brightness = params["brightness"].to(input.device, input.dtype)
-        sigma = torch.where(params["large"].to(input.device), 3.0, 0.7).to(input.dtype) * h / 256.0
-        snow = splat_gaussians(n, h, w, position, sigma, brightness)
-        return 1.0 - (1.0 - input) * (1.0 - snow.clamp(0.0, 1.0))
-
-
 def splat_gaussians(n: int, height: int, width: int, centre: Tensor, sigma: Tensor, peak: Tensor) -> Tensor:
     """Renders Gaussian blobs directly (no full-image blur).
 
@@ -258,75 +186,153 @@ class RandomSensorNoise(IntensityAugmentationBase2D):
         return (input + std * torch.randn_like(input)).clamp(0.0, 1.0)
 
 
+class RandomTurbidWater(nn.Module):
+    """Turbid water (:mod:`duvio.formation`) on (B, T, C, H, W) windows, at the frames' own resolution.
+
+    Per window: one medium whose density map drifts slowly from frame to frame, one light level,
+    and one field of marine snow that persists and drifts with a common current (so it makes false
+    motion). Per frame: the sensor's noise, before the auto-gain. All draws come from torch's global
+    generator (the parameters on the CPU, the noise on the frames' device).
+
+    Args:
+        severity: 0 (clear water) to 1 (extreme turbidity).
+        water: the ranges the parameters are drawn from.
+    """
+
+    def __init__(self, severity: float, water: WaterConfig) -> None:
+        super().__init__()
+        self.severity = severity
+        self.water = water
+
+    def generate_parameters(self, windows: int, frames: int, height: int, width: int) -> dict[str, Tensor]:
+        """One draw per window (shapes (B,) unless said); ``drift`` and ``snow_velocity`` are per frame."""
+        n, s, w = windows, self.severity, self.water
+
+        def uniform(bounds, *shape: int) -> Tensor:
+            return torch.empty(n, *shape).uniform_(float(bounds[0]), float(bounds[1]))
+
+        def heading(*shape: int) -> Tensor:
+            angle = torch.empty(n, *shape).uniform_(0.0, 2 * math.pi)
+            return torch.stack([torch.cos(angle), torch.sin(angle)], dim=-1)
+
+        beta = s * uniform(w.beta)
+        count = max(1, round(s * w.snow_particles * height * width / (512 * 256)))
+        current = heading(1) * uniform(w.snow_speed, 1, 1) * torch.tensor([height / width, 1.0])  # (B, 1, 2)
+        return {
+            "altitude_m": uniform(w.altitude_m),
+            "beta_direct": beta,
+            "beta_backscatter": beta * uniform(w.backscatter_ratio),
+            "veil": uniform(w.veil),
+            "medium": diamond_square((n, 1, 17, 33), roughness=0.6),
+            "drift": heading() * s * w.density_drift * torch.rand(n, 1),  # (B, 2) per frame
+            "forward_scatter": uniform(w.forward_scatter),
+            "psf_width": uniform(w.psf_width),
+            "light": uniform(w.light) ** s,
+            "snow_start": torch.rand(n, count, 2),
+            "snow_velocity": current * (1.0 + w.snow_spread * torch.randn(n, count, 2)),  # (B, P, 2) per frame
+            "snow_brightness": uniform(w.snow_brightness, count) * math.sqrt(s),
+            "snow_large": torch.rand(n, count) < 0.2,
+        }
+
+    def forward(self, video: Tensor) -> Tensor:
+        """(B, T, C, H, W) float in [0, 1] -> the same."""
+        b, t, c, h, w = video.shape
+        p = {k: v.to(video.device, video.dtype if v.is_floating_point() else v.dtype)
+             for k, v in self.generate_parameters(b, t, h, w).items()}
+
+        def per_frame(x: Tensor) -> Tensor:
+            return x.repeat_interleave(t, dim=0)
+
+        steps = torch.arange(t, device=video.device, dtype=video.dtype)[None, :, None]  # (1, T, 1)
+        density = drifting_density(p["medium"], steps * p["drift"][:, None], h, w)
+        density = 1.0 + self.water.density_contrast * (2.0 * density - 1.0)
+        transmission, backscatter = medium_maps(
+            per_frame(p["altitude_m"]), per_frame(p["beta_direct"]), per_frame(p["beta_backscatter"]),
+            per_frame(p["veil"]), density,
+        )
+        clean = video.flatten(0, 1)
+        x = turbid_medium(clean, transmission, backscatter, per_frame(p["forward_scatter"]), per_frame(p["psf_width"]) * w)
+        moved = p["snow_start"][:, None] + steps[..., None] * p["snow_velocity"][:, None]  # (B, T, P, 2)
+        centre = torch.remainder(moved, 1.0).flatten(0, 1) * video.new_tensor([w - 1, h - 1])
+        sigma = torch.where(p["snow_large"], 3.0, 0.7).to(video.dtype) * h / 256.0
+        snow = splat_gaussians(b * t, h, w, centre, per_frame(sigma), per_frame(p["snow_brightness"]))
+        x = 1.0 - (1.0 - x) * (1.0 - snow.clamp(0.0, 1.0))
+        s, water = self.severity, self.water
+        x = auto_gain_sensor(x, per_frame(p["light"]), clean.mean(dim=(1, 2, 3)), s * water.read_std, s * water.shot_std,
+                             water.max_gain, torch.randn_like(x))
+        return x.view(video.shape)
+
+    def extra_repr(self) -> str:
+        return f"severity={self.severity}"
+
+
+class EveryFrame(nn.Module):
+    """Applies image augmentations to every frame of (B, T, C, H, W) windows, each with its own draw."""
+
+    def __init__(self, *augmentations: nn.Module) -> None:
+        super().__init__()
+        self.augmentations = nn.Sequential(*augmentations)
+
+    def forward(self, video: Tensor) -> Tensor:
+        return self.augmentations(video.flatten(0, 1)).view(video.shape)
+
+
 class Scenario(nn.Module):
-    """A disturbance on (B, T, C, H, W) batches: per-window draws, then per-frame draws.
+    """A disturbance on (B, T, C, H, W) batches: stages applied in turn, each on whole windows.
 
     Args:
         name: the scenario's name.
         severity: in [0, 1]; 0 returns the input unchanged.
-        per_window: augmentations whose parameters are shared by a window's frames.
-        per_frame: augmentations drawn anew for every frame.
+        stages: modules mapping (B, T, C, H, W) windows in [0, 1] to the same.
     """
 
-    def __init__(self, name: str, severity: float, per_window: list[nn.Module], per_frame: list[nn.Module]) -> None:
+    def __init__(self, name: str, severity: float, stages: list[nn.Module]) -> None:
         super().__init__()
         self.name = name
         self.severity = severity
-        self.per_window = K.VideoSequential(*per_window, data_format="BTCHW", same_on_frame=True) if per_window else None
-        self.per_frame = nn.Sequential(*per_frame)
+        self.stages = nn.Sequential(*stages)
 
     def forward(self, frames: Tensor) -> Tensor:
         """(B, T, C, H, W) in [0, 1] -> the same shape, dtype and device."""
         _check_video(frames)
         if self.severity == 0.0:
             return frames
-        x = frames.float()
-        if self.per_window is not None:
-            x = self.per_window(x)
-        x = self.per_frame(x.flatten(0, 1)).view(frames.shape)
-        return x.clamp(0.0, 1.0).to(frames.dtype)
+        return self.stages(frames.float()).clamp(0.0, 1.0).to(frames.dtype)
 
     def extra_repr(self) -> str:
         return f"name={self.name!r}, severity={self.severity}"
 
 
-def _original(severity: float) -> Scenario:
-    return Scenario("original", 0.0, [], [])
+def _original(severity: float, water: WaterConfig) -> Scenario:
+    return Scenario("original", 0.0, [])
 
 
-def _distortion(severity: float) -> Scenario:
+def _distortion(severity: float, water: WaterConfig) -> Scenario:
     s = severity
     blur = 2 * round(1 + 3 * s) + 1
-    return Scenario(
-        "distortion",
-        s,
-        per_window=[
-            RandomRefraction(s),
-            K.RandomMotionBlur(kernel_size=blur, angle=180.0, direction=(-1.0, 1.0), p=1.0),
-        ],
-        per_frame=[RandomSensorNoise(read_std=0.01 * s, shot_std=0.02 * s)],
+    per_window = K.VideoSequential(
+        RandomRefraction(s),
+        K.RandomMotionBlur(kernel_size=blur, angle=180.0, direction=(-1.0, 1.0), p=1.0),
+        data_format="BTCHW",
+        same_on_frame=True,
     )
+    return Scenario("distortion", s, [per_window, EveryFrame(RandomSensorNoise(read_std=0.01 * s, shot_std=0.02 * s))])
 
 
-def _turbid(severity: float) -> Scenario:
-    s = severity
-    return Scenario(
-        "turbid",
-        s,
-        per_window=[RandomUnderwaterTurbidity(s)],
-        per_frame=[RandomMarineSnow(s), RandomSensorNoise(read_std=0.015 * s, shot_std=0.03 * s)],
-    )
+def _turbid(severity: float, water: WaterConfig) -> Scenario:
+    return Scenario("turbid", severity, [RandomTurbidWater(severity, water)])
 
 
 SCENARIOS = {"original": _original, "distortion": _distortion, "turbid": _turbid}
 
 
-def build_scenario(name: str, severity: float | None = None) -> nn.Module:
+def build_scenario(name: str, severity: float | None = None, water: WaterConfig | None = None) -> nn.Module:
     """Builds a scenario by name; ``"a+b"`` applies ``a`` then ``b``.
 
     Args:
         name: ``original``, ``distortion``, ``turbid`` or a ``+``-joined composition.
         severity: in [0, 1] for every part; ``None`` takes each part's :data:`DEFAULT_SEVERITY`.
+        water: the ``turbid`` scenario's ranges (``None``: :class:`duvio.config.WaterConfig`'s defaults).
 
     Returns:
         A module mapping a float (B, T, C, H, W) batch in [0, 1] to one of the same shape, dtype and device.
@@ -337,5 +343,12 @@ def build_scenario(name: str, severity: float | None = None) -> nn.Module:
             raise ValueError(f"unknown scenario {part!r}; known: {sorted(SCENARIOS)} (compose with '+')")
     if severity is not None and not 0.0 <= severity <= 1.0:
         raise ValueError(f"severity must be in [0, 1], got {severity}")
-    modules = [SCENARIOS[p](DEFAULT_SEVERITY[p] if severity is None else float(severity)) for p in parts]
+    water = WaterConfig() if water is None else water
+    check_water(water)
+    modules = [SCENARIOS[p](DEFAULT_SEVERITY[p] if severity is None else float(severity), water) for p in parts]
     return modules[0] if len(modules) == 1 else nn.Sequential(*modules)
+
+
+def changes_frames(scenario: nn.Module) -> bool:
+    """Whether a built scenario alters frames at all (``original`` and severity 0 do not)."""
+    return any(part.severity > 0 for part in scenario.modules() if isinstance(part, Scenario))

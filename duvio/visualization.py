@@ -10,10 +10,31 @@ import torch
 import torchvision
 from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
-from torch import Tensor
+from omegaconf import OmegaConf
+from torch import Tensor, nn
 
+from duvio.config import WaterConfig
 from duvio.data.transforms import seeded
 from duvio.scenarios import build_scenario
+
+
+TURBID_TERMS = {
+    "forward scatter": {"forward_scatter": [0.0, 0.0]},
+    "marine snow": {"snow_brightness": [0.0, 0.0]},
+    "low light": {"light": [1.0, 1.0], "read_std": 0.0, "shot_std": 0.0, "max_gain": 1.0},
+}
+"""The ``turbid`` scenario's terms beyond the medium, and the ``water`` values that turn each off."""
+
+
+def turbid_term_columns(severity: float | None = None, water: WaterConfig | None = None) -> list[tuple[str, nn.Module]]:
+    """The ``turbid`` scenario built up term by term: the medium alone, then each of :data:`TURBID_TERMS` added."""
+    base = OmegaConf.structured(WaterConfig() if water is None else water)
+    columns = []
+    for k in range(len(TURBID_TERMS) + 1):
+        off = list(TURBID_TERMS.values())[k:]
+        label = "turbid: medium" if k == 0 else f"+ {list(TURBID_TERMS)[k - 1]}"
+        columns.append((label, build_scenario("turbid", severity, OmegaConf.merge(base, *off))))
+    return columns
 
 
 def scenario_grid(
@@ -22,6 +43,8 @@ def scenario_grid(
     severity: float | None = None,
     seed: int = 0,
     frames_shown: int = 3,
+    water: WaterConfig | None = None,
+    turbid_terms: bool = False,
 ) -> Tensor:
     """Side-by-side view of scenarios on one window, with a header naming each column.
 
@@ -31,19 +54,26 @@ def scenario_grid(
         severity: for every scenario (``None``: defaults).
         seed: seeds every column alike.
         frames_shown: rows: frames picked evenly from the window.
+        water: the ``turbid`` scenario's ranges (``None``: the defaults).
+        turbid_terms: show ``turbid`` term by term (:func:`turbid_term_columns`) instead of one column.
 
     Returns:
         (1, 24 + rows * H, columns * W) float image in [0, 1].
     """
     height, width = window.shape[-2:]
     picks = sorted({int(round(t)) for t in np.linspace(0, window.shape[0] - 1, frames_shown)})
-    columns = []
+    shown: list[tuple[str, nn.Module]] = []
     for name in names:
-        degraded = seeded(build_scenario(name, severity), window[None].float(), seed)[0]
+        if name == "turbid" and turbid_terms:
+            shown += turbid_term_columns(severity, water)
+        else:
+            shown.append(("clean" if name == "original" else name, build_scenario(name, severity, water)))
+    columns = []
+    for _, scenario in shown:
+        degraded = seeded(scenario, window[None].float(), seed)[0]
         columns.append(torch.cat([degraded[t] for t in picks], dim=1))
-    header = np.zeros((24, width * len(names)), np.uint8)
-    for k, name in enumerate(names):
-        label = "clean" if name == "original" else name
+    header = np.zeros((24, width * len(shown)), np.uint8)
+    for k, (label, _) in enumerate(shown):
         cv2.putText(header, label, (k * width + 8, 17), cv2.FONT_HERSHEY_SIMPLEX, 0.55, 255, 1, cv2.LINE_AA)
     top = torch.from_numpy(header).float().div(255.0)[None].to(window.device)
     return torch.cat([top, torch.cat(columns, dim=2)], dim=1)

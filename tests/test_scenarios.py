@@ -1,19 +1,26 @@
 """The underwater scenarios: shapes, ranges, severity, temporal consistency and exact repeats."""
 
+import dataclasses
 import math
+from pathlib import Path
 
 import pytest
 import torch
 from kornia.filters import gaussian_blur2d
+from omegaconf import OmegaConf
 
+from duvio.config import CONF_DIR, WaterConfig
 from duvio.formation import (
     NOMINAL_HALF_FIELD,
+    auto_gain_sensor,
+    drifting_density,
+    forward_scatter,
     gaussian_blur,
     medium_maps,
     off_axis_angle,
     turbid_medium,
 )
-from duvio.scenarios import DEFAULT_SEVERITY, SCENARIOS, build_scenario
+from duvio.scenarios import DEFAULT_SEVERITY, SCENARIOS, build_scenario, changes_frames
 
 
 def _window(batch: int = 2, frames: int = 4, seed: int = 0) -> torch.Tensor:
@@ -55,19 +62,43 @@ def test_degrades_and_repeats_exactly_under_a_seed(name):
     assert (first - x).abs().mean() > 0.01
 
 
-@pytest.mark.parametrize("name", ["distortion", "turbid"])
-def test_medium_and_warp_are_shared_within_a_window_and_new_per_window(name):
+def _water(**overrides) -> WaterConfig:
+    return dataclasses.replace(WaterConfig(), **overrides)
+
+
+QUIET = {"read_std": 0.0, "shot_std": 0.0, "max_gain": 1.0, "light": [1.0, 1.0], "snow_brightness": [0.0, 0.0]}
+"""Water without the sensor's noise and gain, the low light and the marine snow: the medium alone."""
+
+
+def test_the_warp_is_shared_within_a_window_and_new_per_window():
     x = _window(batch=2, frames=5)
     x[1] = x[0]  # two windows with the same content
-    scenario = build_scenario(name)
+    scenario = build_scenario("distortion")
     torch.manual_seed(0)
-    per_window = scenario.per_window(x)
+    warped = scenario.stages[0](x)  # the per-window stage: warp and motion blur
     for t in range(1, 5):
-        torch.testing.assert_close(per_window[:, t], per_window[:, 0])
-    assert (per_window[0] - per_window[1]).abs().mean() > 1e-3
+        torch.testing.assert_close(warped[:, t], warped[:, 0])
+    assert (warped[0] - warped[1]).abs().mean() > 1e-3
     torch.manual_seed(0)
     full = scenario(x)
-    assert (full[0, 0] - full[0, 1]).abs().mean() > 1e-4, "noise (and snow) must change per frame"
+    assert (full[0, 0] - full[0, 1]).abs().mean() > 1e-4, "noise must change per frame"
+
+
+def test_a_still_medium_is_shared_within_a_window_and_new_per_window():
+    x = _window(batch=2, frames=5)
+    x[1] = x[0]
+    still = build_scenario("turbid", 0.8, _water(density_drift=0.0, **QUIET))
+    torch.manual_seed(0)
+    murky = still(x)
+    for t in range(1, 5):
+        torch.testing.assert_close(murky[:, t], murky[:, 0])
+    assert (murky[0] - murky[1]).abs().mean() > 1e-3
+    torch.manual_seed(0)
+    drifting = build_scenario("turbid", 0.8, _water(density_drift=0.05, **QUIET))(x)
+    assert (drifting[0, 4] - drifting[0, 0]).abs().mean() > 1e-3, "the density map must drift from frame to frame"
+    torch.manual_seed(0)
+    full = build_scenario("turbid", 0.8)(x)
+    assert (full[0, 0] - full[0, 1]).abs().mean() > 1e-3, "noise and snow must change per frame"
 
 
 def _texture_contrast(frames: torch.Tensor) -> float:
@@ -77,48 +108,116 @@ def _texture_contrast(frames: torch.Tensor) -> float:
 
 def test_turbidity_lowers_contrast_and_lifts_black():
     x = _window(batch=4)
+    quiet = _water(**QUIET)
     torch.manual_seed(1)
-    light = build_scenario("turbid", severity=0.3).per_window(x)  # the medium alone, no snow or noise
+    light = build_scenario("turbid", 0.3, quiet)(x)
     torch.manual_seed(1)
-    heavy = build_scenario("turbid", severity=1.0).per_window(x)
+    heavy = build_scenario("turbid", 1.0, quiet)(x)
     assert _texture_contrast(heavy) < _texture_contrast(light) < _texture_contrast(x)
     torch.manual_seed(1)
     assert build_scenario("turbid", severity=0.5)(torch.zeros(1, 2, 1, 32, 64)).mean() > 0.05
 
 
-def test_turbid_medium_follows_the_formation_model():
-    image = torch.full((1, 1, 8, 8), 0.5)
-    ones, density = torch.ones(1), torch.ones(1, 1, 8, 8)
-    clear = turbid_medium(image, *medium_maps(ones, 0 * ones, 0 * ones, 0.6 * ones, density), 0 * ones)
-    torch.testing.assert_close(clear, image)
-    transmission, backscatter = medium_maps(2 * ones, 0.5 * ones, 0.5 * ones, 0.6 * ones, density)
-    murky = turbid_medium(image, transmission, backscatter, 0 * ones)
-    centre_range = 2.0 / torch.cos(torch.tensor(0.05))  # near the optical axis
-    expected = 0.5 * torch.exp(-2 * 0.5 * centre_range) + 0.6 * (1 - torch.exp(-0.5 * centre_range))
-    assert float(murky[0, 0, 3:5, 3:5].mean()) == pytest.approx(float(expected), abs=0.03)
+def test_low_light_and_auto_gain_make_noise_grow_with_turbidity_at_the_clean_mean_brightness():
+    x = _window(batch=4, frames=2)
+
+    def noise_and_mean(severity: float) -> tuple[float, float]:
+        torch.manual_seed(3)
+        frames = build_scenario("turbid", severity, _water(snow_brightness=[0.0, 0.0]))(x)
+        return float((frames[:, 1] - frames[:, 0]).std() / math.sqrt(2)), float(frames.mean())
+
+    (mild, mild_mean), (heavy, heavy_mean) = noise_and_mean(0.3), noise_and_mean(1.0)
+    assert heavy > 3 * mild, (mild, heavy)
+    assert mild_mean == pytest.approx(float(x.mean()), abs=0.03) and heavy_mean == pytest.approx(float(x.mean()), abs=0.03)
 
 
-def test_every_pixel_follows_the_formation_model_with_unequal_coefficients():
-    h, w, altitude, beta_d, beta_b, veil, k = 6, 10, 1.7, 0.3, 0.55, 0.7, 2.0
-    density = torch.linspace(0.6, 1.4, h * w, dtype=torch.float64).view(1, 1, h, w)
-    scalars = [torch.tensor([v], dtype=torch.float64) for v in (altitude, beta_d, beta_b, veil)]
-    transmission, backscatter = medium_maps(*scalars, density, beam_exponent=k)
-    # The closed form, pixel by pixel: angle off the axis from the half field of view at the borders.
-    ys = [(-1.0 + 2.0 * i / (h - 1)) * NOMINAL_HALF_FIELD[1] for i in range(h)]
-    xs = [(-1.0 + 2.0 * j / (w - 1)) * NOMINAL_HALF_FIELD[0] for j in range(w)]
-    for i in range(h):
-        for j in range(w):
-            theta = math.hypot(xs[j], ys[i])
-            depth = float(density[0, 0, i, j]) * altitude / math.cos(theta)
-            assert float(transmission[0, 0, i, j]) == pytest.approx(math.exp(-2 * beta_d * depth), rel=1e-5)
-            veil_ij = veil * (1 - math.exp(-beta_b * depth)) * math.cos(theta) ** k
-            assert float(backscatter[0, 0, i, j]) == pytest.approx(veil_ij, rel=1e-5)
-    image = torch.rand(1, 1, h, w, dtype=torch.float64, generator=torch.Generator().manual_seed(0))
-    turbid = turbid_medium(image, transmission, backscatter, torch.tensor([0.0], dtype=torch.float64))
-    torch.testing.assert_close(turbid, (image * transmission + backscatter).clamp(0, 1))
-    blurred = turbid_medium(image, transmission, backscatter, torch.tensor([1.0], dtype=torch.float64))
-    torch.testing.assert_close(blurred, (gaussian_blur(image, 1.0) * transmission + backscatter).clamp(0, 1))
-    assert not torch.allclose(blurred, turbid)
+def test_marine_snow_persists_and_drifts_with_one_current():
+    """On grey frames with the medium, light and noise off, frame t + 1's snow is frame t's moved by the current."""
+    grey = torch.full((1, 3, 1, 64, 128), 0.3)
+    water = _water(beta=[0.0, 0.0], light=[1.0, 1.0], read_std=0.0, shot_std=0.0, max_gain=1.0,
+                   snow_speed=[0.05, 0.05], snow_spread=0.0, snow_particles=60)
+    scenario = build_scenario("turbid", 1.0, water)
+    torch.manual_seed(4)
+    params = scenario.stages[0].generate_parameters(1, 3, 64, 128)
+    torch.manual_seed(4)
+    snow = 1.0 - (1.0 - scenario(grey)[0, :, 0]) / 0.7
+    step_px = params["snow_velocity"][0, 0] * torch.tensor([127.0, 63.0])  # the current, pixels per frame
+    assert float(step_px.norm()) == pytest.approx(0.05 * 63, rel=0.05)
+
+    def best_shift(a: torch.Tensor, b: torch.Tensor) -> tuple[int, int]:
+        shifts = [(dx, dy) for dx in range(-6, 7) for dy in range(-6, 7)]
+        return max(shifts, key=lambda d: float((torch.roll(a, (d[1], d[0]), dims=(0, 1)) * b).sum()))
+
+    for t in (0, 1):
+        dx, dy = best_shift(snow[t], snow[t + 1])
+        assert abs(dx - float(step_px[0])) <= 1.0 and abs(dy - float(step_px[1])) <= 1.0, ((dx, dy), step_px)
+    assert float(snow[0].max()) > 0.2, "the snow must be visible"
+
+
+def test_forward_scatter_mixes_the_frame_with_its_wide_blur_by_the_closed_form_share():
+    h, w = 12, 20
+    image = torch.rand(1, 1, h, w, dtype=torch.float64, generator=torch.Generator().manual_seed(5))
+    transmission = torch.linspace(0.05, 0.9, h * w, dtype=torch.float64).view(1, 1, h, w)
+    g, sigma = torch.tensor([0.6], dtype=torch.float64), torch.tensor([2.5], dtype=torch.float64)
+    scattered = forward_scatter(image, transmission, g, sigma)
+    blurred = gaussian_blur(image, 2.5)
+    # transmission = exp(-2 beta d), so the share 1 - exp(-g beta d) is 1 - transmission ** (g / 2)
+    beta_d = -torch.log(transmission) / 2
+    share = 1 - torch.exp(-0.6 * beta_d)
+    torch.testing.assert_close(scattered, (1 - share) * image + share * blurred)
+    torch.testing.assert_close(forward_scatter(image, transmission, 0 * g, sigma), image)  # g = 0: no scattering
+    flat = torch.full_like(image, 0.4)
+    torch.testing.assert_close(forward_scatter(flat, transmission, g, sigma), flat)  # it conserves a uniform scene
+
+
+def test_the_sensor_restores_the_clean_mean_and_amplifies_its_noise_by_the_gain():
+    g = torch.Generator().manual_seed(6)
+    radiance = 0.2 + 0.3 * torch.rand(2, 1, 16, 24, dtype=torch.float64, generator=g)
+    noise = torch.randn(2, 1, 16, 24, dtype=torch.float64, generator=g)
+    light, target = torch.tensor([0.25, 0.5], dtype=torch.float64), torch.tensor([0.3, 0.3], dtype=torch.float64)
+    quiet = auto_gain_sensor(radiance, light, target, 0.0, 0.0, 16.0, noise)
+    torch.testing.assert_close(quiet.mean(dim=(1, 2, 3)), target)  # the auto-gain's aim
+    out = auto_gain_sensor(radiance, light, target, 0.01, 0.02, 16.0, noise)
+    signal = radiance * light.view(2, 1, 1, 1)
+    gain = (target / signal.mean(dim=(1, 2, 3))).view(2, 1, 1, 1)
+    torch.testing.assert_close(out, (gain * (signal + (0.01 + 0.02 * signal.sqrt()) * noise)).clamp(0, 1))
+    assert float(gain[0]) > 1.9 * float(gain[1])  # half the light: about twice the gain, twice the noise
+    capped = auto_gain_sensor(radiance, light, target, 0.0, 0.0, 1.5, noise)
+    torch.testing.assert_close(capped, (1.5 * signal).clamp(0, 1))  # the gain stops at max_gain
+    bright = auto_gain_sensor(radiance, torch.ones(2, dtype=torch.float64), 0 * target, 0.0, 0.0, 16.0, noise)
+    torch.testing.assert_close(bright, radiance)  # and never falls below 1
+
+
+def test_the_density_map_drifts_by_its_offset_and_is_the_bilinear_upsampling_at_rest():
+    coarse = torch.rand(2, 1, 5, 9, dtype=torch.float64, generator=torch.Generator().manual_seed(7))
+    still = drifting_density(coarse, torch.zeros(2, 3, 2, dtype=torch.float64), 33, 65)
+    expected = torch.nn.functional.interpolate(coarse, size=(33, 65), mode="bilinear", align_corners=True)
+    for t in range(3):
+        torch.testing.assert_close(still[t :: 3], expected)  # frames of a window follow one another
+    offset = torch.zeros(2, 2, 2, dtype=torch.float64)
+    offset[:, 1, 0] = 8 / 64  # 8 pixels to the right, in frame 1
+    moved = drifting_density(coarse, offset, 33, 65)
+    torch.testing.assert_close(moved[1, 0, :, :-8], expected[0, 0, :, 8:])
+
+
+def test_turbid_water_ranges_come_from_the_config_and_bad_ranges_name_their_key():
+    x = _window(batch=2)
+    torch.manual_seed(8)
+    clear = build_scenario("turbid", 1.0, _water(beta=[0.0, 0.0], **QUIET))(x)
+    torch.testing.assert_close(clear, x)  # no attenuation, no light loss, no snow: the frames back
+    with pytest.raises(ValueError, match="water.light"):
+        build_scenario("turbid", 0.5, _water(light=[0.0, 0.5]))
+    with pytest.raises(ValueError, match="water.beta"):
+        build_scenario("turbid", 0.5, _water(beta=[0.6, 0.3]))
+    with pytest.raises(ValueError, match="water.max_gain"):
+        build_scenario("turbid", 0.5, _water(max_gain=0.5))
+
+
+def test_the_yaml_water_lists_every_range_of_the_schema_with_its_default():
+    """``conf/scenario/water/harbour.yaml`` is where the ranges are read and changed: it must spell out the schema."""
+    listed = OmegaConf.load(Path(CONF_DIR) / "scenario" / "water" / "harbour.yaml")
+    listed.pop("defaults")
+    assert OmegaConf.to_container(listed) == dataclasses.asdict(WaterConfig())
 
 
 def test_the_angle_off_the_axis_reaches_the_half_diagonal_at_the_corners():
@@ -135,7 +234,7 @@ def test_the_light_cone_defaults_to_cosine_and_the_result_stays_in_range():
     _, veil_k0 = medium_maps(ones, 0.3 * ones, 0.5 * ones, 0.7 * ones, density, beam_exponent=0.0)
     cos_theta = torch.cos(torch.tensor(math.hypot(*NOMINAL_HALF_FIELD)))
     assert float(veil_k1[0, 0, 0, 0] / veil_k0[0, 0, 0, 0]) == pytest.approx(float(cos_theta), rel=1e-5)  # a corner
-    white = turbid_medium(torch.ones(1, 1, 6, 10), torch.full((1, 1, 6, 10), 0.9), torch.full((1, 1, 6, 10), 0.5), 0 * ones)
+    white = turbid_medium(torch.ones(1, 1, 6, 10), torch.full((1, 1, 6, 10), 0.9), torch.full((1, 1, 6, 10), 0.5), 0 * ones, ones)
     assert float(white.max()) == 1.0
 
 
@@ -170,6 +269,8 @@ def test_a_sub_pixel_blur_of_a_two_pixel_image_is_nearly_the_image():
 
 def test_defaults_and_errors():
     assert build_scenario("turbid").severity == DEFAULT_SEVERITY["turbid"]
+    assert changes_frames(build_scenario("turbid")) and changes_frames(build_scenario("original+distortion"))
+    assert not changes_frames(build_scenario("original")) and not changes_frames(build_scenario("turbid+distortion", 0.0))
     with pytest.raises(ValueError, match="known: \\['distortion', 'original', 'turbid'\\]"):
         build_scenario("murky")
     with pytest.raises(ValueError, match="severity"):
@@ -183,11 +284,11 @@ def test_the_formation_model_runs_on_the_gpu_like_on_the_cpu():
     g = torch.Generator().manual_seed(2)
     image, density = torch.rand(2, 1, 24, 40, generator=g), 0.5 + torch.rand(2, 1, 24, 40, generator=g)
     scalars = [torch.tensor(v) for v in ([1.5, 2.0], [0.3, 0.5], [0.4, 0.7], [0.6, 0.8])]
-    sigma = torch.tensor([0.7, 1.4])
+    g, sigma = torch.tensor([0.5, 0.8]), torch.tensor([0.7, 4.4])
 
     def turbid(device: str) -> torch.Tensor:
         maps = medium_maps(*(s.to(device) for s in scalars), density.to(device), beam_exponent=1.5)
-        return turbid_medium(image.to(device), *maps, sigma.to(device))
+        return turbid_medium(image.to(device), *maps, g.to(device), sigma.to(device))
 
     on_gpu = turbid("cuda")
     assert on_gpu.device.type == "cuda"

@@ -22,7 +22,7 @@ from duvio.data.sync import load_sequence
 from duvio.data.transforms import to_network_input
 from duvio.errors import DataFormatError
 from duvio.scenarios import SCENARIOS
-from duvio.visualization import scenario_grid
+from duvio.visualization import scenario_grid, turbid_term_columns
 
 
 def _info(args: argparse.Namespace) -> None:
@@ -37,11 +37,13 @@ def _preview(args: argparse.Namespace) -> None:
         raise DataFormatError(f"{sequence.name}: no window of {args.seq_len} frames starts at frame {args.start}")
     paths = sequence.images.paths()
     window = torch.from_numpy(np.stack([decode_frame(paths[r], None) for r in rows]))[:, None]
-    grid = scenario_grid(to_network_input(window, tuple(args.size)), severity=args.severity, seed=args.seed)
+    grid = scenario_grid(to_network_input(window, tuple(args.size)), severity=args.severity, seed=args.seed,
+                         turbid_terms=args.terms)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     save_image(grid, out)
-    print(f"wrote {out}: clean | distortion | turbid, frames {args.start}..{args.start + len(rows) - 1} of {sequence.name}")
+    turbid = " | ".join(label for label, _ in turbid_term_columns(args.severity)) if args.terms else "turbid"
+    print(f"wrote {out}: clean | distortion | {turbid}, frames {args.start}..{args.start + len(rows) - 1} of {sequence.name}")
 
 
 def _degrade(args: argparse.Namespace) -> None:
@@ -72,6 +74,8 @@ def main(argv: list[str] | None = None) -> int:
     preview.add_argument("--seq-len", type=int, default=11)
     preview.add_argument("--size", type=int, nargs=2, default=[512, 256], metavar=("W", "H"))
     preview.add_argument("--out", default="outputs/scenarios.png")
+    preview.add_argument("--terms", action=argparse.BooleanOptionalAction, default=True,
+                         help="show turbid term by term: the medium, then forward scatter, marine snow, low light added")
     preview.set_defaults(run=_preview)
 
     degrade = commands.add_parser("degrade", help="write a degraded copy of a sequence: AQUALOC layout, EuRoC ASL or ROS 1 bag")

@@ -15,21 +15,24 @@ import lightning as L
 import numpy as np
 import torch
 from lightning.pytorch.trainer.states import RunningStage
+from torch import Tensor, nn
 from torch.utils.data import DataLoader, Dataset
 
-from duvio.config import DataConfig, ScenarioConfig, absolute
+from duvio.config import DataConfig, ScenarioConfig, WaterConfig, absolute
 from duvio.data.cache import FrameCache
 from duvio.data.records import open_source
 from duvio.data.sync import SyncedSequence, read_synchronized
 from duvio.data.transforms import (
     appearance_jitter,
     degradation_seed,
+    degradation_size,
+    resize_frames,
     seeded,
     to_network_input,
 )
 from duvio.data.windows import Frames, PoseWindows, TrainingOrder
 from duvio.errors import DataFormatError
-from duvio.scenarios import build_scenario
+from duvio.scenarios import build_scenario, changes_frames
 
 log = logging.getLogger(__name__)
 
@@ -65,9 +68,14 @@ class SequenceStore:
         """The sequences, validated and synchronised, with ``data.fraction`` applied."""
         return [read_synchronized(self.source, n).head(self.data.fraction) for n in numbers]
 
-    def cache_path(self, sequence: SyncedSequence) -> Path:
-        """The sequence's frame cache (built on first use)."""
+    def cache_path(self, sequence: SyncedSequence, degraded: bool = False) -> Path:
+        """The sequence's frame cache (built on first use), at ``data.cache_size``; for frames that a
+        scenario will degrade (``degraded``), at least at :func:`~duvio.data.transforms.degradation_size`."""
         size = tuple(self.data.cache_size) if self.data.cache_size else None
+        if degraded and size is not None:
+            image_size = (int(self.data.image_size[0]), int(self.data.image_size[1]))
+            work = degradation_size(image_size, tuple(sequence.calibration.resolution))
+            size = (max(size[0], work[0]), max(size[1], work[1]))
         native = tuple(sequence.calibration.resolution) if self.data.check_frame_size else None
         return self.cache.ensure(sequence.images, size, progress=self.progress, native=native)
 
@@ -85,6 +93,13 @@ class _DeviceTransformDataModule(L.LightningDataModule):
         self.order: TrainingOrder | None = None
         self.next_epoch = 0
         self.time_reversal = 0.0
+
+    def working_size(self, frames: Tensor, scenarios: list[nn.Module]) -> tuple[int, int]:
+        """(W, H) to convert uint8 (..., H, W) ``frames`` at: the network's size, or the larger
+        :func:`~duvio.data.transforms.degradation_size` when one of ``scenarios`` alters frames."""
+        if not any(changes_frames(s) for s in scenarios):
+            return self.image_size
+        return degradation_size(self.image_size, (int(frames.shape[-1]), int(frames.shape[-2])))
 
     def current_split(self) -> str:
         """``train``, ``val`` or ``test``, from the attached trainer's stage."""
@@ -145,10 +160,16 @@ class PoseDataModule(_DeviceTransformDataModule):
         scenario: the per-split scenarios.
         progress: show progress bars while caching.
         splits: the splits this module serves (only their sequences are prepared).
+        water: the ``turbid`` scenario's ranges (``None``: the defaults).
     """
 
     def __init__(
-        self, data: DataConfig, scenario: ScenarioConfig, progress: bool = True, splits: tuple[str, ...] = SPLITS
+        self,
+        data: DataConfig,
+        scenario: ScenarioConfig,
+        progress: bool = True,
+        splits: tuple[str, ...] = SPLITS,
+        water: WaterConfig | None = None,
     ) -> None:
         super().__init__(data, progress)
         unknown = set(splits) - set(SPLITS)
@@ -156,22 +177,24 @@ class PoseDataModule(_DeviceTransformDataModule):
             raise ValueError(f"unknown splits {sorted(unknown)}; known: {SPLITS}")
         self.splits = tuple(splits)
         self.scenario_config = scenario
-        self.scenarios = {split: build_scenario(getattr(scenario, split), scenario.severity) for split in SPLITS}
+        self.scenarios = {split: build_scenario(getattr(scenario, split), scenario.severity, water) for split in SPLITS}
         self.time_reversal = data.time_reversal
 
     @classmethod
-    def test_split(cls, data: DataConfig, scenario: ScenarioConfig, progress: bool = True) -> PoseDataModule:
+    def test_split(
+        cls, data: DataConfig, scenario: ScenarioConfig, progress: bool = True, water: WaterConfig | None = None
+    ) -> PoseDataModule:
         """The test split alone, prepared and set up (what an evaluation reads)."""
-        module = cls(data, scenario, progress, splits=("test",))
+        module = cls(data, scenario, progress, splits=("test",), water=water)
         module.prepare_data()
         module.setup("test")
         return module
 
     def prepare_data(self) -> None:
-        numbers = sorted({n for split in self.splits for n in getattr(self.data, f"{split}_sequences")})
-        self.store.require(numbers)
-        for sequence in self.store.load(numbers):
-            self.store.cache_path(sequence)
+        self.store.require(sorted({n for split in self.splits for n in getattr(self.data, f"{split}_sequences")}))
+        for split in self.splits:
+            for sequence in self.store.load(list(getattr(self.data, f"{split}_sequences"))):
+                self.store.cache_path(sequence, changes_frames(self.scenarios[split]))
 
     def setup(self, stage: str | None = None) -> None:
         for split in STAGE_SPLITS[stage]:
@@ -182,7 +205,7 @@ class PoseDataModule(_DeviceTransformDataModule):
         """The split's windows (training stride for ``train``, covering windows otherwise)."""
         numbers = list(getattr(self.data, f"{split}_sequences"))
         sequences = self.store.load(numbers)
-        paths = [self.store.cache_path(s) for s in sequences]
+        paths = [self.store.cache_path(s, changes_frames(self.scenarios[split])) for s in sequences]
         seq_len = self.data.seq_len
         if split == "train":
             return PoseWindows(sequences, paths, seq_len, self.data.stride)
@@ -198,9 +221,10 @@ class PoseDataModule(_DeviceTransformDataModule):
         return self._loader("test", shuffle=False, batch_size=1)
 
     def prepare_batch(self, batch: dict, split: str) -> dict:
-        """Converts, resizes and degrades a batch that is already on its device."""
-        frames = to_network_input(batch["frames"], self.image_size)
+        """Converts, degrades and resizes a batch that is already on its device (degraded at
+        :func:`~duvio.data.transforms.degradation_size`, then resized to ``data.image_size``)."""
         scenario = self.scenarios[split]
+        frames = to_network_input(batch["frames"], self.working_size(batch["frames"], [scenario]))
         scenario_name, seed = getattr(self.scenario_config, split), self.scenario_config.seed
         if split == "train":
             if self.appearance is not None:
@@ -214,7 +238,7 @@ class PoseDataModule(_DeviceTransformDataModule):
                     for b, (s, start) in enumerate(zip(batch["sequence"], batch["start"]))
                 ]
             )
-        return {**batch, "frames": frames}
+        return {**batch, "frames": resize_frames(frames, self.image_size)}
 
 
 class DehazeDataModule(_DeviceTransformDataModule):
@@ -239,6 +263,7 @@ class DehazeDataModule(_DeviceTransformDataModule):
         test_every: frame step on the test sequences.
         progress: show progress bars while caching.
         stages: the Lightning stages it serves (only their sequences are prepared).
+        water: the ``turbid`` scenario's ranges (``None``: the defaults).
     """
 
     def __init__(
@@ -252,6 +277,7 @@ class DehazeDataModule(_DeviceTransformDataModule):
         test_every: int = 5,
         progress: bool = True,
         stages: tuple[str, ...] = ("fit", "test"),
+        water: WaterConfig | None = None,
     ) -> None:
         super().__init__(data, progress)
         self.stages = tuple(stages)
@@ -260,7 +286,8 @@ class DehazeDataModule(_DeviceTransformDataModule):
         if not 0.0 < train_fraction < 1.0:
             raise ValueError(f"train_fraction must be in (0, 1), got {train_fraction}")
         self.scenario_names = list(scenarios)
-        self.pair_scenarios = [build_scenario(n, severity) for n in self.scenario_names]
+        self.pair_scenarios = [build_scenario(n, severity, water) for n in self.scenario_names]
+        self.degrades = any(changes_frames(s) for s in self.pair_scenarios)
         self.seed = seed
         self.train_fraction = train_fraction
         self.gap_frames = gap_frames
@@ -276,7 +303,7 @@ class DehazeDataModule(_DeviceTransformDataModule):
         numbers = sorted({n for split in splits for n in self._numbers(split)})
         self.store.require(numbers)
         for sequence in self.store.load(numbers):
-            self.store.cache_path(sequence)
+            self.store.cache_path(sequence, self.degrades)
 
     def setup(self, stage: str | None = None) -> None:
         for split in STAGE_SPLITS[stage]:
@@ -289,7 +316,7 @@ class DehazeDataModule(_DeviceTransformDataModule):
                     f"the dehazer's {split} split is empty: sequences {[s.name for s in sequences]} are too short "
                     f"for train_fraction={self.train_fraction} and gap_frames={self.gap_frames}"
                 )
-            self.datasets[split] = Frames([s.name for s in sequences], [self.store.cache_path(s) for s in sequences], rows)
+            self.datasets[split] = Frames([s.name for s in sequences], [self.store.cache_path(s, self.degrades) for s in sequences], rows)
 
     def _rows(self, sequence: SyncedSequence, split: str) -> np.ndarray:
         rows = sequence.frame_rows
@@ -309,22 +336,31 @@ class DehazeDataModule(_DeviceTransformDataModule):
 
     def prepare_batch(self, batch: dict, split: str) -> dict:
         """Makes (degraded, clean) pairs from a batch of uint8 frames already on its device (training
-        frames jittered in appearance first, ``data.appearance``, so that the dehazer sees more seabed looks)."""
-        clean = to_network_input(batch["frame"], self.image_size)
+        frames jittered in appearance first, ``data.appearance``, so that the dehazer sees more seabed looks).
+
+        Frames are degraded at :func:`~duvio.data.transforms.degradation_size` and then resized; the
+        clean frames are resized straight from the cache, as the pose network sees them (jittered
+        training frames: from the jittered larger frames), and a scenario that leaves frames alone
+        pairs each clean frame with itself.
+        """
+        sensor = to_network_input(batch["frame"], self.working_size(batch["frame"], self.pair_scenarios))
         if split == "train" and self.appearance is not None:
-            clean = self.appearance(clean[:, None])[:, 0]
+            sensor = self.appearance(sensor[:, None])[:, 0]
+            clean = resize_frames(sensor, self.image_size)
+        else:
+            clean = to_network_input(batch["frame"], self.image_size)
         choice = batch["index"] % len(self.pair_scenarios)
-        degraded = torch.empty_like(clean)
+        degraded = clean.clone()
         for k, scenario in enumerate(self.pair_scenarios):
             members = (choice == k).nonzero().flatten()
-            if not len(members):
+            if not len(members) or not changes_frames(scenario):
                 continue
             if split == "train":
-                degraded[members] = scenario(clean[members, None])[:, 0]
+                degraded[members] = resize_frames(scenario(sensor[members, None])[:, 0], self.image_size)
             else:
                 names = self.datasets[split].names
                 for m in members.tolist():
                     name = names[int(batch["sequence"][m])]
                     seed = degradation_seed(self.seed, self.scenario_names[k], name, int(batch["row"][m]))
-                    degraded[m] = seeded(scenario, clean[m, None, None], seed)[0, 0]
+                    degraded[m] = resize_frames(seeded(scenario, sensor[m, None, None], seed)[0, 0], self.image_size)
         return {**batch, "clean": clean, "degraded": degraded, "scenario": choice}

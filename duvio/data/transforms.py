@@ -15,14 +15,36 @@ from torch import Tensor, nn
 log = logging.getLogger(__name__)
 
 
+def resize_frames(frames: Tensor, size: tuple[int, int]) -> Tensor:
+    """Float frames (..., 1, H, W) resized to ``size`` = (W, H) (antialiased bilinear), clamped to [0, 1]."""
+    if tuple(frames.shape[-2:]) == (size[1], size[0]):
+        return frames
+    flat = frames.reshape(-1, *frames.shape[-3:])
+    resized = F.interpolate(flat, size=(size[1], size[0]), mode="bilinear", antialias=True, align_corners=False)
+    return resized.reshape(*frames.shape[:-2], size[1], size[0]).clamp_(0.0, 1.0)
+
+
 def to_network_input(frames: Tensor, size: tuple[int, int]) -> Tensor:
     """uint8 frames (..., 1, H, W) -> float in [0, 1] at ``size`` = (W, H) (antialiased bilinear)."""
-    x = frames.float().div_(255.0)
-    if tuple(x.shape[-2:]) == (size[1], size[0]):
-        return x
-    flat = x.reshape(-1, *x.shape[-3:])
-    resized = F.interpolate(flat, size=(size[1], size[0]), mode="bilinear", antialias=True, align_corners=False)
-    return resized.reshape(*x.shape[:-2], size[1], size[0]).clamp_(0.0, 1.0)
+    return resize_frames(frames.float().div_(255.0), size)
+
+
+DEGRADATION_MIN_SIZE = (256, 192)
+"""(W, H): the least resolution scenarios degrade at, so that blur, snow and noise act on sensor pixels."""
+
+
+def degradation_size(image_size: tuple[int, int], source_size: tuple[int, int]) -> tuple[int, int]:
+    """(W, H) to degrade frames at before the resize to ``image_size``: the smallest whole multiple
+    of ``image_size`` that reaches :data:`DEGRADATION_MIN_SIZE` on both axes, no larger than the
+    frames at hand (``source_size``), and at least ``image_size``.
+
+    Example: 128 x 96 from 640 x 512 frames -> 256 x 192; 128 x 64 -> 384 x 192; 512 x 256 -> 512 x 256.
+    """
+    width, height = image_size
+    factor = max(1, math.ceil(max(DEGRADATION_MIN_SIZE[0] / width, DEGRADATION_MIN_SIZE[1] / height)))
+    while factor > 1 and (factor * width > source_size[0] or factor * height > source_size[1]):
+        factor -= 1
+    return factor * width, factor * height
 
 
 def appearance_jitter(strength: float) -> nn.Module:

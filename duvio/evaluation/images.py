@@ -10,7 +10,7 @@ from torch import nn
 from torchvision.utils import save_image
 from tqdm import tqdm
 
-from duvio.config import DataConfig
+from duvio.config import DataConfig, WaterConfig
 from duvio.data.datamodule import DehazeDataModule
 from duvio.evaluation.classical_dehazers import BASELINES
 from duvio.evaluation.metrics_file import write_metrics
@@ -35,6 +35,7 @@ def evaluate_dehazer(
     device: torch.device = torch.device("cpu"),
     progress: bool = True,
     grid_frames: int = 4,
+    water: WaterConfig | None = None,
 ) -> dict:
     """PSNR, SSIM, MSE, RMSE (0-255) and latency per frame of every method under every scenario.
 
@@ -42,7 +43,8 @@ def evaluate_dehazer(
     frame) and restored by the model and by each of :data:`duvio.evaluation.classical_dehazers.BASELINES`.
     The first ``grid_frames`` frames of each scenario are saved as ``frames/<scenario>.png``
     (:func:`duvio.visualization.restoration_grid`): a row per frame, a column per method (model,
-    identity, i.e. the degraded frame, the baselines), then the clean frame.
+    identity, i.e. the degraded frame, the baselines), then the clean frame. ``water``: the
+    ``turbid`` scenario's ranges (``None``: the defaults).
 
     Returns:
         ``{scenario: {method: {"psnr", "psnr_pooled", "ssim", "mse", "rmse", "latency_ms"}}}``, also in ``metrics.json``.
@@ -51,7 +53,8 @@ def evaluate_dehazer(
     methods = {"model": generator, **BASELINES}
     results: dict = {}
     for scenario in scenarios:
-        module = DehazeDataModule(data, [scenario], severity, seed, test_every=test_every, progress=progress, stages=("test",))
+        module = DehazeDataModule(data, [scenario], severity, seed, test_every=test_every, progress=progress,
+                                  stages=("test",), water=water)
         module.prepare_data()
         module.setup("test")
         metrics = {name: image_metrics().to(device) for name in methods}

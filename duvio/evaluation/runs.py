@@ -22,7 +22,7 @@ from duvio.tasks.pose import PoseTask
 def evaluate_checkpoint(cfg: EvalConfig, out_dir: Path) -> dict:
     """A PoseTask checkpoint over the test sequences under ``cfg.scenarios``; prints and returns the metrics."""
     for name in cfg.scenarios:
-        build_scenario(name, cfg.severity)  # unknown names fail before any work
+        build_scenario(name, cfg.severity, cfg.water)  # unknown names and bad ranges fail before any work
     ckpt = absolute(cfg.ckpt_path)
     task, checkpoint = PoseTask.from_checkpoint(ckpt)
     if cfg.dehazer_checkpoint:
@@ -44,12 +44,12 @@ def evaluate_checkpoint(cfg: EvalConfig, out_dir: Path) -> dict:
 def evaluate_dehazer_file(cfg: DehazeEvalConfig, out_dir: Path) -> dict:
     """A dehazer file and the classical baselines on the test sequences' frames; prints and returns the metrics."""
     for name in cfg.scenarios:
-        build_scenario(name, cfg.severity)
+        build_scenario(name, cfg.severity, cfg.water)
     spec, generator = load_dehazer(absolute(cfg.ckpt_path))
     data = OmegaConf.merge(cfg.data, recorded_frames(spec.get("frames"), cfg.image_size, cfg.ckpt_path))
     ensure_splits(data, ("test",))
     results = evaluate_dehazer(generator, data, list(cfg.scenarios), out_dir, cfg.severity, cfg.seed, cfg.test_every,
-                               resolve_device(cfg.device))
+                               resolve_device(cfg.device), water=cfg.water)
     print(format_dehazer_metrics(results))
     print(f"wrote {out_dir / 'metrics.json'}")
     return results

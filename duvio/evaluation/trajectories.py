@@ -142,7 +142,8 @@ def evaluate(task: PoseTask, cfg: EvalConfig, out_dir: Path, writer=None, step: 
     (out_dir / "plots").mkdir(parents=True, exist_ok=True)
     bar = tqdm(desc="evaluate", unit="window", disable=not cfg.progress)
     for scenario in cfg.scenarios:
-        module = PoseDataModule.test_split(cfg.data, ScenarioConfig(test=scenario, severity=cfg.severity, seed=cfg.seed), cfg.progress)
+        module = PoseDataModule.test_split(cfg.data, ScenarioConfig(test=scenario, severity=cfg.severity, seed=cfg.seed), cfg.progress,
+                                           cfg.water)
         if bar.total is None:  # every scenario has the same windows
             bar.reset(total=len(module.datasets["test"]) * len(cfg.scenarios) * (2 if cfg.time_symmetric else 1))
         for index, sequence in enumerate(module.store.load(list(cfg.data.test_sequences))):

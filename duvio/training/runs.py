@@ -39,11 +39,11 @@ def train_pose(cfg: TrainConfig, run_dir: Path) -> float:
     """Trains the pose network and returns the best ``cfg.monitor`` (the value a Hydra sweeper optimises)."""
     check_train(cfg)
     for name in cfg.test_scenarios:
-        build_scenario(name, cfg.scenario.severity)  # an unknown name fails before training
+        build_scenario(name, cfg.scenario.severity, cfg.water)  # an unknown name or bad range fails before training
     L.seed_everything(cfg.seed, workers=True)
     task = PoseTask.from_config(cfg)  # a missing dehazer or init_from file fails before any data is generated
     ensure_splits(cfg.data, ("train", "val", "test") if cfg.test_scenarios else ("train", "val"))
-    module = PoseDataModule(cfg.data, cfg.scenario)
+    module = PoseDataModule(cfg.data, cfg.scenario, water=cfg.water)
     summary = HParamsSummary(pose_run_params(cfg, task.hparams.dehazer), pose_run_metrics(cfg))
     checkpoints = fit(task, module, cfg, run_dir, cfg.monitor, absolute(cfg.ckpt_path) if cfg.ckpt_path else None, (summary,))
     best = best_score(checkpoints)
@@ -52,7 +52,7 @@ def train_pose(cfg: TrainConfig, run_dir: Path) -> float:
         chosen = checkpoints.best_model_path or str(run_dir / "checkpoints" / "last.ckpt")
         info(f"evaluating {chosen} under {list(cfg.test_scenarios)}")
         evaluation = EvalConfig(ckpt_path=chosen, data=cfg.data, scenarios=list(cfg.test_scenarios),
-                                severity=cfg.scenario.severity, seed=cfg.scenario.seed, progress=False)
+                                severity=cfg.scenario.severity, seed=cfg.scenario.seed, progress=False, water=cfg.water)
         evaluate_checkpoint(OmegaConf.structured(evaluation), run_dir)
     return best
 
@@ -61,11 +61,11 @@ def train_dehazer(cfg: DehazeTrainConfig, run_dir: Path) -> float:
     """Trains the dehazer; writes ``dehazer.pt`` (the best generator) and returns its validation L1."""
     check_train_dehazer(cfg)
     for name in cfg.scenarios:
-        build_scenario(name, cfg.severity)
+        build_scenario(name, cfg.severity, cfg.water)
     L.seed_everything(cfg.seed, workers=True)
     gan = DehazeGAN.from_config(cfg)
     ensure_splits(cfg.data, ("train", "val", "test"))
-    module = DehazeDataModule(cfg.data, list(cfg.scenarios), cfg.severity, cfg.seed, cfg.train_fraction, cfg.gap_frames)
+    module = DehazeDataModule(cfg.data, list(cfg.scenarios), cfg.severity, cfg.seed, cfg.train_fraction, cfg.gap_frames, water=cfg.water)
     summary = HParamsSummary(dehazer_run_params(cfg), dehazer_run_metrics(cfg))
     checkpoints = fit(gan, module, cfg, run_dir, "val/l1", extra_callbacks=(summary,))
     best = checkpoints.best_model_path

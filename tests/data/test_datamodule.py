@@ -10,7 +10,14 @@ from omegaconf import OmegaConf
 from duvio.config import DataConfig, ScenarioConfig
 from duvio.data.datamodule import DehazeDataModule, PoseDataModule
 from duvio.data.sync import IMU_WINDOW_SAMPLES, load_sequence
-from duvio.data.transforms import appearance_jitter, to_network_input
+from duvio.data.transforms import (
+    appearance_jitter,
+    degradation_seed,
+    degradation_size,
+    resize_frames,
+    seeded,
+    to_network_input,
+)
 from duvio.errors import DataFormatError
 
 SIZE = (96, 48)
@@ -165,3 +172,35 @@ def test_the_dehazer_data_refuses_no_scenario_a_bad_fraction_and_an_empty_split(
     module.prepare_data()
     with pytest.raises(ValueError, match=r"the dehazer's val split is empty: sequences \['h01', 'h07'\] are too short .*gap_frames=1000"):
         module.setup("fit")
+
+
+def test_scenarios_degrade_frames_at_the_sensors_resolution_then_resize(tiny_dataset, tmp_path):
+    """With the cache at the network's size, a degrading split reads a larger cache (blur, snow and
+    noise act on sensor pixels, SPEC §5) and resizes after the scenario; a clean split is untouched."""
+    data = _data(tiny_dataset[0], tmp_path, cache_size=list(SIZE))
+    module = PoseDataModule(data, OmegaConf.structured(ScenarioConfig(train="original", test="turbid")), progress=False)
+    module.prepare_data()
+    module.setup()
+    work = degradation_size(SIZE, tuple(load_sequence(tiny_dataset[0], 7).calibration.resolution))
+    assert work[0] > SIZE[0], "the tiny frames must be large enough to show it"
+    assert module.datasets["test"][0]["frames"].shape[-2:] == (work[1], work[0])
+    assert module.datasets["train"][0]["frames"].shape[-2:] == (SIZE[1], SIZE[0])
+    raw = next(iter(module.test_dataloader()))
+    batch = module.prepare_batch(raw, "test")["frames"]
+    assert batch.shape[-2:] == (SIZE[1], SIZE[0])
+    seed = degradation_seed(0, "turbid", "h07", int(raw["start"][0]))
+    expected = resize_frames(seeded(module.scenarios["test"], to_network_input(raw["frames"], work), seed), SIZE)
+    torch.testing.assert_close(batch, expected)
+    degraded_small = resize_frames(seeded(module.scenarios["test"], to_network_input(raw["frames"], SIZE), seed), SIZE)
+    assert (degraded_small - batch).abs().mean() > 1e-3, "degrading at the network's size is another picture"
+
+
+@pytest.mark.parametrize(("image", "source", "expected"), [
+    ((128, 96), (640, 512), (256, 192)),
+    ((128, 64), (640, 512), (384, 192)),
+    ((512, 256), (640, 512), (512, 256)),
+    ((128, 96), (300, 200), (256, 192)),
+    ((128, 96), (200, 150), (128, 96)),  # the frames at hand are smaller than twice the network's
+])
+def test_the_degradation_size_is_a_whole_multiple_of_the_network_size(image, source, expected):
+    assert degradation_size(image, source) == expected
