@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from torch import Tensor
 from torchmetrics import MeanSquaredError, MetricCollection
 from torchmetrics.image import PeakSignalNoiseRatio, StructuralSimilarityIndexMeasure
 
@@ -24,3 +25,22 @@ def image_metrics() -> MetricCollection:
             "rmse": MeanSquaredError(squared=False),
         }
     )
+
+
+def change_correlation(first: Tensor, second: Tensor, clean_first: Tensor, clean_second: Tensor) -> Tensor:
+    """How well a frame pair keeps the clean pair's change, whatever its gain and offset.
+
+    The Pearson correlation, over each pair's pixels, of ``second - first`` with
+    ``clean_second - clean_first``: 1 when the restored change is the clean change up to a gain
+    and an offset, 0 when it is unrelated (noise, or a veil that moves). What frame-to-frame
+    odometry needs from the frames, unlike PSNR, which a gain error or a mean shift lowers.
+
+    Shape:
+        four (N, C, H, W) tensors -> (N,).
+    """
+    change = (second - first).flatten(1).double()
+    truth = (clean_second - clean_first).flatten(1).double()
+    change = change - change.mean(dim=1, keepdim=True)
+    truth = truth - truth.mean(dim=1, keepdim=True)
+    scale = (change.norm(dim=1) * truth.norm(dim=1)).clamp(min=1e-12)
+    return ((change * truth).sum(dim=1) / scale).to(first.dtype)

@@ -14,7 +14,7 @@ from duvio.evaluation.sweep import METRICS, read_sweep, summarise, varied_keys
 from duvio.visualization import grouped_bars
 
 LABELS = {"ate_rmse_m": "ATE (m)", "trans_rmse_m": "translation RMSE per third, mean (m)", "rot_rmse_deg": "rotation RMSE per third, mean (deg)",
-          "psnr": "PSNR (dB)", "ssim": "SSIM"}
+          "psnr": "PSNR (dB)", "ssim": "SSIM", "pair_corr": "frame-change correlation"}
 TITLES = {"pose": "Odometry", "dehazer": "Dehazers (the baselines' rows: every run's)"}
 
 

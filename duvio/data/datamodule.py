@@ -264,6 +264,8 @@ class DehazeDataModule(_DeviceTransformDataModule):
         progress: show progress bars while caching.
         stages: the Lightning stages it serves (only their sequences are prepared).
         water: the ``turbid`` scenario's ranges (``None``: the defaults).
+        next_frame: each frame also comes with the one after it, both degraded as one window (one
+            medium, fresh noise): batches then also carry ``clean_next`` and ``degraded_next``.
     """
 
     def __init__(
@@ -278,6 +280,7 @@ class DehazeDataModule(_DeviceTransformDataModule):
         progress: bool = True,
         stages: tuple[str, ...] = ("fit", "test"),
         water: WaterConfig | None = None,
+        next_frame: bool = False,
     ) -> None:
         super().__init__(data, progress)
         self.stages = tuple(stages)
@@ -292,6 +295,7 @@ class DehazeDataModule(_DeviceTransformDataModule):
         self.train_fraction = train_fraction
         self.gap_frames = gap_frames
         self.test_every = test_every
+        self.next_frame = next_frame
 
     def _numbers(self, split: str) -> list[int]:
         if split == "test":
@@ -310,20 +314,24 @@ class DehazeDataModule(_DeviceTransformDataModule):
             if split in self.datasets:
                 continue
             sequences = self.store.load(self._numbers(split))
-            rows = [self._rows(s, split) for s in sequences]
+            positions = [self._positions(s, split) for s in sequences]
+            rows = [s.frame_rows[p] for s, p in zip(sequences, positions)]
+            following = [s.frame_rows[p + 1] for s, p in zip(sequences, positions)] if self.next_frame else None
             if not sum(len(r) for r in rows):
                 raise ValueError(
                     f"the dehazer's {split} split is empty: sequences {[s.name for s in sequences]} are too short "
                     f"for train_fraction={self.train_fraction} and gap_frames={self.gap_frames}"
                 )
-            self.datasets[split] = Frames([s.name for s in sequences], [self.store.cache_path(s, self.degrades) for s in sequences], rows)
+            caches = [self.store.cache_path(s, self.degrades) for s in sequences]
+            self.datasets[split] = Frames([s.name for s in sequences], caches, rows, following)
 
-    def _rows(self, sequence: SyncedSequence, split: str) -> np.ndarray:
-        rows = sequence.frame_rows
+    def _positions(self, sequence: SyncedSequence, split: str) -> np.ndarray:
+        """Positions in the sequence's kept frames that the split serves (each with a next frame, if wanted)."""
+        count, end = len(sequence.frame_rows), int(self.next_frame)
         if split == "test":
-            return rows[:: self.test_every]
-        cut = int(round(len(rows) * self.train_fraction))
-        return rows[:cut] if split == "train" else rows[cut + self.gap_frames :]
+            return np.arange(0, count - end, self.test_every)
+        cut = int(round(count * self.train_fraction))
+        return np.arange(0, cut - end) if split == "train" else np.arange(cut + self.gap_frames, count - end)
 
     def train_dataloader(self) -> DataLoader:
         return self._loader("train", shuffle=True)
@@ -343,12 +351,13 @@ class DehazeDataModule(_DeviceTransformDataModule):
         training frames: from the jittered larger frames), and a scenario that leaves frames alone
         pairs each clean frame with itself.
         """
-        sensor = to_network_input(batch["frame"], self.working_size(batch["frame"], self.pair_scenarios))
+        raw = batch["frame"][:, None] if "next_frame" not in batch else torch.stack([batch["frame"], batch["next_frame"]], 1)
+        sensor = to_network_input(raw, self.working_size(raw, self.pair_scenarios))  # (B, T, 1, H, W)
         if split == "train" and self.appearance is not None:
-            sensor = self.appearance(sensor[:, None])[:, 0]
+            sensor = self.appearance(sensor)
             clean = resize_frames(sensor, self.image_size)
         else:
-            clean = to_network_input(batch["frame"], self.image_size)
+            clean = to_network_input(raw, self.image_size)
         choice = batch["index"] % len(self.pair_scenarios)
         degraded = clean.clone()
         for k, scenario in enumerate(self.pair_scenarios):
@@ -356,11 +365,14 @@ class DehazeDataModule(_DeviceTransformDataModule):
             if not len(members) or not changes_frames(scenario):
                 continue
             if split == "train":
-                degraded[members] = resize_frames(scenario(sensor[members, None])[:, 0], self.image_size)
+                degraded[members] = resize_frames(scenario(sensor[members]), self.image_size)
             else:
                 names = self.datasets[split].names
                 for m in members.tolist():
                     name = names[int(batch["sequence"][m])]
                     seed = degradation_seed(self.seed, self.scenario_names[k], name, int(batch["row"][m]))
-                    degraded[m] = resize_frames(seeded(scenario, sensor[m, None, None], seed)[0, 0], self.image_size)
-        return {**batch, "clean": clean, "degraded": degraded, "scenario": choice}
+                    degraded[m] = resize_frames(seeded(scenario, sensor[m : m + 1], seed)[0], self.image_size)
+        pairs = {"clean": clean[:, 0], "degraded": degraded[:, 0], "scenario": choice}
+        if raw.shape[1] == 2:
+            pairs.update(clean_next=clean[:, 1], degraded_next=degraded[:, 1])
+        return {**batch, **pairs}

@@ -161,18 +161,25 @@ class PoseWindows(Dataset):
 
 
 class Frames(Dataset):
-    """Single frames: ``frame`` (1, H, W) uint8, ``index`` (item), ``sequence`` (index into ``names``), ``row``.
+    """Single frames: ``frame`` (1, H, W) uint8, ``index`` (item), ``sequence`` (index into ``names``), ``row``;
+    with ``next_rows``, also ``next_frame`` (1, H, W), the frame that follows it.
 
     Args:
         names: sequence names, one per cache.
         cache_paths: frame caches.
         rows: for each cache, the rows (frames) this dataset serves.
+        next_rows: for each cache, the row that follows each of ``rows`` (``None``: single frames).
     """
 
-    def __init__(self, names: list[str], cache_paths: list[Path], rows: list[np.ndarray]) -> None:
+    def __init__(
+        self, names: list[str], cache_paths: list[Path], rows: list[np.ndarray], next_rows: list[np.ndarray] | None = None
+    ) -> None:
         self.names = names
         self.frames = _CachedFrames(cache_paths)
         self.index = [(s, int(r)) for s, seq_rows in enumerate(rows) for r in seq_rows]
+        self.next = None if next_rows is None else [int(r) for seq_rows in next_rows for r in seq_rows]
+        if self.next is not None and len(self.next) != len(self.index):
+            raise ValueError(f"{len(self.index)} frames but {len(self.next)} next frames")
 
     def __len__(self) -> int:
         return len(self.index)
@@ -180,7 +187,10 @@ class Frames(Dataset):
     def __getitem__(self, item: int) -> dict:
         s, row = self.index[item]
         frame = torch.from_numpy(np.array(self.frames[s][row]))[None]
-        return {"frame": frame, "index": item, "sequence": s, "row": row}
+        if self.next is None:
+            return {"frame": frame, "index": item, "sequence": s, "row": row}
+        following = torch.from_numpy(np.array(self.frames[s][self.next[item]]))[None]
+        return {"frame": frame, "next_frame": following, "index": item, "sequence": s, "row": row}
 
 
 class TrainingOrder(DistributedSampler):

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import torch
 from torch import nn
+from torchmetrics import MeanMetric
 from torchvision.utils import save_image
 from tqdm import tqdm
 
@@ -14,7 +15,7 @@ from duvio.config import DataConfig, WaterConfig
 from duvio.data.datamodule import DehazeDataModule
 from duvio.evaluation.classical_dehazers import BASELINES
 from duvio.evaluation.metrics_file import write_metrics
-from duvio.image_metrics import PIXEL_RANGE, image_metrics
+from duvio.image_metrics import PIXEL_RANGE, change_correlation, image_metrics
 from duvio.visualization import restoration_grid
 
 
@@ -47,17 +48,20 @@ def evaluate_dehazer(
     ``turbid`` scenario's ranges (``None``: the defaults).
 
     Returns:
-        ``{scenario: {method: {"psnr", "psnr_pooled", "ssim", "mse", "rmse", "latency_ms"}}}``, also in ``metrics.json``.
+        ``{scenario: {method: {"psnr", "psnr_pooled", "ssim", "mse", "rmse", "pair_corr", "latency_ms"}}}``, also
+        in ``metrics.json``; ``pair_corr`` is :func:`duvio.image_metrics.change_correlation` between each
+        frame and the next, degraded in one window (one medium, fresh noise), restored one by one.
     """
     generator = generator.to(device).eval()
     methods = {"model": generator, **BASELINES}
     results: dict = {}
     for scenario in scenarios:
         module = DehazeDataModule(data, [scenario], severity, seed, test_every=test_every, progress=progress,
-                                  stages=("test",), water=water)
+                                  stages=("test",), water=water, next_frame=True)
         module.prepare_data()
         module.setup("test")
         metrics = {name: image_metrics().to(device) for name in methods}
+        pair_corr = {name: MeanMetric().to(device) for name in methods}
         seconds = dict.fromkeys(methods, 0.0)
         frames = dict.fromkeys(methods, 0)
         for k, raw in enumerate(tqdm(module.test_dataloader(), desc=f"evaluate dehazers ({scenario})", disable=not progress)):
@@ -72,6 +76,8 @@ def evaluate_dehazer(
                     seconds[name] += time.perf_counter() - started
                     frames[name] += len(restored)
                 metrics[name].update(restored.clamp(0, 1) * PIXEL_RANGE, batch["clean"] * PIXEL_RANGE)
+                following = method(batch["degraded_next"]).clamp(0, 1)
+                pair_corr[name].update(change_correlation(restored.clamp(0, 1), following, batch["clean"], batch["clean_next"]))
                 shown[name] = restored
             if k == 0 and grid_frames:
                 (out_dir / "frames").mkdir(parents=True, exist_ok=True)
@@ -79,6 +85,7 @@ def evaluate_dehazer(
         results[scenario] = {
             name: {
                 **{key: float(value) for key, value in metrics[name].compute().items()},
+                "pair_corr": float(pair_corr[name].compute()),
                 "latency_ms": 1000.0 * seconds[name] / frames[name] if frames[name] else float("nan"),
             }
             for name in methods

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 from pathlib import Path
 
 import numpy as np
@@ -71,11 +73,12 @@ def format_metrics(results: dict) -> str:
 
 def format_dehazer_metrics(results: dict) -> str:
     """A text table of the dehazer ``metrics.json``."""
-    lines = [f"{'scenario':10} {'method':20} {'PSNR (dB)':>9} {'SSIM':>6} {'MSE':>8} {'RMSE':>6} {'ms/frame':>9}"]
+    lines = [f"{'scenario':10} {'method':20} {'PSNR (dB)':>9} {'SSIM':>6} {'pair corr':>9} {'MSE':>8} {'RMSE':>6} {'ms/frame':>9}"]
     lines.append("-" * len(lines[0]))
     for scenario, by_method in results.items():
         for name, m in by_method.items():
             lines.append(
-                f"{scenario:10} {name:20} {m['psnr']:9.2f} {m['ssim']:6.3f} {m['mse']:8.1f} {m['rmse']:6.2f} {m['latency_ms']:9.2f}"
+                f"{scenario:10} {name:20} {m['psnr']:9.2f} {m['ssim']:6.3f} {m.get('pair_corr', math.nan):9.3f} {m['mse']:8.1f} "
+                f"{m['rmse']:6.2f} {m['latency_ms']:9.2f}"
             )
     return "\n".join(lines)

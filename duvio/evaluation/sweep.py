@@ -17,8 +17,9 @@ from duvio.errors import DataFormatError
 from duvio.evaluation.metrics_file import load_metrics
 from duvio.evaluation.report import read_metrics
 
-METRICS = {"pose": ("ate_rmse_m", "trans_rmse_m", "rot_rmse_deg"), "dehazer": ("psnr", "ssim")}
-"""What the report tabulates for each kind of evaluation (per-third RMSEs are averaged over the thirds)."""
+METRICS = {"pose": ("ate_rmse_m", "trans_rmse_m", "rot_rmse_deg"), "dehazer": ("psnr", "ssim", "pair_corr")}
+"""What the report tabulates for each kind of evaluation (per-third RMSEs are averaged over the thirds;
+a dehazer evaluation written before ``pair_corr`` existed shows it as nan)."""
 FRAMES = "test frames"
 """The "sequence" of a dehazer evaluation's rows (it scores frames of all test sequences together)."""
 GROUPED_OUT = ("seed",)
@@ -135,7 +136,7 @@ def read_sweep(sweep_dir: str | Path) -> tuple[list[Run], list[int]]:
 
 
 def _value(metrics: dict, key: str) -> float:
-    value = metrics[key]
+    value = metrics.get(key, math.nan) if key == "pair_corr" else metrics[key]
     return float(statistics.mean(value)) if isinstance(value, list) else float(value)
 
 

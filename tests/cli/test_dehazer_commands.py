@@ -11,7 +11,7 @@ from duvio.evaluation.metrics_file import load_metrics
 from duvio.models.dehazer import read_dehazer
 from tests.conftest import hparams_tab, run_cli
 
-IMAGE_METRICS = {"psnr", "psnr_pooled", "ssim", "mse", "rmse", "latency_ms"}
+IMAGE_METRICS = {"psnr", "psnr_pooled", "ssim", "mse", "rmse", "pair_corr", "latency_ms"}
 
 
 
@@ -55,6 +55,8 @@ def test_eval_dehazer_writes_metrics_for_every_method(dehazer_run, tiny_dataset,
     for by_method in metrics.values():
         assert set(by_method) == {"model", "identity", "clahe", "dark_channel_prior"}
         assert all(set(values) == IMAGE_METRICS for values in by_method.values())
+        assert all(-1.0 <= values["pair_corr"] <= 1.0 for values in by_method.values())
+    assert metrics["turbid"]["identity"]["pair_corr"] < 0.99, "turbid frames do not keep the clean change"
     # A grid of restored frames per scenario: rows of model | identity (the degraded frame) | clahe | dark channel | clean
     grid = cv2.imread(str(out / "frames" / "turbid.png"), cv2.IMREAD_GRAYSCALE)
     assert grid.shape == (4 * 34 + 2, 5 * 64 + 4)  # 64 x 32 frames, rows 2 px apart

@@ -204,3 +204,27 @@ def test_scenarios_degrade_frames_at_the_sensors_resolution_then_resize(tiny_dat
 ])
 def test_the_degradation_size_is_a_whole_multiple_of_the_network_size(image, source, expected):
     assert degradation_size(image, source) == expected
+
+
+def test_dehazer_frames_come_with_the_next_frame_degraded_in_one_window(tiny_dataset, tmp_path):
+    module = DehazeDataModule(_data(tiny_dataset[0], tmp_path), scenarios=["turbid", "original"], test_every=7,
+                              progress=False, stages=("test",), next_frame=True)
+    module.prepare_data()
+    module.setup("test")
+    rows = module.datasets["test"].index
+    assert [r for _, r in rows][:3] == [0, 7, 14]
+    raw = next(iter(module.test_dataloader()))
+    batch = module.prepare_batch(raw, "test")
+    torch.testing.assert_close(batch["clean_next"], to_network_input(raw["next_frame"], SIZE))
+    sequence = load_sequence(tiny_dataset[0], 7)
+    cache = np.load(module.datasets["test"].frames.cache_paths[0])
+    assert torch.equal(raw["next_frame"][0, 0], torch.from_numpy(cache[sequence.frame_rows[1]]))
+    window = torch.stack([raw["frame"][0], raw["next_frame"][0]])[None]  # h07's first frame and the next
+    work = module.working_size(window, module.pair_scenarios)
+    seed = degradation_seed(0, "turbid", "h07", int(raw["row"][0]))
+    pair = resize_frames(seeded(module.pair_scenarios[0], to_network_input(window, work), seed), SIZE)[0]
+    torch.testing.assert_close(batch["degraded"][0], pair[0])
+    torch.testing.assert_close(batch["degraded_next"][0], pair[1])
+    assert torch.equal(batch["degraded_next"][1], batch["clean_next"][1])  # an "original" pair: the clean frames
+    last = len(sequence.frame_rows) - 1
+    assert all(row < sequence.frame_rows[last] for _, row in rows), "every frame has a next one"

@@ -10,7 +10,7 @@ import torchvision.models as tvm
 from torch.utils.data import DataLoader
 
 from duvio.evaluation.classical_dehazers import BASELINES, clahe, dark_channel_prior
-from duvio.image_metrics import image_metrics
+from duvio.image_metrics import change_correlation, image_metrics
 from duvio.models import backbones
 from duvio.models.backbones import BACKBONES, create_backbone
 from duvio.models.dehazer import (
@@ -104,6 +104,24 @@ def test_metrics_against_hand_computed_values():
     per_image = [20 * math.log10(255 / e) for e in (1.0, 10.0)]
     assert float(values["psnr"]) == pytest.approx(sum(per_image) / 2, abs=0.01)  # 38.13 dB: the mean per image
     assert float(values["psnr_pooled"]) == pytest.approx(10 * math.log10(255**2 / 50.5), abs=0.01)  # 31.11 dB
+
+
+def test_the_change_correlation_ignores_gain_and_offset_and_falls_with_noise_and_a_moving_veil():
+    g = torch.Generator().manual_seed(9)
+    first, second = torch.rand(3, 1, 24, 32, generator=g), torch.rand(3, 1, 24, 32, generator=g)
+    torch.testing.assert_close(change_correlation(first, second, first, second), torch.ones(3))
+    gained = change_correlation(0.3 * first + 0.4, 0.3 * second + 0.4, first, second)
+    torch.testing.assert_close(gained, torch.ones(3))  # a gain and an offset (a still veil) leave it at 1
+    torch.testing.assert_close(change_correlation(second, first, first, second), -torch.ones(3))  # the change reversed
+    noise = 0.2 * torch.randn(3, 1, 24, 32, generator=g)
+    noisy = change_correlation(first, second + noise, first, second)
+    change, truth = (second + noise - first).flatten(1), (second - first).flatten(1)
+    expected = torch.stack([torch.corrcoef(torch.stack([c, t]))[0, 1] for c, t in zip(change, truth)])
+    torch.testing.assert_close(noisy, expected, atol=1e-5, rtol=0)  # Pearson's r
+    assert 0.5 < float(noisy.min()) < 1.0
+    ramp = torch.linspace(0, 1, 32).expand(3, 1, 24, 32)
+    moving_veil = change_correlation(first, 0.2 * second + 0.8 * ramp, first, second)
+    assert float(moving_veil.max()) < float(noisy.min())
 
 
 def test_classical_baselines_run_and_dark_channel_prior_undoes_haze():
