@@ -393,8 +393,12 @@ class DehazerConfig:
         schedule: ``constant`` or ``cosine`` (both networks, per batch, down to ``lr * final_lr_ratio``).
         final_lr_ratio: end of the cosine schedule, relative to ``lr``.
         output: ``affine`` (a per-pixel gain and offset applied to the input, the inverse of the
-            formation model), ``residual`` (an offset only), both starting at the identity so the
+            formation model), ``affine_residual`` (the same after removing a bounded noise estimate,
+            so that it can denoise), ``residual`` (an offset only), all starting at the identity so the
             dehazer leaves what it cannot improve alone, or ``sigmoid`` (the pix2pix way).
+        temporal_weight: weight of the temporal term: the L1 between the dehazed change from a frame to the
+            next and the clean change (frames degraded in one window: one medium, fresh noise); what
+            odometry needs from a dehazer. Above 0, training pairs come with their next frame (0: off).
     """
 
     backbone: BackboneConfig = field(default_factory=BackboneConfig)
@@ -407,6 +411,7 @@ class DehazerConfig:
     log_mse_weight: float = 0.0
     perceptual_weight: float = 0.0
     perceptual_weights_path: str | None = None
+    temporal_weight: float = 0.0
     lr: float = 2e-4
     betas: list[float] = field(default_factory=lambda: [0.5, 0.999])
     schedule: str = "constant"
@@ -419,7 +424,9 @@ class DehazeTrainConfig:
 
     Attributes:
         scenarios: the disturbances it learns to undo (``original``: clean frames, which it must leave alone).
-        severity: their severity (``None``: paper defaults).
+        severity: their severity (``None``: paper defaults); validation's, with ``severity_range``.
+        severity_range: ``[low, high]``: each training frame's severity drawn uniformly from it, so the
+            dehazer learns clear to extreme water (``None``: ``severity`` throughout).
         water: the ``turbid`` scenario's ranges (group ``scenario/water``).
         train_fraction: share of each sequence used for training (paper: 80 % of the images).
         gap_frames: frames left out between the training and validation parts of a sequence.
@@ -434,6 +441,7 @@ class DehazeTrainConfig:
     dehazer: DehazerConfig = field(default_factory=DehazerConfig)
     scenarios: list[str] = field(default_factory=lambda: ["original", "distortion", "turbid"])
     severity: float | None = None
+    severity_range: list[float] | None = None
     water: WaterConfig = field(default_factory=WaterConfig)
     train_fraction: float = 0.8
     gap_frames: int = 10
@@ -542,7 +550,10 @@ def check_train_dehazer(cfg: DehazeTrainConfig) -> None:
     check_optim(cfg.dehazer.lr, cfg.dehazer.betas, "dehazer")
     _require(0.0 < cfg.train_fraction < 1.0, "train_fraction", cfg.train_fraction, "in (0, 1)")
     _require(cfg.gap_frames >= 0, "gap_frames", cfg.gap_frames, "0 or more")
-    for key in ("adversarial_weight", "l1_weight", "log_mse_weight", "perceptual_weight"):
+    if cfg.severity_range is not None:
+        bounds = list(cfg.severity_range)
+        _require(len(bounds) == 2 and 0.0 <= bounds[0] <= bounds[1] <= 1.0, "severity_range", bounds, "[low, high] with 0 <= low <= high <= 1")
+    for key in ("adversarial_weight", "l1_weight", "log_mse_weight", "perceptual_weight", "temporal_weight"):
         _require(getattr(cfg.dehazer, key) >= 0, f"dehazer.{key}", getattr(cfg.dehazer, key), "0 or more")
 
 

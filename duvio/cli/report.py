@@ -66,7 +66,7 @@ def write_report(sweep_dir: str | Path, method: str = "model") -> Path:
 def main(argv: list[str] | None = None) -> int:
     parser = command_parser("duvio-report", __doc__)
     parser.add_argument("sweep_dir", type=Path, help="a Hydra multirun folder (hydra.sweep.dir) or a folder of run folders")
-    parser.add_argument("--method", default="model", help="which method of metrics.json (model, zero_motion, mean_motion, imu_only, ...)")
+    parser.add_argument("--method", default="model", help="which method of metrics.json (model, zero_motion, mean_motion, survey_prior, imu_only, ...)")
     args = parser.parse_args(argv)
     with user_errors("duvio-report"):
         report = write_report(args.sweep_dir, args.method)

@@ -266,6 +266,8 @@ class DehazeDataModule(_DeviceTransformDataModule):
         water: the ``turbid`` scenario's ranges (``None``: the defaults).
         next_frame: each frame also comes with the one after it, both degraded as one window (one
             medium, fresh noise): batches then also carry ``clean_next`` and ``degraded_next``.
+        severity_range: ``(low, high)``: each training frame degraded at a severity drawn uniformly
+            from it (validation and test at ``severity``); ``None``: ``severity`` throughout.
     """
 
     def __init__(
@@ -281,6 +283,7 @@ class DehazeDataModule(_DeviceTransformDataModule):
         stages: tuple[str, ...] = ("fit", "test"),
         water: WaterConfig | None = None,
         next_frame: bool = False,
+        severity_range: tuple[float, float] | None = None,
     ) -> None:
         super().__init__(data, progress)
         self.stages = tuple(stages)
@@ -296,6 +299,8 @@ class DehazeDataModule(_DeviceTransformDataModule):
         self.gap_frames = gap_frames
         self.test_every = test_every
         self.next_frame = next_frame
+        self.severity_range = None if severity_range is None else (float(severity_range[0]), float(severity_range[1]))
+        self.water = water
 
     def _numbers(self, split: str) -> list[int]:
         if split == "test":
@@ -364,7 +369,12 @@ class DehazeDataModule(_DeviceTransformDataModule):
             members = (choice == k).nonzero().flatten()
             if not len(members) or not changes_frames(scenario):
                 continue
-            if split == "train":
+            if split == "train" and self.severity_range is not None:
+                low, high = self.severity_range
+                for m, severity in zip(members.tolist(), (low + (high - low) * torch.rand(len(members))).tolist()):
+                    drawn = build_scenario(self.scenario_names[k], severity, self.water)
+                    degraded[m] = resize_frames(drawn(sensor[m : m + 1]), self.image_size)[0]
+            elif split == "train":
                 degraded[members] = resize_frames(scenario(sensor[members]), self.image_size)
             else:
                 names = self.datasets[split].names

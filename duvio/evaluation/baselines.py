@@ -4,6 +4,9 @@ registry (:data:`POSE_BASELINES`: a name, what it needs from the training split,
 * ``zero_motion``: no motion at all;
 * ``mean_motion``: every frame pair gets the training split's mean translation per frame and the
   gyro-integrated rotation (what a network that ignored the images could learn);
+* ``survey_prior``: the same with the mean over the training split's survey sequences alone (the
+  paper's h02, h04, h06): a constant-speed survey, the bar a reviewer would set, since a split with
+  randomised motion averages to nearly no motion;
 * ``imu_only``: strapdown integration of the raw IMU from the true initial state.
 """
 
@@ -15,7 +18,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from duvio import geometry
-from duvio.data.sync import SyncedSequence
+from duvio.config import ALL_SEQUENCES, DataConfig
+from duvio.data.sync import SyncedSequence, read_synchronized
+from duvio.data.windows import mean_translation
 from duvio.geometry import ROTATION, TRANSLATION
 from duvio.inertial import InertialState, strapdown
 
@@ -78,16 +83,38 @@ POSE_BASELINES = {
         PoseBaseline("zero_motion", (), lambda sequence, stats: zero_motion(sequence)),
         PoseBaseline("mean_motion", ("mean_translation",), lambda sequence, stats: mean_motion(sequence, stats["mean_translation"])),
         PoseBaseline("imu_only", (), lambda sequence, stats: imu_only(sequence)),
+        PoseBaseline("survey_prior", ("survey_translation",), lambda sequence, stats: mean_motion(sequence, stats["survey_translation"])),
     )
 }
 """Every pose baseline, in the order of metrics.json and the tables; add one here."""
 
 
-def training_statistics(task) -> dict[str, np.ndarray]:
-    """What a PoseTask checkpoint recorded of its training split, as the baselines need it."""
-    return {"mean_translation": task.train_mean_translation.double().cpu().numpy()}
+SURVEY_SEQUENCES = tuple(ALL_SEQUENCES)
+"""The harbour's survey sequences (h01-h07); the synthetic sequences from h08 on are randomised motion."""
+
+
+def survey_translation(data: DataConfig, source) -> np.ndarray | None:
+    """(3,) mean translation per frame pair of ``data.train_sequences``' surveys that ``source`` holds
+    (all its training sequences where it holds no survey); ``None`` where it holds none of them."""
+    available = set(source.available())
+    training = [n for n in data.train_sequences if n in available]
+    surveys = [n for n in training if n in SURVEY_SEQUENCES] or training
+    if not surveys:
+        return None
+    return mean_translation([read_synchronized(source, n, check_files=False).relative_poses() for n in surveys])
+
+
+def training_statistics(task, data: DataConfig | None = None, source=None) -> dict[str, np.ndarray]:
+    """What a PoseTask checkpoint recorded of its training split, as the baselines need it, and, given
+    the dataset (``data`` and its ``source``), the survey prior's translation (:func:`survey_translation`)."""
+    statistics = {"mean_translation": task.train_mean_translation.double().cpu().numpy()}
+    survey = survey_translation(data, source) if data is not None else None
+    if survey is not None:
+        statistics["survey_translation"] = survey
+    return statistics
 
 
 def baseline_motions(sequence: SyncedSequence, statistics: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
-    """Every registered baseline's motion for one sequence."""
-    return {name: baseline.motion(sequence, statistics) for name, baseline in POSE_BASELINES.items()}
+    """The motion for one sequence of every registered baseline whose statistics are at hand."""
+    return {name: baseline.motion(sequence, statistics) for name, baseline in POSE_BASELINES.items()
+            if all(key in statistics for key in baseline.needs)}

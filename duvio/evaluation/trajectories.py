@@ -5,8 +5,9 @@ at the first ground-truth pose), a trajectory plot, and the metrics of :mod:`duv
 model and each baseline:
 
 * the trivial answers of :mod:`duvio.evaluation.baselines`: ``zero_motion``, ``mean_motion`` (the
-  training split's mean translation, recorded in the checkpoint, with the gyro's rotation) and
-  ``imu_only``;
+  training split's mean translation, recorded in the checkpoint, with the gyro's rotation),
+  ``imu_only`` and ``survey_prior`` (the mean over the dataset's training surveys, h02/h04/h06 by
+  default; absent where the dataset holds no training sequence);
 * ``vision_only`` / ``inertial_only``: the network with the other modality's features masked.
 """
 
@@ -24,6 +25,7 @@ from tqdm import tqdm
 from duvio import geometry
 from duvio.config import EvalConfig, ScenarioConfig
 from duvio.data.datamodule import PoseDataModule
+from duvio.data.records import open_source
 from duvio.data.trajectory_files import write_tum
 from duvio.data.windows import inverse_motion, reverse_in_time
 from duvio.evaluation import baselines
@@ -114,7 +116,8 @@ def _write_sequence(out_dir: Path, sequence: str, scenario: str, relative: dict[
     write_tum(trajectories / f"{name}_gt_measured.tum", times[measured], reference[measured])
     write_tum(trajectories / f"{name}_est.tum", times, chained["model"])
     for method in BASELINES:
-        write_tum(trajectories / f"{name}_{method}.tum", times, chained[method])
+        if method in chained:
+            write_tum(trajectories / f"{name}_{method}.tum", times, chained[method])
     aligned = {method: align(poses, reference) for method, poses in chained.items()}
     figure = plot_trajectories(reference, aligned, f"{sequence}, {scenario} (SE(3)-aligned)")
     figure.savefig(out_dir / "plots" / f"{name}.png", dpi=100)
@@ -137,7 +140,7 @@ def evaluate(task: PoseTask, cfg: EvalConfig, out_dir: Path, writer=None, step: 
     """
     device = resolve_device(cfg.device)
     task = task.to(device).eval()
-    statistics = baselines.training_statistics(task)
+    statistics = baselines.training_statistics(task, cfg.data, open_source(cfg.data))
     results: dict = {}
     (out_dir / "plots").mkdir(parents=True, exist_ok=True)
     bar = tqdm(desc="evaluate", unit="window", disable=not cfg.progress)
@@ -152,7 +155,7 @@ def evaluate(task: PoseTask, cfg: EvalConfig, out_dir: Path, writer=None, step: 
                                on_window=bar.update)
             relative.update(baselines.baseline_motions(sequence, statistics))
             reference, measured = sequence.poses, np.flatnonzero(sequence.has_groundtruth)
-            scores = {name: trajectory_metrics(relative[name], reference, measured) for name in ("model", *BASELINES)}
+            scores = {name: trajectory_metrics(relative[name], reference, measured) for name in ("model", *BASELINES) if name in relative}
             results.setdefault(sequence.name, {})[scenario] = scores
             _write_sequence(out_dir, sequence.name, scenario, relative, reference, measured, sequence.timestamps_ns / 1e9,
                             scores, writer, step)

@@ -29,8 +29,12 @@ class IdentityDehazer(nn.Module):
 
 
 PAD_MULTIPLE = 32
-GENERATOR_OUTPUTS = ("affine", "residual", "sigmoid")
-MAP_OUTPUTS = ("affine", "residual")
+GENERATOR_OUTPUTS = ("affine", "affine_residual", "residual", "sigmoid")
+MAP_OUTPUTS = ("affine", "affine_residual", "residual")
+MAP_COUNTS = {"affine": 2, "affine_residual": 3, "residual": 1, "sigmoid": 1}
+"""Maps per image channel the head gives for each output."""
+NOISE_BOUND = 0.2
+"""The largest noise ``affine_residual`` removes before its gain, in [0, 1] units of the input."""
 """Outputs whose maps act on the input: they start at the identity and are computed at the training size."""
 
 
@@ -51,6 +55,9 @@ class DehazeGenerator(nn.Module):
 
     - ``"affine"``: a per-pixel gain (as its logarithm) and offset, ``exp(g) * x + b``: the inverse of
       the underwater formation model ``x = J t + B (1 - t)``, whose ``1 / t`` restores attenuated detail;
+    - ``"affine_residual"``: the same, with the noise it predicts removed before the gain,
+      ``exp(g) * (x - n) + b`` with ``n = NOISE_BOUND * tanh(r)``: a gain alone amplifies the noise
+      on the pixels it lifts, so this head can denoise where ``affine`` cannot;
     - ``"residual"``: an offset only, ``x + b``;
     - ``"sigmoid"``: the output painted from scratch (pix2pix; files written before the option have no key and mean it).
 
@@ -63,7 +70,7 @@ class DehazeGenerator(nn.Module):
         pretrained: ImageNet weights for the backbone (torchvision).
         weights_path: a local backbone state dict (no network needed).
         decoder_channels: channels of the five decoder stages, coarse to fine.
-        output: ``affine``, ``residual`` or ``sigmoid`` (:data:`GENERATOR_OUTPUTS`).
+        output: ``affine``, ``affine_residual``, ``residual`` or ``sigmoid`` (:data:`GENERATOR_OUTPUTS`).
         work_size: (W, H) at which an affine or residual generator computes its maps (the size it
             was trained at); frames of another size are resized to it and the maps resized back and
             applied at full size, so fine detail is kept. ``None``: at the frames' own size.
@@ -93,7 +100,7 @@ class DehazeGenerator(nn.Module):
             self.up.append(nn.Sequential(nn.ConvTranspose2d(previous, out, 4, 2, 1), nn.BatchNorm2d(out), nn.ReLU(inplace=True)))
             self.fuse.append(_block(out + skip, out))
             previous = out
-        self.head = nn.Conv2d(previous, in_channels * (2 if output == "affine" else 1), 3, padding=1)
+        self.head = nn.Conv2d(previous, in_channels * MAP_COUNTS[output], 3, padding=1)
         if output in MAP_OUTPUTS:
             nn.init.zeros_(self.head.weight)
             nn.init.zeros_(self.head.bias)
@@ -126,6 +133,9 @@ class DehazeGenerator(nn.Module):
         if self.output == "affine":
             log_gain, offset = maps.chunk(2, dim=1)
             return (images * log_gain.exp() + offset).clamp(0.0, 1.0)
+        if self.output == "affine_residual":
+            log_gain, offset, noise = maps.chunk(3, dim=1)
+            return ((images - NOISE_BOUND * torch.tanh(noise)) * log_gain.exp() + offset).clamp(0.0, 1.0)
         return (images + maps).clamp(0.0, 1.0)
 
 

@@ -1,7 +1,8 @@
 """DehazeGAN: the generator and a PatchGAN discriminator trained adversarially (manual optimisation).
 
 Generator loss: ``adversarial_weight`` * adversarial + ``l1_weight`` * L1 + ``log_mse_weight`` * the mean over images of
-log(MSE) (+ optional perceptual term); discriminator loss:
+log(MSE) (+ optional perceptual term) + ``temporal_weight`` * the L1 between the dehazed and the
+clean change from each frame to the next (batches with ``degraded_next``); discriminator loss:
 BCE-with-logits on real and generated pairs. With two optimisers stepped per batch, Lightning's
 ``global_step`` counts both (it advances by two per batch).
 """
@@ -37,6 +38,18 @@ def log_mse(output: Tensor, target: Tensor) -> Tensor:
     """
     mse = (output.float() - target.float()).square().flatten(1).mean(1)
     return (mse + LOG_MSE_FLOOR).log().mean()
+
+
+def temporal_l1(first: Tensor, second: Tensor, clean_first: Tensor, clean_second: Tensor) -> Tensor:
+    """L1 between the change from ``first`` to ``second`` and the clean frames' change, in float32.
+
+    The synthetic frames of a pair are aligned (one camera, one medium), so the clean change is what
+    the camera's motion made; a dehazer that adds noise or a veil that moves changes it.
+
+    Shape:
+        four (B, C, H, W) tensors -> a scalar.
+    """
+    return F.l1_loss((second - first).float(), (clean_second - clean_first).float())
 
 
 class PerceptualLoss(nn.Module):
@@ -76,6 +89,7 @@ class DehazeGAN(L.LightningModule):
             relative to its size, so a small harm to a clean frame costs as much as a large one to a murky frame).
         perceptual_weight: weight of the perceptual term (0: off).
         perceptual_weights_path: local VGG-16 weights for the perceptual term.
+        temporal_weight: weight of the temporal term (0: off; it needs batches with the next frames).
         lr: Adam learning rate of both networks.
         betas: Adam betas.
         schedule: ``constant`` or ``cosine`` (both learning rates, per batch, down to ``lr * final_lr_ratio``).
@@ -94,6 +108,7 @@ class DehazeGAN(L.LightningModule):
         log_mse_weight: float = 0.0,
         perceptual_weight: float = 0.0,
         perceptual_weights_path: str | None = None,
+        temporal_weight: float = 0.0,
         lr: float = 2e-4,
         betas: tuple[float, float] = (0.5, 0.999),
         schedule: str = "constant",
@@ -133,7 +148,10 @@ class DehazeGAN(L.LightningModule):
         return F.binary_cross_entropy_with_logits(logits, torch.full_like(logits, 1.0 if real else 0.0))
 
     def training_step(self, batch: dict, batch_idx: int) -> None:
+        pairs = "degraded_next" in batch
         degraded, clean = batch["degraded"], batch["clean"]
+        if pairs:  # the next frames are training pairs too
+            degraded, clean = torch.cat([degraded, batch["degraded_next"]]), torch.cat([clean, batch["clean_next"]])
         opt_g, opt_d = self.optimizers()
         fake = self.generator(degraded)
 
@@ -155,6 +173,9 @@ class DehazeGAN(L.LightningModule):
             loss_g = loss_g + self.hparams.log_mse_weight * log_mse(fake, clean)
         if self.perceptual is not None:
             loss_g = loss_g + self.hparams.perceptual_weight * self.perceptual(fake, clean)
+        temporal = temporal_l1(*fake.chunk(2), *clean.chunk(2)) if pairs else None
+        if temporal is not None and self.hparams.temporal_weight > 0:
+            loss_g = loss_g + self.hparams.temporal_weight * temporal
         opt_g.zero_grad()
         self.manual_backward(loss_g)
         opt_g.step()
@@ -164,10 +185,10 @@ class DehazeGAN(L.LightningModule):
                 schedule.step()
 
         size = degraded.shape[0]
-        self.log_dict(
-            {"train/loss_g": loss_g, "train/loss_d": loss_d, "train/l1": l1, "train/adversarial": adversarial},
-            prog_bar=True, batch_size=size,
-        )
+        logged = {"train/loss_g": loss_g, "train/loss_d": loss_d, "train/l1": l1, "train/adversarial": adversarial}
+        if temporal is not None:
+            logged["train/temporal"] = temporal
+        self.log_dict(logged, prog_bar=True, batch_size=size)
 
     def validation_step(self, batch: dict, batch_idx: int) -> None:
         restored = self.generator(batch["degraded"])

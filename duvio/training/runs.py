@@ -65,7 +65,8 @@ def train_dehazer(cfg: DehazeTrainConfig, run_dir: Path) -> float:
     L.seed_everything(cfg.seed, workers=True)
     gan = DehazeGAN.from_config(cfg)
     ensure_splits(cfg.data, ("train", "val", "test"))
-    module = DehazeDataModule(cfg.data, list(cfg.scenarios), cfg.severity, cfg.seed, cfg.train_fraction, cfg.gap_frames, water=cfg.water)
+    module = DehazeDataModule(cfg.data, list(cfg.scenarios), cfg.severity, cfg.seed, cfg.train_fraction, cfg.gap_frames,
+                              water=cfg.water, next_frame=cfg.dehazer.temporal_weight > 0, severity_range=cfg.severity_range)
     summary = HParamsSummary(dehazer_run_params(cfg), dehazer_run_metrics(cfg))
     checkpoints = fit(gan, module, cfg, run_dir, "val/l1", extra_callbacks=(summary,))
     best = checkpoints.best_model_path

@@ -54,10 +54,43 @@ def test_imu_only_tracks_the_truth_to_millimetres_on_an_exact_imu(noise_free_dat
 
 def test_the_registry_gives_every_baseline_with_what_it_needs(noise_free_dataset):
     test = load_sequence(noise_free_dataset[0], 1, HARBOR)
-    statistics = {"mean_translation": np.array([0.01, -0.02, 0.03])}
-    assert list(POSE_BASELINES) == ["zero_motion", "mean_motion", "imu_only"]
-    assert {name: b.needs for name, b in POSE_BASELINES.items()} == {"zero_motion": (), "mean_motion": ("mean_translation",), "imu_only": ()}
+    statistics = {"mean_translation": np.array([0.01, -0.02, 0.03]), "survey_translation": np.array([0.02, 0.0, 0.0])}
+    assert list(POSE_BASELINES) == ["zero_motion", "mean_motion", "imu_only", "survey_prior"]
+    assert {name: b.needs for name, b in POSE_BASELINES.items()} == {
+        "zero_motion": (), "mean_motion": ("mean_translation",), "imu_only": (), "survey_prior": ("survey_translation",)}
     motions = baseline_motions(test, statistics)
+    np.testing.assert_array_equal(motions["survey_prior"], mean_motion(test, statistics["survey_translation"]))
+    without_survey = baseline_motions(test, {"mean_translation": statistics["mean_translation"]})
+    assert set(without_survey) == {"zero_motion", "mean_motion", "imu_only"}, "a baseline without its statistics is left out"
     np.testing.assert_array_equal(motions["mean_motion"], mean_motion(test, statistics["mean_translation"]))
     np.testing.assert_array_equal(motions["imu_only"], imu_only(test))
     np.testing.assert_array_equal(motions["zero_motion"], zero_motion(test))
+
+
+class _TwoSources:
+    """One dataset made of two: the surveys of one, the randomised motion of the other."""
+
+    def __init__(self, *sources):
+        self.by_number = {n: source for source in sources for n in source.available()}
+
+    def available(self):
+        return sorted(self.by_number)
+
+    def read(self, number, check_files=True):
+        return self.by_number[number].read(number, check_files)
+
+
+def test_the_survey_prior_is_the_mean_motion_of_the_training_surveys_alone(random_motion_dataset, noise_free_dataset):
+    """h08 and up are randomised motion: a training split of h01, h07 (surveys) and h08, h09 takes the surveys' mean."""
+    from duvio.config import DataConfig
+    from duvio.data.aqualoc import AqualocSource
+    from duvio.evaluation.baselines import survey_translation
+
+    surveys, randomised = (AqualocSource(d[0], HARBOR.name) for d in (noise_free_dataset, random_motion_dataset))
+    both = _TwoSources(surveys, randomised)
+    poses = {n: load_sequence(root, n, HARBOR).relative_poses() for root, ns in ((noise_free_dataset[0], (1, 7)), (random_motion_dataset[0], (8, 9))) for n in ns}
+    split = DataConfig(train_sequences=[1, 7, 8, 9])
+    np.testing.assert_allclose(survey_translation(split, both), mean_translation([poses[1], poses[7]]))
+    assert not np.allclose(mean_translation([poses[n] for n in (1, 7, 8, 9)]), mean_translation([poses[1], poses[7]]))
+    np.testing.assert_allclose(survey_translation(DataConfig(train_sequences=[8, 9]), both), mean_translation([poses[8], poses[9]]))
+    assert survey_translation(DataConfig(train_sequences=[2, 4]), both) is None  # none of them in the dataset

@@ -20,6 +20,7 @@ from duvio.data import aqualoc
 from duvio.data.datamodule import PoseDataModule
 from duvio.data.sync import load_sequence
 from duvio.data.trajectory_files import read_tum, write_tum
+from duvio.evaluation.baselines import mean_motion
 from duvio.evaluation.metrics import ate_rmse, rpe
 from duvio.evaluation.metrics_file import load_metrics
 from duvio.evaluation.trajectories import evaluate
@@ -124,6 +125,24 @@ def test_evaluating_the_same_checkpoint_twice_gives_the_same_numbers(trained, ti
     first = evaluate(task, _eval_config(data, scenarios=["distortion"], progress=False), tmp_path / "a")
     second = evaluate(task, _eval_config(data, scenarios=["distortion"], progress=False), tmp_path / "b")
     assert first == second
+    assert "survey_prior" not in first["h07"]["distortion"], "no training sequence in the dataset: no survey prior"
+
+
+def test_the_survey_prior_joins_the_baselines_where_the_dataset_holds_the_training_surveys(trained, tiny_dataset, tmp_path):
+    from duvio.data.windows import mean_translation
+    from duvio.evaluation.metrics import trajectory_metrics
+
+    task = PoseTask.load_from_checkpoint(trained / "checkpoints" / "last.ckpt", map_location="cpu")
+    data = OmegaConf.structured(DataConfig(root=str(tiny_dataset[0]), cache_dir=str(tmp_path / "cache"), train_sequences=[1],
+                                           test_sequences=[7], image_size=[64, 32], num_workers=0))
+    scores = evaluate(task, _eval_config(data, scenarios=["original"], progress=False), tmp_path / "a")["h07"]["original"]
+    h01, h07 = load_sequence(tiny_dataset[0], 1), load_sequence(tiny_dataset[0], 7)
+    expected = trajectory_metrics(mean_motion(h07, mean_translation([h01.relative_poses()])), h07.poses, np.flatnonzero(h07.has_groundtruth))
+    assert set(scores["survey_prior"]) == set(expected)
+    for key, value in expected.items():
+        assert scores["survey_prior"][key] == pytest.approx(value, rel=1e-9), key
+    _, written = read_tum(tmp_path / "a" / "trajectories" / "h07_original_survey_prior.tum")
+    assert ate_rmse(written, h07.poses) == pytest.approx(expected["ate_rmse_m"], rel=1e-5)
 
 
 def test_eval_dehazer_checkpoint_and_time_symmetric_change_only_the_networks_motions(trained, tiny_dataset, tmp_path):
