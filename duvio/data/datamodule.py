@@ -373,7 +373,8 @@ class DehazeDataModule(_DeviceTransformDataModule):
                 low, high = self.severity_range
                 for m, severity in zip(members.tolist(), (low + (high - low) * torch.rand(len(members))).tolist()):
                     drawn = build_scenario(self.scenario_names[k], severity, self.water)
-                    degraded[m] = resize_frames(drawn(sensor[m : m + 1]), self.image_size)[0]
+                    if changes_frames(drawn):  # severity 0: the clean frame itself
+                        degraded[m] = resize_frames(drawn(sensor[m : m + 1]), self.image_size)[0]
             elif split == "train":
                 degraded[members] = resize_frames(scenario(sensor[members]), self.image_size)
             else:

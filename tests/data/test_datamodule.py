@@ -228,3 +228,24 @@ def test_dehazer_frames_come_with_the_next_frame_degraded_in_one_window(tiny_dat
     assert torch.equal(batch["degraded_next"][1], batch["clean_next"][1])  # an "original" pair: the clean frames
     last = len(sequence.frame_rows) - 1
     assert all(row < sequence.frame_rows[last] for _, row in rows), "every frame has a next one"
+
+
+def test_training_frames_draw_their_severity_from_the_range_and_validation_keeps_its_own(tiny_dataset, tmp_path):
+    def batch(severity_range, split="train"):
+        module = DehazeDataModule(_data(tiny_dataset[0], tmp_path), scenarios=["turbid"], severity=1.0, gap_frames=2,
+                                  progress=False, severity_range=severity_range)
+        module.prepare_data()
+        module.setup()
+        loader = module.train_dataloader() if split == "train" else module.val_dataloader()
+        torch.manual_seed(0)
+        return module.prepare_batch(next(iter(loader)), split)
+
+    clear = batch((0.0, 0.0))
+    assert torch.equal(clear["degraded"], clear["clean"]), "severity 0: the clean frames"
+    murky = batch((1.0, 1.0))
+    mild = batch((0.2, 0.2))
+    def error(pairs: dict) -> float:
+        return float((pairs["degraded"] - pairs["clean"]).abs().mean())
+
+    assert error(murky) > 1.5 * error(mild) > 0
+    assert torch.equal(batch((0.0, 0.0), "val")["degraded"], batch(None, "val")["degraded"]), "validation at `severity`"

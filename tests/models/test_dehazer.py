@@ -20,7 +20,8 @@ from duvio.models.dehazer import (
     load_dehazer,
     save_dehazer,
 )
-from duvio.tasks.dehaze import LOG_MSE_FLOOR, DehazeGAN, log_mse
+from duvio.models.dehazer import NOISE_BOUND
+from duvio.tasks.dehaze import LOG_MSE_FLOOR, DehazeGAN, log_mse, temporal_l1
 
 
 @pytest.mark.parametrize(("name", "channels"), [*((name, 1) for name in BACKBONES), ("mobilenet_v2", 3)])
@@ -197,7 +198,7 @@ def test_the_perceptual_term_compares_frozen_vgg_features_from_the_local_file(tm
     assert not optimised & {id(p) for p in gan.perceptual.parameters()}
 
 
-@pytest.mark.parametrize("output", ["affine", "residual"])
+@pytest.mark.parametrize("output", ["affine", "affine_residual", "residual"])
 def test_an_untrained_generator_is_the_identity_and_learns_a_correction(output):
     torch.manual_seed(0)
     generator = DehazeGenerator("mobilenet_v2", decoder_channels=[32, 16, 16, 8, 8], output=output)
@@ -237,6 +238,8 @@ def test_the_dehazer_config_builds_an_affine_generator_by_default():
 @pytest.mark.parametrize(("output", "bias", "expected"), [
     ("residual", [0.1], lambda x: x + 0.1),
     ("affine", [math.log(0.5), 0.1], lambda x: 0.5 * x + 0.1),  # gain and offset carry fine detail at full size
+    # the noise estimate 0.2 tanh(0.5) removed before the gain: the gain does not amplify what it removed
+    ("affine_residual", [math.log(1.1), 0.11, 0.5], lambda x: 1.1 * (x - NOISE_BOUND * math.tanh(0.5)) + 0.11),
 ])
 def test_a_dehazer_computes_its_maps_at_its_training_size(output, bias, expected):
     torch.manual_seed(0)
@@ -252,6 +255,36 @@ def test_a_dehazer_computes_its_maps_at_its_training_size(output, bias, expected
         torch.testing.assert_close(generator(images), expected(images))
         same = torch.rand(1, 1, 32, 64)
         torch.testing.assert_close(generator(same), expected(same).clamp(0, 1))  # at the training size: no resampling
+
+def test_the_affine_residual_head_bounds_its_noise_estimate():
+    generator = DehazeGenerator("mobilenet_v2", decoder_channels=[32, 16, 16, 8, 8], output="affine_residual").eval()
+    assert generator.head.out_channels == 3  # log gain, offset, noise of the one gray channel
+    images = 0.5 + 0.1 * torch.rand(1, 1, 32, 64)
+    with torch.no_grad():
+        generator.head.bias.copy_(torch.tensor([0.0, 0.0, 50.0]))  # an absurd noise map saturates at the bound
+        torch.testing.assert_close(generator(images), images - NOISE_BOUND)
+
+
+def test_the_temporal_term_is_the_l1_of_the_change_against_the_clean_change():
+    g = torch.Generator().manual_seed(10)
+    clean_a, clean_b, noise = (torch.rand(2, 1, 16, 16, generator=g) for _ in range(3))
+    assert float(temporal_l1(clean_a + 0.3, clean_b + 0.3, clean_a, clean_b)) == pytest.approx(0.0, abs=1e-7)  # a still veil costs nothing
+    moved = temporal_l1(clean_a, clean_b + 0.1 * noise, clean_a, clean_b)
+    assert float(moved) == pytest.approx(float((0.1 * noise).abs().mean()), rel=1e-5)
+
+
+def test_a_gan_step_on_frame_pairs_trains_on_both_frames_and_logs_the_temporal_term():
+    torch.manual_seed(0)
+    gan = DehazeGAN(generator={"backbone": "mobilenet_v2", "decoder_channels": [16, 8, 8, 8, 8], "output": "affine_residual"},
+                    disc_width=8, scenarios=("turbid",), temporal_weight=10.0)
+    clean, following = torch.rand(2, 1, 32, 32), torch.rand(2, 1, 32, 32)
+    batch = {"clean": clean, "degraded": 0.5 * clean + 0.2, "clean_next": following, "degraded_next": 0.5 * following + 0.2,
+             "scenario": torch.zeros(2, dtype=torch.long)}
+    trainer = L.Trainer(logger=False, enable_progress_bar=False, accelerator="cpu", max_steps=2, enable_checkpointing=False)
+    trainer.fit(gan, DataLoader([batch], batch_size=None))
+    expected = temporal_l1(0.5 * clean + 0.2, 0.5 * following + 0.2, clean, following)  # near the identity still
+    assert float(trainer.callback_metrics["train/temporal"]) == pytest.approx(float(expected), rel=0.2)
+
 
 def test_log_mse_is_the_mean_log_error_of_each_image_and_guards_clean_images_hardest():
     clean = torch.full((2, 1, 8, 8), 0.5)

@@ -207,6 +207,18 @@ def test_bad_dehazer_values_fail_naming_the_key():
         check_train_dehazer(compose_config("train_dehazer", ["dehazer.lr=0"]))
     with pytest.raises(ValueError, match=r"train_fraction=1.0 is out of range"):
         check_train_dehazer(compose_config("train_dehazer", ["train_fraction=1.0"]))
+    with pytest.raises(ValueError, match=r"severity_range=\[0.5, 1.5\] is out of range"):
+        check_train_dehazer(compose_config("train_dehazer", ["severity_range=[0.5,1.5]"]))
+    with pytest.raises(ValueError, match=r"dehazer.temporal_weight=-1.0 is out of range"):
+        check_train_dehazer(compose_config("train_dehazer", ["dehazer.temporal_weight=-1"]))
+
+
+def test_bad_water_ranges_fail_naming_the_key_before_any_work(tmp_path):
+    from duvio.evaluation.runs import evaluate_checkpoint
+
+    with pytest.raises(ValueError, match=r"water.psf_width=\[0.05, 0.5\] is out of range"):
+        evaluate_checkpoint(compose_config("eval", [f"ckpt_path={tmp_path / 'missing.ckpt'}", "water.psf_width=[0.05,0.5]"]), tmp_path / "eval")
+    assert not any(tmp_path.iterdir())
 
 
 def test_a_failed_rerun_leaves_the_earlier_runs_config_alone(dataset_copy, tmp_path):
