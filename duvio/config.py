@@ -207,6 +207,8 @@ class ModelConfig:
             without it (modality dropout, ``vision_only``).
         modality_dropout: probability, per training window, that one modality (chosen at random) is
             switched off, so that ``vision_only`` and ``inertial_only`` are inputs the network trained on.
+        fusion: ``concat`` (the paper's) or ``soft`` (VS-VIO's learned gate over the concatenated
+            features, :mod:`duvio.models.fusion`).
     """
 
     imu_window: int = 11
@@ -224,6 +226,7 @@ class ModelConfig:
     gyro_prior: bool = False
     gyro_correction: bool = True
     modality_dropout: float = 0.0
+    fusion: str = "concat"
 
 
 @dataclass
@@ -539,6 +542,7 @@ def check_train(cfg: TrainConfig) -> None:
     _require(0.0 <= cfg.optim.final_lr_ratio <= 1.0, "optim.final_lr_ratio", cfg.optim.final_lr_ratio, "in [0, 1]")
     _require(cfg.model.imu_window >= 2, "model.imu_window", cfg.model.imu_window, "2 or more (the IMU rate over the camera rate, plus one)")
     _require(0.0 <= cfg.model.modality_dropout <= 1.0, "model.modality_dropout", cfg.model.modality_dropout, "in [0, 1]")
+    _require(cfg.model.fusion in ("concat", "soft"), "model.fusion", cfg.model.fusion, "concat or soft")
     sequence_validation = any("SequenceValidation" in str(c.get("_target_", "")) for c in cfg.callbacks.values() if c)
     monitors = ("val/loss", "val/ate_m", "val/trans_rmse_m") if sequence_validation else ("val/loss",)
     _require(cfg.monitor in monitors, "monitor", cfg.monitor, f"one of {monitors} (val/ate_m and val/trans_rmse_m need callbacks=trajectory)")

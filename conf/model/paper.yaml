@@ -3,3 +3,4 @@ defaults:
   - schema
   - _self_
 
+fusion: concat   # the paper's; soft: VS-VIO's learned gate (duvio/models/fusion.py)

@@ -1,4 +1,5 @@
-"""The DU-VIO pose network: FlowNetS visual encoder, 1-D conv inertial encoder, LSTM, MLP (SPEC §1)."""
+"""The DU-VIO pose network: FlowNetS visual encoder, 1-D conv inertial encoder, fusion
+(:mod:`duvio.models.fusion`), LSTM, MLP (SPEC §1)."""
 
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ from duvio.config import ModelConfig
 from duvio.errors import read_torch_file
 from duvio.geometry import ROTATION, TRANSLATION
 from duvio.models.dropout import ByteDropout
+from duvio.models.fusion import build_fusion
 
 FLOWNETS_LAYERS = (
     # name, kernel, stride
@@ -126,6 +128,7 @@ class DUVIONet(nn.Module):
             tuple(image_size), list(config.encoder_channels), list(config.encoder_dropout), config.visual_dim
         )
         self.inertial = InertialEncoder(config.imu_window, list(config.inertial_channels), config.inertial_dim)
+        self.fusion = build_fusion(config.fusion, config.visual_dim + config.inertial_dim)
         self.lstm = nn.LSTM(
             config.visual_dim + config.inertial_dim,
             config.lstm_hidden,
@@ -187,7 +190,7 @@ class DUVIONet(nn.Module):
         inertial = self.inertial(imu.flatten(0, 1).to(visual.dtype)).view(b, t - 1, -1)
         keep_visual, keep_inertial = self._modality_masks(b, modality, visual)
         visual, inertial = visual * keep_visual, inertial * keep_inertial
-        features, state = self.lstm(torch.cat([visual, inertial], dim=-1), state)
+        features, state = self.lstm(self.fusion(visual, inertial), state)
         motion = self.head(features)
         if self.config.gyro_prior:
             learned = motion[..., ROTATION] if self.config.gyro_correction else motion[..., ROTATION] * (1 - keep_inertial)
