@@ -20,7 +20,7 @@ from duvio.training.runs import train_pose as train
 from tests.conftest import compose_config, run_cli
 
 POSE_PRESETS = ["quickstart", "motion", "paper_uvio", "paper_duvio"]
-DEHAZER_PRESETS = ["dehazer_quickstart", "dehazer_paper"]
+DEHAZER_PRESETS = ["dehazer_quickstart", "dehazer_paper", "dehazer_odometry"]
 
 
 def _experiments() -> set[str]:
@@ -106,6 +106,13 @@ def test_paper_presets_hold_the_papers_values():
     assert compose_config("train", ["experiment=paper_duvio"]).require_dehazer
     dehazer = compose_config("train_dehazer", ["experiment=dehazer_paper"])
     assert dehazer.trainer.max_epochs == 50 and dehazer.train_fraction == 0.8 and dehazer.dehazer.backbone.name == "densenet121"
+    assert uvio.model.fusion == "concat", "the paper concatenates"
+    odometry = compose_config("train_dehazer", ["experiment=dehazer_odometry"])
+    release = Path(__file__).resolve().parents[1] / "experiments" / "motion_from_images" / "uvio_motion.ckpt"
+    frames = torch.load(release, map_location="cpu", weights_only=False)["hyper_parameters"]["frames"]
+    assert list(odometry.data.image_size) == frames["image_size"], "the odometry dehazer is made for the release's frames"
+    assert odometry.dehazer.output == "affine_residual" and odometry.dehazer.temporal_weight > 0
+    assert list(odometry.severity_range) == [0.0, 1.0]
 
 
 def test_derived_values_follow_their_source():
