@@ -90,6 +90,8 @@ class DataConfig:
             targets inverted, gyro negated: :func:`duvio.data.windows.reverse_in_time`).
         appearance: strength in [0, 1] of the training windows' random gamma, gain and offset
             (:func:`duvio.data.transforms.appearance_jitter`; 0 is off).
+        imu_augmentation: strength in [0, 1] of the training windows' IMU errors: bias, scale,
+            extra noise and dropped samples (:mod:`duvio.data.imu_augment`; 0 is off).
         image_size: (W, H) the network sees, resized on the device (paper: 512 x 256).
         cache_size: (W, H) of the frame cache; ``None`` caches the native frames.
         check_frame_size: refuse, before caching, a frame whose size on disk differs from the calibration's
@@ -113,6 +115,7 @@ class DataConfig:
     stride: int = 1
     time_reversal: float = 0.0
     appearance: float = 0.0
+    imu_augmentation: float = 0.0
     image_size: list[int] = field(default_factory=lambda: [512, 256])
     cache_size: list[int] | None = None
     check_frame_size: bool = True
@@ -164,14 +167,14 @@ class WaterConfig:
     """
 
     altitude_m: list[float] = field(default_factory=lambda: [1.5, 2.5])
-    beta: list[float] = field(default_factory=lambda: [0.35, 0.6])
+    beta: list[float] = field(default_factory=lambda: [0.2, 0.4])
     backscatter_ratio: list[float] = field(default_factory=lambda: [1.0, 1.6])
     veil: list[float] = field(default_factory=lambda: [0.5, 0.85])
     density_contrast: float = 0.5
     density_drift: float = 0.01
-    forward_scatter: list[float] = field(default_factory=lambda: [0.4, 0.8])
+    forward_scatter: list[float] = field(default_factory=lambda: [0.3, 0.6])
     psf_width: list[float] = field(default_factory=lambda: [0.02, 0.05])
-    light: list[float] = field(default_factory=lambda: [0.15, 0.5])
+    light: list[float] = field(default_factory=lambda: [0.3, 0.7])
     read_std: float = 0.01
     shot_std: float = 0.02
     max_gain: float = 16.0
@@ -500,6 +503,7 @@ def check_data(data: DataConfig) -> None:
     _require(0.0 < data.fraction <= 1.0, "data.fraction", data.fraction, "in (0, 1]")
     _require(0.0 <= data.time_reversal <= 1.0, "data.time_reversal", data.time_reversal, "in [0, 1]")
     _require(0.0 <= data.appearance <= 1.0, "data.appearance", data.appearance, "in [0, 1]")
+    _require(0.0 <= data.imu_augmentation <= 1.0, "data.imu_augmentation", data.imu_augmentation, "in [0, 1]")
     _check_size("data.image_size", data.image_size)
     if data.cache_size is not None:
         _check_size("data.cache_size", data.cache_size)

@@ -20,6 +20,7 @@ from torch.utils.data import DataLoader, Dataset
 
 from duvio.config import DataConfig, ScenarioConfig, WaterConfig, absolute
 from duvio.data.cache import FrameCache
+from duvio.data.imu_augment import RandomImuErrors
 from duvio.data.records import open_source
 from duvio.data.sync import SyncedSequence, read_synchronized
 from duvio.data.transforms import (
@@ -151,7 +152,8 @@ class PoseDataModule(_DeviceTransformDataModule):
     """VIO windows split by sequence.
 
     Batches on the device: ``frames`` (B, T, 1, H, W) float in [0, 1] at ``data.image_size``
-    (training frames jittered in appearance first, ``data.appearance``), degraded by the split's scenario; ``imu`` (B, T-1, 11, 6); ``target`` (B, T-1, 6); ``gyro_rotation`` (B, T-1, 3);
+    (training frames jittered in appearance first, ``data.appearance``), degraded by the split's scenario
+    (training IMU windows given random errors, ``data.imu_augmentation``); ``imu`` (B, T-1, 11, 6); ``target`` (B, T-1, 6); ``gyro_rotation`` (B, T-1, 3);
     ``sequence``, ``start``, ``window``. Training windows start every ``data.stride`` frames and are shuffled; validation and
     test windows share their end frames (stride ``seq_len - 1``), in order, and cover each sequence.
 
@@ -179,6 +181,7 @@ class PoseDataModule(_DeviceTransformDataModule):
         self.scenario_config = scenario
         self.scenarios = {split: build_scenario(getattr(scenario, split), scenario.severity, water) for split in SPLITS}
         self.time_reversal = data.time_reversal
+        self.imu_errors = RandomImuErrors(data.imu_augmentation) if data.imu_augmentation else None
 
     @classmethod
     def test_split(
@@ -230,6 +233,8 @@ class PoseDataModule(_DeviceTransformDataModule):
             if self.appearance is not None:
                 frames = self.appearance(frames)
             frames = scenario(frames)
+            if self.imu_errors is not None:
+                batch = {**batch, "imu": self.imu_errors(batch["imu"])}
         else:
             names = self.datasets[split].names
             frames = torch.cat(
