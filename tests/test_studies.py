@@ -74,19 +74,19 @@ def test_the_severity_curve_evaluates_each_model_at_each_severity(dehazing_effec
     assert f"{clear['ate_rmse_m']:.4f}" in printed and (out / "severity.png").read_bytes()[:4] == b"\x89PNG"
 
 
-def test_frame_pairs_scores_raw_and_dehazed_pairs_against_the_clean_ones(dehazing_effect, tiny_dataset, tmp_path):
-    uvio = next(p for p in dehazing_effect.iterdir() if p.name == "0") / "checkpoints" / "last.ckpt"
-    printed = subprocess.run(
-        [str(BIN / "python"), str(REPO / "experiments/dehazing_effect/frame_pairs.py"), str(tiny_dataset[0]), str(uvio),
-         str(dehazing_effect.parent / "identity.pt"), "original", "turbid"],
-        cwd=tmp_path, env={**os.environ, "DUVIO_CACHE_DIR": str(tmp_path / "cache")}, capture_output=True, text=True, check=True,
-    ).stdout
-    cells = [line.strip("| ").split(" | ") for line in printed.splitlines()[2:]]
-    rows = {(scenario, frames): (float(psnr), float(unexplained)) for scenario, frames, psnr, unexplained in cells}
-    assert rows[("original", "raw")] == (float("inf"), 0.0)  # the clean frames against themselves
-    assert rows[("turbid", "raw")] == rows[("turbid", "dehazed")]  # the identity dehazes nothing
-    psnr, unexplained = rows[("turbid", "raw")]
-    assert 5 < psnr < 40 and unexplained > 0.05  # the medium, noise and snow reach the frames and their changes
+def test_the_zero_shot_protocol_sets_the_release_with_and_without_a_dehazer_side_by_side(dehazing_effect, tiny_dataset, tmp_path):
+    sweep = tmp_path / "zero_shot"
+    printed = _study("dehazing_effect/zero_shot.sh", str(sweep), str(dehazing_effect.parent / "identity.pt"), cwd=tmp_path,
+                     SEVERITIES="1.0", SEQUENCES="7", EXTRA=f"data.root={tiny_dataset[0]} data.cache_dir={tmp_path / 'cache'} data.num_workers=0")
+    rows = {cells[2]: cells for cells in (line.strip("| ").split(" | ") for line in printed.splitlines()[2:])}
+    assert set(rows) == {"U-VIO", "DU-VIO identity"}
+    assert rows["DU-VIO identity"][4] == "1.000", "the identity in front changes nothing"
+    for job in ("0", "1"):  # each row is what its job measured
+        metrics = load_metrics(sweep / job / "metrics.json")[1]["h07"]["turbid"]
+        overrides = (sweep / job / ".hydra" / "overrides.yaml").read_text()
+        name = "U-VIO" if "dehazer_checkpoint=null" in overrides else "DU-VIO identity"
+        assert rows[name][3] == f"{sum(metrics['model']['trans_rmse_m']) / 3:.5f}", name
+    assert "2 of 2 runs have metrics." in (sweep / "report.md").read_text()
 
 
 def test_table1_trains_and_evaluates_each_backbone(tiny_dataset, tmp_path):

@@ -19,7 +19,8 @@ for run in read_sweep(sweep)[0]:
     if run.metrics is None:
         continue
     dehazer = run.overrides.get("dehazer_checkpoint", "null")
-    name = "U-VIO" if dehazer in ("null", None) else f"DU-VIO {Path(dehazer).parent.name or Path(dehazer).stem}"
+    file = Path(str(dehazer))
+    name = "U-VIO" if dehazer in ("null", None) else f"DU-VIO {file.parent.name if file.stem == 'dehazer' else file.stem}"
     severity = float(run.overrides["severity"])
     for sequence, by_scenario in run.metrics.items():
         by_method = by_scenario["turbid"]
