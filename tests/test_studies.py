@@ -78,7 +78,9 @@ def test_the_zero_shot_protocol_sets_the_release_with_and_without_a_dehazer_side
     sweep = tmp_path / "zero_shot"
     printed = _study("dehazing_effect/zero_shot.sh", str(sweep), str(dehazing_effect.parent / "identity.pt"), cwd=tmp_path,
                      SEVERITIES="1.0", SEQUENCES="7", EXTRA=f"data.root={tiny_dataset[0]} data.cache_dir={tmp_path / 'cache'} data.num_workers=0")
-    rows = {cells[2]: cells for cells in (line.strip("| ").split(" | ") for line in printed.splitlines()[2:])}
+    table = (sweep / "zero_shot.md").read_text()
+    assert table.strip() in printed
+    rows = {cells[2]: cells for cells in (line.strip("| ").split(" | ") for line in table.splitlines()[2:])}
     assert set(rows) == {"U-VIO", "DU-VIO identity"}
     assert rows["DU-VIO identity"][4] == "1.000", "the identity in front changes nothing"
     for job in ("0", "1"):  # each row is what its job measured

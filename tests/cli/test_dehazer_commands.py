@@ -97,7 +97,7 @@ def test_the_identitys_scores_are_those_of_the_degraded_frames_and_another_size_
     results = evaluate_dehazer(IdentityDehazer(), data, ["turbid"], tmp_path / "identity", progress=False)["turbid"]
     drop = {"latency_ms"}
     assert {k: v for k, v in results["model"].items() if k not in drop} == {k: v for k, v in results["identity"].items() if k not in drop}
-    module = DehazeDataModule(data, ["turbid"], test_every=5, progress=False, stages=("test",))
+    module = DehazeDataModule(data, ["turbid"], test_every=5, progress=False, stages=("test",), next_frame=True)  # the evaluation's frames
     module.prepare_data()
     module.setup("test")
     psnrs = []

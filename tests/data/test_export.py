@@ -36,11 +36,18 @@ def test_degraded_copy_reads_back_with_the_same_timing_and_poses(tiny_dataset, t
     assert _frames_digest(again) == _frames_digest(target)
 
 
-def test_preview_writes_a_png(tiny_dataset, tmp_path):
+def test_preview_writes_a_png_with_the_turbid_terms_one_by_one(tiny_dataset, tmp_path, capsys):
     out = tmp_path / "preview.png"
     assert data_cli.main(["preview", "--root", str(tiny_dataset[0]), "--sequence", "1", "--size", "128", "64", "--out", str(out)]) == 0
     image = decode_frame(out, None)
-    assert image.shape == (24 + 3 * 64, 3 * 128)
+    assert image.shape == (24 + 3 * 64, 6 * 128)  # clean, distortion, then turbid's medium and its three terms
+    assert "turbid: medium | + forward scatter | + marine snow | + low light" in capsys.readouterr().out
+    columns = [image[24:, k * 128 : (k + 1) * 128].astype(float) for k in range(6)]
+    changes = [float(abs(a - b).max()) for a, b in zip(columns[2:], columns[3:])]
+    assert min(changes) >= 3, f"each term changes some pixels by 3 grey levels or more: {changes}"
+    assert data_cli.main(["preview", "--root", str(tiny_dataset[0]), "--sequence", "1", "--size", "128", "64", "--out", str(out),
+                          "--no-terms"]) == 0
+    assert decode_frame(out, None).shape == (24 + 3 * 64, 3 * 128)
 
 
 def test_degrade_command_writes_a_copy_and_refuses_the_source(tiny_dataset, tmp_path):
