@@ -37,7 +37,8 @@ class SynthConfig:
     Attributes:
         out_dir: parent folder of ``Harbor_sites_sequences``.
         sequences: sequence numbers to write: 1-7 surveys of increasing difficulty, 8-99 randomised
-            motion (8 lateral, 9 backwards, 10 hovering with turns, 11 and up mixed).
+            motion (8 lateral, 9 backwards, 10 hovering with turns, 11-34 mixed, 35 and up the smooth
+            families in turn: :func:`duvio.synth.trajectory.motion_character`).
         num_frames: frames per sequence; ``None`` takes each preset's own count.
         seed: fixes everything; the same seed gives the same bytes.
         trajectory: optional TUM file (camera-to-world, world z up, seabed z = 0) driving the camera.
@@ -344,8 +345,10 @@ class EvalConfig:
             every window from a zero state, as training does.
         dehazer_checkpoint: a dehazer file put in front of the encoder instead of the checkpoint's own (or in
             front of a U-VIO checkpoint): a dehazer's effect on a network that never saw its output.
-        time_symmetric: also play each sequence backwards and average each frame pair's two motion
-            estimates (twice the compute; cancels a constant bias, :func:`duvio.evaluation.trajectories.predict`).
+        time_symmetric: also play the frames backwards and average each frame pair's two motion
+            estimates (twice the compute; cancels a constant bias, :func:`duvio.evaluation.trajectories.predict`):
+            ``off``; ``sequence``: the whole sequence backwards (offline); ``window``: each window
+            backwards on its own, from a zero state (causal, one window's latency).
     """
 
     ckpt_path: str = MISSING
@@ -359,7 +362,7 @@ class EvalConfig:
     progress: bool = True
     carry_state: bool = True
     dehazer_checkpoint: str | None = None
-    time_symmetric: bool = False
+    time_symmetric: str = "off"
 
 
 @dataclass
@@ -527,6 +530,14 @@ def check_water(water: WaterConfig) -> None:
     _require(water.density_contrast < 1, "water.density_contrast", water.density_contrast, "below 1 (the density stays positive)")
     _require(water.max_gain >= 1, "water.max_gain", water.max_gain, "1 or more")
     _require(water.snow_particles >= 0, "water.snow_particles", water.snow_particles, "0 or more")
+
+
+TIME_SYMMETRIC = ("off", "sequence", "window")
+
+
+def check_eval(cfg: EvalConfig) -> None:
+    """Every value of a ``duvio-eval`` config that can be checked without data."""
+    _require(cfg.time_symmetric in TIME_SYMMETRIC, "time_symmetric", cfg.time_symmetric, " | ".join(TIME_SYMMETRIC))
 
 
 def check_optim(lr: float, betas: list[float], prefix: str, weight_decay: float = 0.0) -> None:

@@ -19,7 +19,7 @@ from duvio.training.runs import train_dehazer
 from duvio.training.runs import train_pose as train
 from tests.conftest import compose_config, run_cli
 
-POSE_PRESETS = ["quickstart", "motion", "paper_uvio", "paper_duvio"]
+POSE_PRESETS = ["quickstart", "motion", "robust_motion", "paper_uvio", "paper_duvio"]
 DEHAZER_PRESETS = ["dehazer_quickstart", "dehazer_paper", "dehazer_odometry"]
 
 
@@ -113,6 +113,17 @@ def test_paper_presets_hold_the_papers_values():
     assert list(odometry.data.image_size) == frames["image_size"], "the odometry dehazer is made for the release's frames"
     assert odometry.dehazer.output == "affine_residual" and odometry.dehazer.temporal_weight > 0
     assert list(odometry.severity_range) == [0.0, 1.0]
+
+
+def test_the_robust_recipe_tests_each_smooth_family_on_a_sequence_it_never_trained_on():
+    from duvio.synth.trajectory import SMOOTH_FAMILIES, motion_character
+
+    motion, robust = (compose_config("train", [f"experiment={p}"]) for p in ("motion", "robust_motion"))
+    train, test = set(robust.data.train_sequences), set(robust.data.test_sequences)
+    assert not train & test and len(train) == len(motion.data.train_sequences)  # as many windows as the release's recipe
+    assert {motion_character(n) for n in test if n > 10} == set(SMOOTH_FAMILIES) == {motion_character(n) for n in train if n > 22}
+    assert {1, 7, 8, 9, 10} <= test and robust.model.fusion == "soft" and robust.data.imu_augmentation > 0
+    assert list(robust.data.image_size) == list(motion.data.image_size) and robust.trainer.max_epochs == motion.trainer.max_epochs
 
 
 def test_derived_values_follow_their_source():

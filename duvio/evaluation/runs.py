@@ -7,7 +7,7 @@ from pathlib import Path
 from omegaconf import OmegaConf
 from torch.utils.tensorboard import SummaryWriter
 
-from duvio.config import DehazeEvalConfig, EvalConfig, absolute
+from duvio.config import DehazeEvalConfig, EvalConfig, absolute, check_eval
 from duvio.data.transforms import recorded_frames
 from duvio.evaluation.images import evaluate_dehazer
 from duvio.evaluation.report import format_dehazer_metrics, format_metrics
@@ -21,6 +21,7 @@ from duvio.tasks.pose import PoseTask
 
 def evaluate_checkpoint(cfg: EvalConfig, out_dir: Path) -> dict:
     """A PoseTask checkpoint over the test sequences under ``cfg.scenarios``; prints and returns the metrics."""
+    check_eval(cfg)
     for name in cfg.scenarios:
         build_scenario(name, cfg.severity, cfg.water)  # unknown names and bad ranges fail before any work
     ckpt = absolute(cfg.ckpt_path)

@@ -73,15 +73,18 @@ def _run_windows(
 @torch.no_grad()
 def predict(
     task: PoseTask, module: PoseDataModule, sequence: int, device: torch.device, bf16: bool, carry_state: bool = True,
-    runs: dict[str, str] = NETWORK_RUNS, time_symmetric: bool = False, on_window: Callable[[], object] = lambda: None,
+    runs: dict[str, str] = NETWORK_RUNS, time_symmetric: str = "off", on_window: Callable[[], object] = lambda: None,
 ) -> dict[str, np.ndarray]:
     """Runs the network over one test sequence, window after window, carrying the LSTM state
     (or starting every window afresh, as in training, without ``carry_state``).
 
-    With ``time_symmetric`` the sequence is also played backwards (the last window first, each window
-    reversed as :func:`~duvio.data.windows.reverse_in_time` does in training) and each frame pair's motion
-    is the mean of the forward estimate and the inverse of the backward one (:func:`geometry.halfway_motion`):
+    With ``time_symmetric`` the frames are also played backwards, each window reversed as
+    :func:`~duvio.data.windows.reverse_in_time` does in training, and each frame pair's motion is the
+    mean of the forward estimate and the inverse of the backward one (:func:`geometry.halfway_motion`):
     an error the network makes whichever way the frames run, such as a constant bias, cancels.
+    ``sequence`` plays the whole sequence backwards, the last window first, carrying the state as the
+    forward pass does (offline); ``window`` plays each window backwards on its own from a zero state,
+    so a window's motions are known once its last frame is in (causal, one window's latency).
     ``on_window`` is called after each window the network runs (a progress bar's ``update``).
 
     Returns:
@@ -90,10 +93,11 @@ def predict(
     items = [i for i, (s, _, _) in enumerate(module.datasets["test"].index) if s == sequence]
     forward = _run_windows(task, module, items, device, bf16, carry_state, runs, False, on_window)
     result = {name: np.concatenate(chunks) for name, chunks in forward.items()}
-    if time_symmetric:
-        backward = _run_windows(task, module, items[::-1], device, bf16, carry_state, runs, True, on_window)
+    if time_symmetric != "off":
+        whole = time_symmetric == "sequence"
+        backward = _run_windows(task, module, items[::-1] if whole else items, device, bf16, carry_state and whole, runs, True, on_window)
         for name, chunks in backward.items():
-            result[name] = geometry.halfway_motion(result[name], np.concatenate(chunks[::-1]))
+            result[name] = geometry.halfway_motion(result[name], np.concatenate(chunks[::-1] if whole else chunks))
     return result
 
 
@@ -148,7 +152,7 @@ def evaluate(task: PoseTask, cfg: EvalConfig, out_dir: Path, writer=None, step: 
         module = PoseDataModule.test_split(cfg.data, ScenarioConfig(test=scenario, severity=cfg.severity, seed=cfg.seed), cfg.progress,
                                            cfg.water)
         if bar.total is None:  # every scenario has the same windows
-            bar.reset(total=len(module.datasets["test"]) * len(cfg.scenarios) * (2 if cfg.time_symmetric else 1))
+            bar.reset(total=len(module.datasets["test"]) * len(cfg.scenarios) * (1 if cfg.time_symmetric == "off" else 2))
         for index, sequence in enumerate(module.store.load(list(cfg.data.test_sequences))):
             bar.set_postfix_str(f"{sequence.name} {scenario}")
             relative = predict(task, module, index, device, cfg.bf16, cfg.carry_state, time_symmetric=cfg.time_symmetric,

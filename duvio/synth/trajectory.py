@@ -1,9 +1,11 @@
 """Continuous camera trajectories: quintic splines with exact derivatives, presets, TUM input.
 
 Sequences h01-h07 are surveys (forward along the heading, harder and faster from h01 to h07);
-sequences 8 and up move as a remotely operated vehicle does (:data:`MOTION_CHARACTERS`): in any
+sequences 8-34 move as a remotely operated vehicle does (:data:`MOTION_CHARACTERS`): in any
 direction relative to the heading, with starts, stops, hovering, turns on the spot, altitude
-changes, wobble and jolts.
+changes, wobble and jolts; sequences 35 and up move smoothly, in one of the
+:data:`SMOOTH_FAMILIES` each (velocity and yaw rate as smoothed Ornstein-Uhlenbeck processes, no
+piecewise-constant commands).
 
 The camera hangs under a vehicle body looking down: body x forward, y left, z up; camera x forward,
 y right, z (optical axis) down (:data:`R_BODY_CAMERA`). The body's attitude is parametrised by
@@ -18,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.interpolate import make_interp_spline
 from scipy.ndimage import gaussian_filter1d
+from scipy.signal import lfilter
 from scipy.spatial.transform import Rotation
 
 from duvio import geometry
@@ -143,30 +146,46 @@ PRESETS: dict[int, MotionPreset] = {
 """Sequences h01-h07 in increasing difficulty: speed, turn rate, abrupt motion, exposure changes."""
 
 
-MOTION_CHARACTERS = ("lateral", "backwards", "hovering", "mixed")
+SMOOTH_FAMILIES = ("cruise", "back_and_forth", "circling", "drift", "hover_turns")
+"""Smooth motion as real vehicles and hand-held cameras move (:func:`smooth_family_trajectory`):
+cruising with varying speed and yaw, back and forth along one direction, circling, a slow drift that
+keeps accelerating and turning, hovering with turns."""
+MOTION_CHARACTERS = ("lateral", "backwards", "hovering", "mixed", *SMOOTH_FAMILIES)
 """How the randomised-motion sequences move: mostly sideways, mostly backwards, hovering with turns
-on the spot, or a mix of every direction, speed and turn."""
+on the spot, a mix of every direction, speed and turn (piecewise commands), or a smooth family."""
 FIXED_CHARACTERS = {8: "lateral", 9: "backwards", 10: "hovering"}
-"""Sequences 8-10 have one character each (held-out tests of different motion); 11 and up are ``mixed``."""
+"""Sequences 8-10 have one character each (held-out tests of different motion); 11-34 are ``mixed``."""
+FIRST_SMOOTH = 35
+"""Sequences from 35 on take :data:`SMOOTH_FAMILIES` in turn (35 cruise, 36 back and forth, ...; the
+released recipes hold out 90-94, one of each)."""
 LAST_SEQUENCE = 99
 """Two-digit sequence numbers, as in the AQUALOC file names."""
 
 
+def motion_character(number: int) -> str:
+    """The character of randomised-motion sequence ``number`` (8-99)."""
+    if number >= FIRST_SMOOTH:
+        return SMOOTH_FAMILIES[(number - FIRST_SMOOTH) % len(SMOOTH_FAMILIES)]
+    return FIXED_CHARACTERS.get(number, "mixed")
+
+
 def random_motion_preset(character: str) -> MotionPreset:
     """The preset of a randomised-motion sequence: up to 0.7 m/s and 25 deg/s, 1.2-2.8 m altitude
-    (1.7-2.1 m when hovering)."""
+    (1.7-2.1 m when hovering); the smooth families have no jolts (their own ranges:
+    :func:`smooth_family_trajectory`)."""
     if character not in MOTION_CHARACTERS:
         raise ValueError(f"unknown motion character {character!r}; known: {MOTION_CHARACTERS}")
-    altitude = (1.7, 2.1) if character == "hovering" else (1.2, 2.8)
-    return MotionPreset(600, 0.7, 25.0, altitude, 4.0, 2.0, 0.04, 3.0, 1.0, 0, character)
+    altitude = (1.7, 2.1) if character in ("hovering", "hover_turns") else (1.2, 2.8)
+    jolts = 0.0 if character in SMOOTH_FAMILIES else 2.0
+    return MotionPreset(600, 0.7, 25.0, altitude, 4.0, jolts, 0.04, 3.0, 1.0, 0, character)
 
 
 def get_preset(number: int) -> MotionPreset:
-    """h01-h07: the survey presets; 8-99: randomised motion (8 lateral, 9 backwards, 10 hovering, then mixed)."""
+    """h01-h07: the survey presets; 8-99: randomised motion (:func:`motion_character`)."""
     if number in PRESETS:
         return PRESETS[number]
     if max(PRESETS) < number <= LAST_SEQUENCE:
-        return random_motion_preset(FIXED_CHARACTERS.get(number, "mixed"))
+        return random_motion_preset(motion_character(number))
     raise ValueError(f"no synthetic preset for sequence {number}; known: 1-{LAST_SEQUENCE}")
 
 
@@ -256,8 +275,67 @@ def random_motion_trajectory(preset: MotionPreset, duration_s: float, rng: np.ra
     return SplineTrajectory(t, positions, attitude)
 
 
+def ou_process(times_s: np.ndarray, rng: np.random.Generator, tau_s: float, std: float, dims: int = 1, smooth_s: float = 0.4) -> np.ndarray:
+    """(N, dims) Ornstein-Uhlenbeck process (time constant ``tau_s``, stationary standard deviation
+    ``std``, started from its stationary law), smoothed by a Gaussian of ``smooth_s`` so that its
+    derivative is continuous (an IMU reads the acceleration)."""
+    dt = float(times_s[1] - times_s[0])
+    decay = np.exp(-dt / tau_s)
+    shocks = rng.normal(0.0, std * np.sqrt(1.0 - decay**2), (len(times_s), dims))
+    shocks[0] = rng.normal(0.0, std, dims)
+    return gaussian_filter1d(lfilter([1.0], [1.0, -decay], shocks, axis=0), smooth_s / dt, axis=0, mode="nearest")
+
+
+def _family_commands(family: str, t: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """(N, 2) body-frame velocity (x forward, y left; m/s) and (N,) yaw rate (rad/s) of one smooth family."""
+    deg = np.radians
+    if family == "cruise":  # 0.1-0.8 m/s ahead, varying speed, sideslip and yaw
+        velocity = np.array([rng.uniform(0.1, 0.8), 0.0]) + ou_process(t, rng, rng.uniform(2, 6), 0.12, 2)
+        yaw_rate = ou_process(t, rng, rng.uniform(1, 4), deg(rng.uniform(5, 25)))[:, 0]
+    elif family == "back_and_forth":  # along one body direction, period 3-12 s, amplitude 0.1-0.5 m/s
+        direction = rng.uniform(-np.pi, np.pi)
+        phase = 2 * np.pi * t / rng.uniform(3, 12) + rng.uniform(0, 2 * np.pi)
+        speed = rng.uniform(0.1, 0.5) * np.sin(phase) * (1.0 + 0.2 * ou_process(t, rng, 5.0, 1.0)[:, 0])
+        velocity = speed[:, None] * np.array([np.cos(direction), np.sin(direction)]) + ou_process(t, rng, 3.0, 0.02, 2)
+        yaw_rate = ou_process(t, rng, 3.0, deg(rng.uniform(1, 5)))[:, 0]
+    elif family == "circling":  # 0.15-0.6 m/s ahead at 8-30 deg/s either way
+        velocity = np.array([rng.uniform(0.15, 0.6), 0.0]) + ou_process(t, rng, 4.0, 0.05, 2)
+        yaw_rate = rng.choice([-1.0, 1.0]) * deg(rng.uniform(8, 30)) * (1.0 + 0.2 * ou_process(t, rng, 4.0, 1.0)[:, 0])
+    elif family == "drift":  # slow (about 0.03-0.15 m/s), the velocity and yaw rate ever changing
+        velocity = ou_process(t, rng, rng.uniform(8, 20), rng.uniform(0.03, 0.15), 2)
+        yaw_rate = ou_process(t, rng, rng.uniform(5, 10), deg(rng.uniform(3, 10)))[:, 0]
+    elif family == "hover_turns":  # station keeping (1-4 cm/s of wander) with quick turns
+        velocity = ou_process(t, rng, rng.uniform(2, 5), rng.uniform(0.01, 0.04), 2)
+        yaw_rate = ou_process(t, rng, rng.uniform(1, 3), deg(rng.uniform(10, 30)))[:, 0]
+    else:
+        raise ValueError(f"unknown smooth family {family!r}; known: {SMOOTH_FAMILIES}")
+    return velocity, yaw_rate
+
+
+def smooth_family_trajectory(preset: MotionPreset, duration_s: float, rng: np.random.Generator) -> SplineTrajectory:
+    """A smooth trajectory of family ``preset.character`` (:data:`SMOOTH_FAMILIES`) over
+    ``[0, duration_s]``: body velocity and yaw rate from :func:`_family_commands`, integrated along
+    the heading; altitude changes and roll/pitch wobble on top."""
+    dt = 1.0 / KNOT_RATE_HZ
+    t = np.arange(0.0, duration_s + dt, dt)
+    body_velocity, yaw_rate = _family_commands(preset.character, t, rng)
+    heading = rng.uniform(-np.pi, np.pi) + np.cumsum(yaw_rate) * dt
+    cos, sin = np.cos(heading), np.sin(heading)
+    world_velocity = np.column_stack(
+        [cos * body_velocity[:, 0] - sin * body_velocity[:, 1], sin * body_velocity[:, 0] + cos * body_velocity[:, 1]]
+    )
+    low, high = preset.altitude_m
+    altitude = low + (high - low) * 0.5 * (1.0 + np.tanh(smooth_noise(t, rng, 0.05)))
+    positions = np.column_stack([np.cumsum(world_velocity, axis=0) * dt, altitude])
+    tilt = np.radians(preset.tilt_deg)
+    attitude = np.column_stack([heading, tilt * smooth_noise(t, rng, 0.3), tilt * smooth_noise(t, rng, 0.3)])
+    return SplineTrajectory(t, positions, attitude)
+
+
 def motion_trajectory(preset: MotionPreset, duration_s: float, rng: np.random.Generator) -> SplineTrajectory:
-    """The trajectory of a preset: a survey (h01-h07) or randomised motion."""
+    """The trajectory of a preset: a survey (h01-h07), randomised motion or a smooth family."""
     if preset.character == "survey":
         return preset_trajectory(preset, duration_s, rng)
+    if preset.character in SMOOTH_FAMILIES:
+        return smooth_family_trajectory(preset, duration_s, rng)
     return random_motion_trajectory(preset, duration_s, rng)

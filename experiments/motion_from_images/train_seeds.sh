@@ -3,7 +3,7 @@
 # randomised sequences h11-h34, evaluate on h01/h07 and the held-out randomised sequences h08 (lateral),
 # h09 (backwards), h10 (hovering with turns). Usage: train_seeds.sh EPOCHS SEED [SEED ...]
 # Extra Hydra overrides for training go in $TRAIN_OVERRIDES, for evaluation in $EVAL_OVERRIDES (e.g.
-# time_symmetric=true); runs land in ${RUNS:-outputs/motion}.
+# time_symmetric=sequence); runs land in ${RUNS:-outputs/motion}.
 set -euo pipefail
 epochs=$1; shift
 runs=${RUNS:-outputs/motion}

@@ -168,8 +168,10 @@ def test_eval_dehazer_checkpoint_and_time_symmetric_change_only_the_networks_mot
     assert evaluate_with(f"dehazer_checkpoint={tmp_path / 'identity.pt'}") == own  # nothing in front changes nothing
     halved = evaluate_with(f"dehazer_checkpoint={tmp_path / 'darker.pt'}")
     assert halved["model"] != own["model"] and halved["zero_motion"] == own["zero_motion"]
-    symmetric = evaluate_with("time_symmetric=true")  # the network's motions only, baselines as they were
+    symmetric = evaluate_with("time_symmetric=sequence")  # the network's motions only, baselines as they were
     assert symmetric["model"] != own["model"] and all(symmetric[k] == own[k] for k in ("zero_motion", "mean_motion", "imu_only"))
+    with pytest.raises(ValueError, match="time_symmetric"):
+        evaluate_with("time_symmetric=true")  # the old switch names its key and the choices
     with pytest.raises(FileNotFoundError, match="missing.pt"):
         evaluate_with(f"dehazer_checkpoint={tmp_path / 'missing.pt'}")
 
@@ -194,10 +196,11 @@ class _WindowCounter(torch.nn.Module):
         return motion, seen + 1
 
 
-@pytest.mark.parametrize("carry_state", [True, False])
-def test_time_symmetry_cancels_a_constant_bias_and_keeps_what_the_carried_state_adds(tiny_dataset, tmp_path, carry_state):
-    """Forward, window w moves 0.1 + 0.01 w (carried) or 0.1 (reset); backwards (last window first), the
-    inverse of the same; their mean cancels the constant 0.1 and keeps half the state's difference."""
+@pytest.mark.parametrize(("time_symmetric", "carry_state"), [("sequence", True), ("sequence", False), ("window", True)])
+def test_time_symmetry_cancels_a_constant_bias_and_keeps_what_the_carried_state_adds(tiny_dataset, tmp_path, time_symmetric, carry_state):
+    """Forward, window w moves 0.1 + 0.01 w (carried) or 0.1 (reset). Backwards over the sequence (last
+    window first) the inverse of the same, their mean cancels the constant 0.1 and keeps half the state's
+    difference; backwards per window (a zero state each) the inverse of 0.1: the mean keeps 0.005 w."""
     from types import SimpleNamespace
 
     from duvio.evaluation.trajectories import predict
@@ -210,11 +213,12 @@ def test_time_symmetry_cancels_a_constant_bias_and_keeps_what_the_carried_state_
     windows = len(pairs)
     step = np.repeat(np.arange(windows, dtype=float), pairs) if carry_state else np.zeros(sum(pairs))
     forward = predict(task, module, 0, torch.device("cpu"), False, carry_state)
-    symmetric = predict(task, module, 0, torch.device("cpu"), False, carry_state, time_symmetric=True)
+    symmetric = predict(task, module, 0, torch.device("cpu"), False, carry_state, time_symmetric=time_symmetric)
     assert windows > 2 and set(forward) == set(symmetric) == {"model", "vision_only", "inertial_only"}
+    kept = 0.005 * (2 * step - (windows - 1)) if time_symmetric == "sequence" and carry_state else 0.005 * step
     for run in forward:  # every run carries its own state
         np.testing.assert_allclose(forward[run][:, 0], 0.1 + 0.01 * step, atol=1e-7)
-        np.testing.assert_allclose(symmetric[run][:, 0], 0.005 * (2 * step - (windows - 1)) if carry_state else 0.0, atol=1e-7)
+        np.testing.assert_allclose(symmetric[run][:, 0], kept, atol=1e-7)
         assert not forward[run][:, 1:].any() and not symmetric[run][:, 1:].any()
 
 
@@ -484,7 +488,8 @@ class _ConstantTranslation(torch.nn.Module):
         return torch.cat([translation, gyro_rotation], dim=-1), state
 
 
-def test_the_time_symmetric_estimate_cancels_a_constant_bias_and_keeps_the_gyros_rotation(trained, tiny_dataset, tmp_path):
+@pytest.mark.parametrize("time_symmetric", ["sequence", "window"])
+def test_the_time_symmetric_estimate_cancels_a_constant_bias_and_keeps_the_gyros_rotation(trained, tiny_dataset, tmp_path, time_symmetric):
     from duvio.evaluation.trajectories import predict
 
     task = PoseTask.load_from_checkpoint(trained / "checkpoints" / "last.ckpt", map_location="cpu").eval()
@@ -494,7 +499,7 @@ def test_the_time_symmetric_estimate_cancels_a_constant_bias_and_keeps_the_gyros
     run = {"runs": {"model": "both"}, "on_window": lambda: windows.append(1)}
     forward = predict(task, module, 0, torch.device("cpu"), bf16=False, **run)["model"]
     assert len(windows) == len(module.datasets["test"]) > 1
-    symmetric = predict(task, module, 0, torch.device("cpu"), bf16=False, time_symmetric=True, **run)["model"]
+    symmetric = predict(task, module, 0, torch.device("cpu"), bf16=False, time_symmetric=time_symmetric, **run)["model"]
     assert len(windows) == 3 * len(module.datasets["test"])
     assert len(symmetric) == len(load_sequence(tiny_dataset[0], 7).poses) - 1
     np.testing.assert_allclose(symmetric[:, 3:], forward[:, 3:], atol=1e-6)  # each pair's own gyro rotation, in order

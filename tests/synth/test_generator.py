@@ -16,7 +16,14 @@ from duvio.inertial import strapdown
 from duvio.synth.generator import TRUTH_FOLDER, generate_dataset, recorded_seabed_look
 from duvio.synth.render import FisheyeCamera, render_frame
 from duvio.synth.seabed import SEABEDS, Seabed
-from duvio.synth.trajectory import R_BODY_CAMERA, get_preset, motion_trajectory
+from duvio.synth.trajectory import (
+    R_BODY_CAMERA,
+    SMOOTH_FAMILIES,
+    get_preset,
+    motion_trajectory,
+    ou_process,
+    random_motion_preset,
+)
 from tests.conftest import T_CI, imu_state, read_sensor_csv
 
 
@@ -75,9 +82,11 @@ def test_randomised_motion_imu_reproduces_groundtruth_motion(random_motion_datas
     assert rotation < 0.02, f"sequence {number}: {rotation:.4f} deg over 5 frames"
 
 
-def _camera_motion(number: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
-    """(N, 3) camera-frame velocity (m/s) and (N,) yaw rate (deg/s) of a minute of a preset's motion."""
-    trajectory = motion_trajectory(get_preset(number), 60.0, np.random.default_rng(seed))
+def _camera_motion(number: int | str, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """(N, 3) camera-frame velocity (m/s) and (N,) yaw rate (deg/s) of a minute of a preset's (or a
+    character's) motion."""
+    preset = random_motion_preset(number) if isinstance(number, str) else get_preset(number)
+    trajectory = motion_trajectory(preset, 60.0, np.random.default_rng(seed))
     times = np.arange(1.0, 59.0, 0.05)
     steps = geometry.pose_to_vector(geometry.consecutive_relative_poses(trajectory.poses(times)))
     yaw = np.degrees(trajectory.kinematics(times).angular_velocity_camera[:, 2])
@@ -99,9 +108,39 @@ def test_randomised_motion_has_the_character_it_is_named_after(seed):
     assert np.histogram(heading, bins=4, range=(-180, 180))[0].min() > 0  # forward, sideways and backwards
 
 
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_smooth_families_move_as_they_are_named(seed):
+    cruise, _ = _camera_motion("cruise", seed)
+    assert cruise[:, 0].mean() > 0.05 and np.linalg.norm(cruise, axis=1).max() < 1.5
+    to_and_fro, _ = _camera_motion("back_and_forth", seed)
+    axis = np.linalg.svd(to_and_fro[:, :2], full_matrices=False)[2][0]
+    along = to_and_fro[:, :2] @ axis
+    assert np.count_nonzero(np.diff(np.sign(along)) != 0) >= 8  # a period of 12 s at most: 10 reversals a minute
+    assert np.abs(along.sum()) < 0.25 * np.abs(along).sum()  # it comes back
+    _, circling = _camera_motion("circling", seed)
+    assert np.abs(circling.sum() * 0.05) > 360.0 and np.mean(np.sign(circling) == np.sign(circling.sum())) > 0.95
+    drift, drift_yaw = _camera_motion("drift", seed)
+    acceleration = np.linalg.norm(np.diff(drift, axis=0), axis=1) * 20.0
+    assert np.linalg.norm(drift, axis=1).mean() < 0.3 and np.median(acceleration) > 1e-3 and np.abs(drift_yaw).mean() > 1.0
+    hover, hover_yaw = _camera_motion("hover_turns", seed)
+    assert np.linalg.norm(hover, axis=1).mean() < 0.08 and np.abs(hover_yaw).mean() > 5.0
+
+
+def test_an_ou_process_has_its_stationary_spread_and_correlation_time():
+    times = np.arange(0.0, 4000.0, 0.05)
+    x = ou_process(times, np.random.default_rng(0), tau_s=2.0, std=0.3, dims=2, smooth_s=0.05)
+    lag = 40  # 2 s = tau: correlation exp(-1)
+    correlation = np.mean(x[:-lag] * x[lag:]) / np.mean(x * x)
+    assert x.std() == pytest.approx(0.3, rel=0.05) and correlation == pytest.approx(np.exp(-1.0), abs=0.03)
+    smoothed = ou_process(times, np.random.default_rng(0), tau_s=2.0, std=0.3, smooth_s=0.4)
+    assert np.abs(np.diff(smoothed[:, 0])).max() < 0.3 * np.abs(np.diff(x[:, 0])).max()  # its derivative is tamed
+
+
 def test_survey_and_randomised_presets_by_number():
     assert get_preset(1).character == "survey" and get_preset(7).character == "survey"
-    assert [get_preset(n).character for n in (8, 9, 10, 11, 42)] == ["lateral", "backwards", "hovering", "mixed", "mixed"]
+    assert [get_preset(n).character for n in (8, 9, 10, 11, 34)] == ["lateral", "backwards", "hovering", "mixed", "mixed"]
+    assert [get_preset(n).character for n in range(35, 40)] == list(SMOOTH_FAMILIES)
+    assert [get_preset(n).character for n in range(90, 95)] == list(SMOOTH_FAMILIES)
     with pytest.raises(ValueError, match="1-99"):
         get_preset(100)
 

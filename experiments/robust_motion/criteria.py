@@ -1,0 +1,75 @@
+"""Issue 25's criteria from duvio-eval runs, per seed: the model against the trivial answers, the survey
+prior and its own ablations.
+
+Usage: python experiments/robust_motion/criteria.py EVAL_DIR [EVAL_DIR ...] (one per seed; each a
+duvio-eval run over ``original``, and ``turbid`` where it was evaluated). Per sequence and seed it
+prints the model's translation RMSE (mean of thirds) over ``zero_motion``'s, ``mean_motion``'s and the
+``survey_prior``'s, its ATE over the best of them, its RMSE over the better of ``vision_only`` and
+``inertial_only`` (fusion), its rotation between measured poses over ``imu_only``'s, and ``turbid``'s
+RMSE over ``original``'s; then which criteria hold for every seed.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from duvio.evaluation.metrics_file import load_metrics
+
+TRIVIAL = ("zero_motion", "mean_motion", "survey_prior")
+SURVEYS = ("h01", "h07")
+"""Where the model must be at most :data:`SURVEY_BAR` times the survey prior in every third."""
+SURVEY_BAR, FUSION_BAR, ROTATION_BAR = 0.75, 1.05, 1.05
+
+
+def mean_of_thirds(method: dict) -> float:
+    return float(np.mean(method["trans_rmse_m"]))
+
+
+def ratios(sequence: str, scenarios: dict) -> dict[str, float]:
+    """The ratios of one seed on one sequence (below 1: the model is better)."""
+    methods = scenarios["original"]
+    model = methods["model"]
+    row = {name: mean_of_thirds(model) / mean_of_thirds(methods[name]) for name in TRIVIAL if name in methods}
+    row["ate"] = model["ate_rmse_m"] / min(methods[name]["ate_rmse_m"] for name in TRIVIAL if name in methods)
+    if sequence in SURVEYS and "survey_prior" in methods:
+        row["worst_third_vs_survey"] = float(np.max(np.array(model["trans_rmse_m"]) / np.array(methods["survey_prior"]["trans_rmse_m"])))
+    row["fusion"] = mean_of_thirds(model) / min(mean_of_thirds(methods[name]) for name in ("vision_only", "inertial_only"))
+    row["rotation"] = model["gt_rpe_rot_deg"] / methods["imu_only"]["gt_rpe_rot_deg"]
+    if "turbid" in scenarios:
+        row["turbid"] = mean_of_thirds(scenarios["turbid"]["model"]) / mean_of_thirds(model)
+    return row
+
+
+def holds(row: dict[str, float]) -> dict[str, bool]:
+    """Which criteria one seed meets on one sequence."""
+    verdict = {"beats trivial": all(row[name] < 1 for name in (*TRIVIAL, "ate") if name in row),
+               "fusion": row["fusion"] <= FUSION_BAR, "rotation": row["rotation"] <= ROTATION_BAR}
+    if "worst_third_vs_survey" in row:
+        verdict["surveys"] = row["worst_third_vs_survey"] <= SURVEY_BAR
+    if "turbid" in row:
+        verdict["turbid hurts"] = row["turbid"] > 1
+    return verdict
+
+
+def main(runs: list[str]) -> None:
+    seeds = [load_metrics(Path(r) / "metrics.json")[1] for r in runs]
+    columns = ("zero_motion", "mean_motion", "survey_prior", "ate", "worst_third_vs_survey", "fusion", "rotation", "turbid")
+    print("| seq | run | " + " | ".join(columns) + " |")
+    print("|---|---|" + "---|" * len(columns))
+    met: dict[str, list[bool]] = {}
+    for sequence in seeds[0]:
+        for run, seed in zip(runs, seeds):
+            row = ratios(sequence, seed[sequence])
+            print(f"| {sequence} | {Path(run).name} | " + " | ".join(f"{row[c]:.3f}" if c in row else "" for c in columns) + " |")
+            for name, ok in holds(row).items():
+                met.setdefault(name, []).append(ok)
+    print()
+    for name, oks in met.items():
+        print(f"- {name}: {sum(oks)} of {len(oks)} (sequence, seed) pairs")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
