@@ -2,7 +2,9 @@
 
 A plain object (no Hydra, no datamodule) for a vehicle or a replay: it keeps the LSTM state from
 frame to frame, resamples the IMU between frames as :mod:`duvio.data.sync` does, runs the dehazer
-of the checkpoint if it has one, and chains the motions into the current pose.
+of the checkpoint if it has one, and chains the motions into the current pose. With
+``symmetric_window`` it also plays each window backwards on its own (causal time symmetry, as
+``duvio-eval time_symmetric=window``) and gives the window's poses once its last frame is in.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from duvio.data.aqualoc import Calibration
 from duvio.data.cache import resize_frame
 from duvio.data.sync import camera_gyro_rotations, imu_grid
 from duvio.data.transforms import to_network_input
+from duvio.data.windows import inverse_motion, reversed_batch
 from duvio.tasks.pose import PoseTask
 
 
@@ -38,7 +41,8 @@ class StreamingVIO:
     """Feed :meth:`add_imu` (IMU clock) and :meth:`add_frame` (camera clock) in any interleaving.
 
     A frame is processed as soon as the IMU has reached it (Kalibr: ``t_imu = t_cam + timeshift``);
-    both methods return the steps that became ready.
+    both methods return the steps that became ready. With ``symmetric_window`` they come a window at
+    a time; :meth:`flush` gives those of a last, shorter window at the end of a recording.
 
     Args:
         task: the pose network (with its frozen dehazer, if any), in eval mode.
@@ -47,11 +51,17 @@ class StreamingVIO:
         device: where the network runs.
         bf16: run the networks under bfloat16 autocast (faster where the device computes in bf16:
             :func:`duvio.hardware.cpu_bf16`, CUDA).
+        symmetric_window: frames per window (``data.seq_len``; neighbours share one frame) to play
+            backwards as well, each from a zero LSTM state: a pair's motion is the mean of its forward
+            estimate and the inverse of its backward one (a constant bias cancels); ``None``: forward only.
     """
 
     def __init__(
-        self, task: PoseTask, calibration: Calibration, initial_pose: np.ndarray | None = None, device: str = "cpu", bf16: bool = False
+        self, task: PoseTask, calibration: Calibration, initial_pose: np.ndarray | None = None, device: str = "cpu", bf16: bool = False,
+        symmetric_window: int | None = None,
     ) -> None:
+        if symmetric_window is not None and symmetric_window < 2:
+            raise ValueError(f"symmetric_window must be 2 frames or more, got {symmetric_window}")
         self.task = task.to(device).eval()
         self.device = torch.device(device)
         self.bf16 = bf16
@@ -66,6 +76,9 @@ class StreamingVIO:
         self.last_frame_ns: int | None = None
         self.imu_ns: list[int] = []
         self.imu: list[np.ndarray] = []
+        self.symmetric_window = symmetric_window
+        self.window: list[tuple] = []  # (stamp, frame seen, IMU window, gyro rotation, forward motion, latency) per pair
+        self.window_start: torch.Tensor | None = None  # the frame the window's first pair starts from
 
     @classmethod
     def from_checkpoint(cls, path: str | Path, calibration: Calibration, **kwargs) -> StreamingVIO:
@@ -101,7 +114,7 @@ class StreamingVIO:
                 if self.previous is None:
                     steps.append(Step(stamp, self.pose.copy(), np.zeros(6), 0.0))
                 else:
-                    steps.append(self._step(stamp, seen, started))
+                    steps += self._step(stamp, seen, started)
             self.previous = (stamp, seen)
             self._forget_old_imu()
         return steps
@@ -112,8 +125,9 @@ class StreamingVIO:
         if first > 0:
             del self.imu_ns[:first], self.imu[:first]
 
-    def _step(self, stamp: int, seen: torch.Tensor, started: float) -> Step:
-        """The motion from the previous frame to ``seen`` (the frame as the encoder sees it, dehazed)."""
+    def _step(self, stamp: int, seen: torch.Tensor, started: float) -> list[Step]:
+        """The motion from the previous frame to ``seen`` (the frame as the encoder sees it, dehazed):
+        its step, or with ``symmetric_window`` the window's steps once ``seen`` ends a window."""
         per_frame = self.task.net.inertial.window - 1  # the grid the network was trained on
         grid = imu_grid(np.array([self.previous[0], stamp], dtype=np.int64) + self.shift_ns, per_frame)
         samples_ns, samples = np.array(self.imu_ns), np.stack(self.imu)
@@ -123,5 +137,34 @@ class StreamingVIO:
         gyro = torch.as_tensor(gyro_rotation, dtype=torch.float32, device=self.device)[None]
         motion, self.state = self.task.net(torch.stack([self.previous[1], seen], dim=1), imu, self.state, "both", gyro)
         motion = motion[0, 0].float().cpu().numpy().astype(np.float64)
-        self.pose = self.pose @ geometry.vector_to_pose(motion)
-        return Step(stamp, self.pose.copy(), motion, 1000.0 * (time.perf_counter() - started))
+        latency = 1000.0 * (time.perf_counter() - started)
+        if self.symmetric_window is None:
+            return self._emit([stamp], motion[None], [latency])
+        if not self.window:
+            self.window_start = self.previous[1]
+        self.window.append((stamp, seen, imu, gyro, motion, latency))
+        return self.flush() if len(self.window) == self.symmetric_window - 1 else []
+
+    def flush(self) -> list[Step]:
+        """The steps of a window not yet complete (with ``symmetric_window``), played backwards as it is."""
+        if not self.window:
+            return []
+        started = time.perf_counter()
+        stamps, seen, imu, gyro, forward, latency = zip(*self.window)
+        self.window = []
+        frames = torch.stack([self.window_start, *seen], dim=1)
+        with torch.no_grad(), torch.autocast(self.device.type, dtype=torch.bfloat16, enabled=self.bf16):
+            frames, imu, gyro = reversed_batch(frames, torch.cat(imu, dim=1), torch.cat(gyro, dim=1))
+            backward, _ = self.task.net(frames, imu, None, "both", gyro)
+        backward = inverse_motion(backward[0].float().cpu().numpy().astype(np.float64))[::-1]
+        motions = geometry.halfway_motion(np.stack(forward), backward)
+        latency = [*latency[:-1], latency[-1] + 1000.0 * (time.perf_counter() - started)]
+        return self._emit(list(stamps), motions, latency)
+
+    def _emit(self, stamps: list[int], motions: np.ndarray, latency: list[float]) -> list[Step]:
+        """Chains (P, 6) motions into the pose: one step each."""
+        steps = []
+        for stamp, motion, ms in zip(stamps, motions, latency):
+            self.pose = self.pose @ geometry.vector_to_pose(motion)
+            steps.append(Step(stamp, self.pose.copy(), motion, ms))
+        return steps

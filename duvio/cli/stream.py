@@ -1,4 +1,4 @@
-"""``duvio-stream --ckpt CKPT --root ROOT --sequence N [--realtime] [--out EST.tum]``: replays a recorded sequence
+"""``duvio-stream --ckpt CKPT --root ROOT --sequence N [--realtime] [--symmetric-window 11] [--out EST.tum]``: replays a recorded sequence
 through :class:`duvio.streaming.StreamingVIO` (frames decoded as they come, IMU samples in time order)
 and reports the latency per frame."""
 
@@ -35,7 +35,7 @@ def replay(stream: StreamingVIO, files: aqualoc.SequenceFiles, realtime: bool, p
             steps += stream.add_imu(int(imu.timestamps_ns[k]), imu.gyro[k], imu.accel[k])
         else:
             steps += stream.add_frame(int(images.timestamps_ns[k]), decode_frame(paths[k], None))
-    return steps
+    return steps + stream.flush()
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -48,12 +48,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--device", default="auto", help="auto (cuda when available), cpu or cuda")
     parser.add_argument("--bf16", action="store_true", help="bfloat16 autocast (faster on CUDA and CPUs with bf16 units)")
     parser.add_argument("--out", type=Path, help="a TUM file for the streamed trajectory (camera clock)")
+    parser.add_argument("--symmetric-window", type=int, metavar="N",
+                        help="also play each N-frame window backwards (causal time symmetry, a window's latency; "
+                             "duvio-eval time_symmetric=window with data.seq_len=N)")
     args = parser.parse_args(argv)
     with user_errors("duvio-stream"):
         files = aqualoc.locate_sequence(args.root, args.sequence, aqualoc.get_site(args.site))
         calibration = aqualoc.read_calibration(files.camera_yaml, files.imu_camera_yaml)
         device = resolve_device(args.device)
-        stream = StreamingVIO.from_checkpoint(args.ckpt, calibration, device=device, bf16=args.bf16)
+        stream = StreamingVIO.from_checkpoint(args.ckpt, calibration, device=device, bf16=args.bf16, symmetric_window=args.symmetric_window)
         steps = replay(stream, files, args.realtime)
     latency = np.array([s.latency_ms for s in steps[1:]])
     if not len(latency):

@@ -70,6 +70,19 @@ def reverse_in_time(frames: np.ndarray, imu: np.ndarray, target: np.ndarray, gyr
     )
 
 
+def reversed_batch(frames: torch.Tensor, imu: torch.Tensor, gyro_rotation: torch.Tensor) -> tuple[torch.Tensor, ...]:
+    """One window of network inputs played backwards (:func:`reverse_in_time`), as float32 tensors on
+    their device.
+
+    Shape:
+        frames: (1, T, C, H, W); imu: (1, T-1, S, 6); gyro_rotation: (1, T-1, 3) -> the same.
+    """
+    window = [t[0].float().cpu().numpy() for t in (frames, imu, gyro_rotation)]
+    target = np.zeros((window[1].shape[0], 6), dtype=np.float32)
+    backwards = reverse_in_time(window[0], window[1], target, window[2])
+    return tuple(torch.from_numpy(backwards[k])[None].to(frames.device) for k in (0, 1, 3))
+
+
 def window_starts(num_frames: int, seq_len: int, stride: int, include_tail: bool = False) -> list[tuple[int, int]]:
     """(start, length) of the windows of ``seq_len`` frames every ``stride`` frames.
 

@@ -27,7 +27,7 @@ from duvio.config import EvalConfig, ScenarioConfig
 from duvio.data.datamodule import PoseDataModule
 from duvio.data.records import open_source
 from duvio.data.trajectory_files import write_tum
-from duvio.data.windows import inverse_motion, reverse_in_time
+from duvio.data.windows import inverse_motion, reversed_batch
 from duvio.evaluation import baselines
 from duvio.evaluation.metrics import align, trajectory_metrics
 from duvio.evaluation.metrics_file import write_metrics
@@ -58,8 +58,7 @@ def _run_windows(
             frames = task.dehaze(batch["frames"])  # once for all runs
         imu, gyro_rotation = batch["imu"], batch["gyro_rotation"]
         if backwards:
-            window = (t[0].float().cpu().numpy() for t in (frames, imu, batch["target"], gyro_rotation))
-            frames, imu, _, gyro_rotation = (torch.from_numpy(a)[None].to(device) for a in reverse_in_time(*window))
+            frames, imu, gyro_rotation = reversed_batch(frames, imu, gyro_rotation)
         with autocast:
             for name, modality in runs.items():
                 state = states[name] if carry_state else None

@@ -437,7 +437,7 @@ class _Brightness(torch.nn.Module):
         return torch.cat([translation, gyro_rotation], dim=-1), state
 
 
-@pytest.mark.parametrize("delivery", ["imu_ahead", "imu_in_bursts", "dehazer_in_front", "bf16"])
+@pytest.mark.parametrize("delivery", ["imu_ahead", "imu_in_bursts", "dehazer_in_front", "bf16", "symmetric_window"])
 def test_streaming_frames_and_imu_gives_the_evaluations_motions(delivery, trained, tiny_dataset, tmp_path):
     from duvio.evaluation.trajectories import predict
     from duvio.streaming import StreamingVIO
@@ -446,8 +446,9 @@ def test_streaming_frames_and_imu_gives_the_evaluations_motions(delivery, traine
     if delivery == "dehazer_in_front":
         task.net, task.dehazer = _Brightness(task.net.inertial), _Darken()
     module = _h07_test_module(tiny_dataset, tmp_path)
-    bf16 = delivery == "bf16"
-    expected = predict(task, module, 0, torch.device("cpu"), bf16=bf16, runs={"model": "both"})["model"]
+    bf16, symmetric = delivery == "bf16", delivery == "symmetric_window"
+    expected = predict(task, module, 0, torch.device("cpu"), bf16=bf16, runs={"model": "both"},
+                       time_symmetric="window" if symmetric else "off")["model"]
     if bf16:  # bfloat16 autocast rounds the network's activations: both paths alike, unlike fp32
         assert np.abs(predict(task, module, 0, torch.device("cpu"), bf16=False, runs={"model": "both"})["model"] - expected).max() > 1e-5
     if delivery == "dehazer_in_front":  # the dehazer changes what the network sees, in both paths alike
@@ -457,16 +458,22 @@ def test_streaming_frames_and_imu_gives_the_evaluations_motions(delivery, traine
     sequence = load_sequence(tiny_dataset[0], 7)
     raw = aqualoc.read_imu_csv(aqualoc.locate_sequence(tiny_dataset[0], 7).imu_csv)
     cached = module.datasets["test"].frames[0]
-    stream = StreamingVIO(task, sequence.calibration, initial_pose=sequence.poses[0], bf16=bf16)
+    window = module.data.seq_len if symmetric else None
+    stream = StreamingVIO(task, sequence.calibration, initial_pose=sequence.poses[0], bf16=bf16, symmetric_window=window)
     shift_ns = round(sequence.calibration.timeshift_cam_imu * 1e9)
-    steps, k = [], 0
+    steps, k, batches = [], 0, []
     for n, (stamp, row) in enumerate(zip(sequence.timestamps_ns, sequence.frame_rows)):
-        steps += stream.add_frame(int(stamp), np.asarray(cached[row]))
+        batches.append(stream.add_frame(int(stamp), np.asarray(cached[row])))
         if delivery == "imu_in_bursts" and n % 5 != 4 and n != len(sequence.timestamps_ns) - 1:
             continue  # a driver that hands over the IMU every fifth frame: frames wait for their samples
         while k < len(raw.timestamps_ns) and raw.timestamps_ns[k] <= stamp + shift_ns + 20_000_000:  # the IMU runs ahead
-            steps += stream.add_imu(int(raw.timestamps_ns[k]), raw.gyro[k], raw.accel[k])
+            batches.append(stream.add_imu(int(raw.timestamps_ns[k]), raw.gyro[k], raw.accel[k]))
             k += 1
+    batches.append(stream.flush())
+    steps = [step for batch in batches for step in batch]
+    if symmetric:  # the first frame, then a window's pairs at a time, the shorter tail at the end
+        sizes = [len(b) for b in batches if b]
+        assert sizes[0] == 1 and set(sizes[1:-1]) == {window - 1} and 1 <= sizes[-1] <= window - 1
     assert [s.stamp_ns for s in steps] == list(sequence.timestamps_ns)
     np.testing.assert_allclose(np.stack([s.motion for s in steps[1:]]), expected, atol=2e-3 if bf16 else 2e-5)
     chained = geometry.chain(sequence.poses[0], geometry.vector_to_pose(expected))
