@@ -608,3 +608,19 @@ def test_duvio_stream_says_when_fewer_than_two_frames_could_be_streamed(trained,
     imu_csv.write_text("".join(lines[:6]))
     with pytest.raises(SystemExit, match="duvio-stream: error: fewer than two frames were streamed"):
         stream_main(["--ckpt", str(trained / "checkpoints" / "last.ckpt"), "--root", str(dataset_copy.parent), "--sequence", "7"])
+
+
+def test_duvio_stream_with_a_symmetric_window_gives_every_frame_a_pose_of_its_own(trained, tiny_dataset, tmp_path):
+    from duvio.cli.stream import main as stream_main
+    from duvio.data.trajectory_files import read_tum
+
+    common = ["--ckpt", str(trained / "checkpoints" / "last.ckpt"), "--root", str(tiny_dataset[0]), "--sequence", "7", "--device", "cpu"]
+    stream_main([*common, "--out", str(tmp_path / "forward.tum")])
+    stream_main([*common, "--symmetric-window", "5", "--out", str(tmp_path / "window.tum")])
+    (t_forward, forward), (t_window, window) = (read_tum(tmp_path / f"{n}.tum") for n in ("forward", "window"))
+    frames = len(load_sequence(tiny_dataset[0], 7).timestamps_ns)
+    assert len(window) == len(forward) == frames and np.array_equal(t_window, t_forward)  # the tail window too
+    np.testing.assert_allclose(window[0], forward[0])  # both start at the first frame's pose
+    assert np.abs(window[-1][:3, 3] - forward[-1][:3, 3]).max() > 1e-4  # the backward pass moved the estimate
+    with pytest.raises(SystemExit, match="symmetric_window must be 2 frames or more"):
+        stream_main([*common, "--symmetric-window", "1"])
