@@ -125,3 +125,28 @@ def test_the_motion_summary_says_where_the_model_beats_both_trivial_answers(tmp_
                               str(tmp_path / "seed0")], capture_output=True, text=True, check=True).stdout
     verdicts = dict(line.strip("| ").split(" | ") for line in printed.splitlines()[-3:])
     assert verdicts == {"h08": "50 %, all, rot 1.00", "h10": "4 %, whole, rot 1.00", "h01": "50 %, no, rot 1.00"}
+
+
+def test_the_robust_motion_criteria_hold_where_the_ratios_say(tmp_path):
+    def methods(model_thirds: list[float], vision_thirds: list[float], turbid_thirds: list[float]) -> dict:
+        def method(thirds, ate=0.2, rot=1.0):
+            return {"trans_rmse_m": thirds, "ate_rmse_m": ate, "gt_rpe_rot_deg": rot}
+        trivial = method([0.004, 0.004, 0.004], ate=0.4)
+        original = {"model": method(model_thirds), "vision_only": method(vision_thirds), "inertial_only": trivial,
+                    "imu_only": method([0.1, 0.1, 0.1], rot=1.0), "zero_motion": trivial, "mean_motion": trivial,
+                    "survey_prior": method([0.004, 0.004, 0.002], ate=0.4)}
+        return {"original": original, "turbid": {**original, "model": method(turbid_thirds)}}
+
+    cases = {"h01": methods([0.002, 0.002, 0.002], [0.002, 0.002, 0.002], [0.003] * 3),  # its last third at 1.0x the prior
+             "h90": methods([0.002, 0.002, 0.002], [0.001, 0.001, 0.001], [0.001] * 3)}  # vision alone better; turbid not worse
+    (tmp_path / "seed0").mkdir()
+    (tmp_path / "seed0" / "metrics.json").write_text(json.dumps(cases))
+    printed = subprocess.run([str(BIN / "python"), str(REPO / "experiments/robust_motion/criteria.py"), str(tmp_path / "seed0")],
+                             capture_output=True, text=True, check=True).stdout
+    rows = {line.split(" | ")[0].strip("| "): line.split(" | ")[2:] for line in printed.splitlines() if line.startswith("| h")}
+    assert [float(v) for v in rows["h01"][:6]] == [0.5, 0.5, pytest.approx(0.6, abs=1e-3), 0.5, 1.0, 1.0]
+    assert rows["h90"][4] == "" and float(rows["h90"][5]) == 2.0
+    counts = {line[2:].split(":")[0]: line.split(": ")[1] for line in printed.splitlines() if line.startswith("- ")}
+    assert counts == {"beats trivial": "2 of 2 (sequence, seed) pairs", "fusion": "1 of 2 (sequence, seed) pairs",
+                      "rotation": "2 of 2 (sequence, seed) pairs", "surveys": "0 of 1 (sequence, seed) pairs",
+                      "turbid hurts": "1 of 2 (sequence, seed) pairs"}
