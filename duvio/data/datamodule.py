@@ -15,7 +15,7 @@ import lightning as L
 import numpy as np
 import torch
 from lightning.pytorch.trainer.states import RunningStage
-from torch import Tensor, nn
+from torch import Tensor
 from torch.utils.data import DataLoader, Dataset
 
 from duvio.config import DataConfig, ScenarioConfig, WaterConfig, absolute
@@ -95,10 +95,10 @@ class _DeviceTransformDataModule(L.LightningDataModule):
         self.next_epoch = 0
         self.time_reversal = 0.0
 
-    def working_size(self, frames: Tensor, scenarios: list[nn.Module]) -> tuple[int, int]:
+    def working_size(self, frames: Tensor, degrades: bool) -> tuple[int, int]:
         """(W, H) to convert uint8 (..., H, W) ``frames`` at: the network's size, or the larger
-        :func:`~duvio.data.transforms.degradation_size` when one of ``scenarios`` alters frames."""
-        if not any(changes_frames(s) for s in scenarios):
+        :func:`~duvio.data.transforms.degradation_size` when they are to be degraded."""
+        if not degrades:
             return self.image_size
         return degradation_size(self.image_size, (int(frames.shape[-1]), int(frames.shape[-2])))
 
@@ -227,7 +227,7 @@ class PoseDataModule(_DeviceTransformDataModule):
         """Converts, degrades and resizes a batch that is already on its device (degraded at
         :func:`~duvio.data.transforms.degradation_size`, then resized to ``data.image_size``)."""
         scenario = self.scenarios[split]
-        frames = to_network_input(batch["frames"], self.working_size(batch["frames"], [scenario]))
+        frames = to_network_input(batch["frames"], self.working_size(batch["frames"], changes_frames(scenario)))
         scenario_name, seed = getattr(self.scenario_config, split), self.scenario_config.seed
         if split == "train":
             if self.appearance is not None:
@@ -362,7 +362,7 @@ class DehazeDataModule(_DeviceTransformDataModule):
         pairs each clean frame with itself.
         """
         raw = batch["frame"][:, None] if "next_frame" not in batch else torch.stack([batch["frame"], batch["next_frame"]], 1)
-        sensor = to_network_input(raw, self.working_size(raw, self.pair_scenarios))  # (B, T, 1, H, W)
+        sensor = to_network_input(raw, self.working_size(raw, self.degrades))  # (B, T, 1, H, W)
         if split == "train" and self.appearance is not None:
             sensor = self.appearance(sensor)
             clean = resize_frames(sensor, self.image_size)
