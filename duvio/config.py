@@ -428,6 +428,25 @@ class DehazerConfig:
 
 
 @dataclass
+class ZeroShotConfig:
+    """The pose error a dehazer gives a pose network that never saw its output (``zero_shot``).
+
+    Attributes:
+        checkpoint: a clean-trained PoseTask checkpoint (the release:
+            ``experiments/motion_from_images/uvio_motion.ckpt``); after each validation it runs over the
+            whole ``data.val_sequences`` under ``scenario`` with the dehazer being trained in front and
+            logs ``val/zero_shot_ate_m`` and ``val/zero_shot_trans_rmse_m`` (``None``: off).
+        scenario: the scenario it meets, at the run's ``severity`` and ``seed``.
+    """
+
+    checkpoint: str | None = None
+    scenario: str = "turbid"
+
+
+ZERO_SHOT_MONITORS = ("val/zero_shot_ate_m", "val/zero_shot_trans_rmse_m")
+
+
+@dataclass
 class DehazeTrainConfig:
     """``duvio-train-dehazer``: the GAN dehazer on (degraded, clean) pairs.
 
@@ -441,6 +460,9 @@ class DehazeTrainConfig:
         gap_frames: frames left out between the training and validation parts of a sequence.
         seed: fixes data order, degradations and initialisation.
         resume: continue from the run dir's ``checkpoints/last.ckpt`` when it exists.
+        zero_shot: a clean-trained pose network behind the dehazer at each validation.
+        monitor: the metric whose best checkpoint becomes ``dehazer.pt``: ``val/l1``, or with
+            ``zero_shot.checkpoint`` one of :data:`ZERO_SHOT_MONITORS` (the dehazer that helps odometry most).
         logger: as in :class:`TrainConfig`.
         callbacks: as in :class:`TrainConfig`.
     """
@@ -456,6 +478,8 @@ class DehazeTrainConfig:
     gap_frames: int = 10
     seed: int = 0
     resume: bool = True
+    zero_shot: ZeroShotConfig = field(default_factory=ZeroShotConfig)
+    monitor: str = "val/l1"
     logger: dict[str, Any] = field(default_factory=dict)
     callbacks: dict[str, Any] = field(default_factory=dict)
 
@@ -574,6 +598,8 @@ def check_train_dehazer(cfg: DehazeTrainConfig) -> None:
         _require(len(bounds) == 2 and 0.0 <= bounds[0] <= bounds[1] <= 1.0, "severity_range", bounds, "[low, high] with 0 <= low <= high <= 1")
     for key in ("adversarial_weight", "l1_weight", "log_mse_weight", "perceptual_weight", "temporal_weight"):
         _require(getattr(cfg.dehazer, key) >= 0, f"dehazer.{key}", getattr(cfg.dehazer, key), "0 or more")
+    monitors = ("val/l1", *ZERO_SHOT_MONITORS) if cfg.zero_shot.checkpoint else ("val/l1",)
+    _require(cfg.monitor in monitors, "monitor", cfg.monitor, f"one of {monitors} (the zero-shot ones need zero_shot.checkpoint)")
 
 
 def default_synthetic_root() -> Path:

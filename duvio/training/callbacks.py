@@ -13,7 +13,7 @@ from lightning.pytorch.loggers import TensorBoardLogger
 from lightning.pytorch.utilities import rank_zero_only
 from omegaconf import OmegaConf
 
-from duvio.config import ScenarioConfig
+from duvio.config import ZERO_SHOT_MONITORS, ScenarioConfig
 from duvio.data.datamodule import PoseDataModule
 from duvio.data.transforms import to_network_input
 from duvio.errors import write_text_atomic
@@ -187,13 +187,43 @@ class SequenceValidation(L.Callback):
     def on_validation_epoch_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
         if trainer.sanity_checking or (trainer.current_epoch + 1) % self.every_n_epochs:
             return
-        module = self._sequences(trainer)
-        bf16 = "bf16" in str(trainer.precision)
-        scores = []
-        for index, sequence in enumerate(module.store.load(list(module.data.test_sequences))):
-            relative = predict(pl_module, module, index, pl_module.device, bf16, runs={"model": "both"})["model"]
-            metrics = trajectory_metrics(relative, sequence.poses, np.flatnonzero(sequence.has_groundtruth))
-            scores.append((metrics["ate_rmse_m"], float(np.mean(metrics["trans_rmse_m"]))))
-        ate, trans = np.mean(scores, axis=0)
-        pl_module.log(self.KEYS[0], float(ate), sync_dist=True)
-        pl_module.log(self.KEYS[1], float(trans), sync_dist=True)
+        log_sequence_errors(pl_module, pl_module, self._sequences(trainer), "bf16" in str(trainer.precision), self.KEYS)
+
+
+def log_sequence_errors(logging: L.LightningModule, task, module: PoseDataModule, bf16: bool, keys: tuple[str, str]) -> None:
+    """Runs ``task`` over ``module``'s test sequences as ``duvio-eval`` does and logs on ``logging`` their
+    mean ATE and translation RMSE (mean of the thirds) under ``keys``."""
+    scores = []
+    for index, sequence in enumerate(module.store.load(list(module.data.test_sequences))):
+        relative = predict(task, module, index, logging.device, bf16, runs={"model": "both"})["model"]
+        metrics = trajectory_metrics(relative, sequence.poses, np.flatnonzero(sequence.has_groundtruth))
+        scores.append((metrics["ate_rmse_m"], float(np.mean(metrics["trans_rmse_m"]))))
+    ate, trans = np.mean(scores, axis=0)
+    logging.log(keys[0], float(ate), sync_dist=True)
+    logging.log(keys[1], float(trans), sync_dist=True)
+
+
+class ZeroShotPoseValidation(L.Callback):
+    """After each validation of a dehazer, a clean-trained pose network runs over whole sequences with
+    that dehazer in front, as ``duvio-eval dehazer_checkpoint=...`` runs it, and the mean
+    :data:`~duvio.config.ZERO_SHOT_MONITORS` are logged: ``monitor`` may then keep the dehazer that
+    helps odometry most, with PSNR and L1 logged beside.
+
+    Args:
+        task: the pose network (its own dehazer, if any, is replaced).
+        data: the data config whose ``test_sequences`` it runs (frames as ``task`` was trained).
+        scenario: the scenario, severity and degradation seed (``ScenarioConfig.test``).
+        water: the ``turbid`` ranges.
+    """
+
+    def __init__(self, task, data, scenario: ScenarioConfig, water) -> None:
+        self.task, self.data, self.scenario, self.water = task.eval(), data, scenario, water
+        self.module: PoseDataModule | None = None
+
+    def on_validation_epoch_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
+        if trainer.sanity_checking:
+            return
+        if self.module is None:
+            self.module = PoseDataModule.test_split(self.data, OmegaConf.structured(self.scenario), progress=False, water=self.water)
+        self.task.to(pl_module.device).dehazer = pl_module.generator
+        log_sequence_errors(pl_module, self.task, self.module, "bf16" in str(trainer.precision), ZERO_SHOT_MONITORS)

@@ -11,18 +11,21 @@ from omegaconf import OmegaConf
 from duvio.config import (
     DehazeTrainConfig,
     EvalConfig,
+    ScenarioConfig,
     TrainConfig,
     absolute,
     check_train,
     check_train_dehazer,
 )
 from duvio.data.datamodule import DehazeDataModule, PoseDataModule
+from duvio.data.transforms import recorded_frames
 from duvio.evaluation.runs import evaluate_checkpoint
 from duvio.models.dehazer import read_dehazer, save_dehazer
 from duvio.scenarios import build_scenario
 from duvio.synth.on_demand import ensure_splits
 from duvio.tasks.dehaze import DehazeGAN
 from duvio.tasks.pose import PoseTask
+from duvio.training.callbacks import ZeroShotPoseValidation
 from duvio.training.fit import best_score, fit, info
 from duvio.training.hparams import (
     HParamsSummary,
@@ -64,11 +67,13 @@ def train_dehazer(cfg: DehazeTrainConfig, run_dir: Path) -> float:
         build_scenario(name, cfg.severity, cfg.water)
     L.seed_everything(cfg.seed, workers=True)
     gan = DehazeGAN.from_config(cfg)
+    callbacks = (HParamsSummary(dehazer_run_params(cfg), dehazer_run_metrics(cfg)),)
+    if cfg.zero_shot.checkpoint:
+        callbacks += (zero_shot_validation(cfg),)
     ensure_splits(cfg.data, ("train", "val", "test"))
     module = DehazeDataModule(cfg.data, list(cfg.scenarios), cfg.severity, cfg.seed, cfg.train_fraction, cfg.gap_frames,
                               water=cfg.water, next_frame=cfg.dehazer.temporal_weight > 0, severity_range=cfg.severity_range)
-    summary = HParamsSummary(dehazer_run_params(cfg), dehazer_run_metrics(cfg))
-    checkpoints = fit(gan, module, cfg, run_dir, "val/l1", extra_callbacks=(summary,))
+    checkpoints = fit(gan, module, cfg, run_dir, cfg.monitor, extra_callbacks=callbacks)
     best = checkpoints.best_model_path
     if not best:
         info(f"no checkpoint was written (trainer.fast_dev_run?), so no {DEHAZER_FILE}")
@@ -79,3 +84,17 @@ def train_dehazer(cfg: DehazeTrainConfig, run_dir: Path) -> float:
     save_dehazer(run_dir / DEHAZER_FILE, spec, generator)
     info(f"wrote {run_dir / DEHAZER_FILE} (from {best}); use it with duvio-train dehazer.checkpoint={run_dir / DEHAZER_FILE}")
     return best_score(checkpoints)
+
+
+def zero_shot_validation(cfg: DehazeTrainConfig) -> ZeroShotPoseValidation:
+    """The pose network of ``cfg.zero_shot`` over ``data.val_sequences`` behind the dehazer; refuses one
+    that sees frames of another size than the dehazer makes, before any data is read."""
+    build_scenario(cfg.zero_shot.scenario, cfg.severity, cfg.water)
+    path = absolute(cfg.zero_shot.checkpoint)
+    task, _ = PoseTask.from_checkpoint(path)
+    frames = recorded_frames(task.frames, None, str(path))
+    if list(frames.get("image_size", cfg.data.image_size)) != list(cfg.data.image_size):
+        raise ValueError(f"zero_shot.checkpoint={path} sees {list(frames['image_size'])} frames; the dehazer makes "
+                         f"data.image_size={list(cfg.data.image_size)}")
+    data = OmegaConf.merge(cfg.data, frames, {"test_sequences": list(cfg.data.val_sequences)})
+    return ZeroShotPoseValidation(task, data, ScenarioConfig(test=cfg.zero_shot.scenario, severity=cfg.severity, seed=cfg.seed), cfg.water)

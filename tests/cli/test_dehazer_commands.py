@@ -113,3 +113,37 @@ def test_the_identitys_scores_are_those_of_the_degraded_frames_and_another_size_
     assert "evaluating at [128, 64] instead of the size" in caplog.text
     grid = cv2.imread(str(tmp_path / "twice" / "frames" / "turbid.png"), cv2.IMREAD_GRAYSCALE)
     assert grid.shape[1] == 5 * 128 + 4 and at_twice["turbid"]["identity"]["psnr"] != pytest.approx(results["identity"]["psnr"])
+
+
+def test_the_dehazer_kept_is_the_one_a_clean_trained_pose_network_does_best_behind(tiny_dataset, tmp_path):
+    """``monitor=val/zero_shot_trans_rmse_m``: logged after each validation, it is what duvio-eval measures
+    with the kept dehazer.pt in front of the same pose network, under the same water and seed."""
+    from omegaconf import OmegaConf
+
+    from duvio.evaluation.runs import evaluate_checkpoint
+    from duvio.training.runs import train_dehazer, train_pose
+    from tests.conftest import compose_config, tiny_overrides
+
+    root = tiny_dataset[0]
+    train_pose(compose_config("train", ["experiment=quickstart", "trainer.max_epochs=1", *tiny_overrides(root, tmp_path / "cache")]),
+               tmp_path / "uvio")
+    pose = tmp_path / "uvio" / "checkpoints" / "last.ckpt"
+    dehazer = ["experiment=dehazer_quickstart", "dehazer/backbone=mobilenet_v2", "dehazer.decoder_channels=[32,16,16,8,8]",
+               "dehazer.disc_width=8", "gap_frames=2", "trainer.max_epochs=1", "trainer.limit_train_batches=2",
+               "trainer.enable_progress_bar=false", "trainer.precision=32-true", "severity=1.0", "seed=3",  # duvio-eval's fp32
+               *_data(root, tmp_path / "cache")]
+    cfg = compose_config("train_dehazer", [*dehazer, f"zero_shot.checkpoint={pose}", "monitor=val/zero_shot_trans_rmse_m"])
+    logged = train_dehazer(cfg, tmp_path / "dehazer")
+    (kept,) = (tmp_path / "dehazer" / "checkpoints").glob("epoch*-val_zero_shot_trans_rmse_m*.ckpt")
+    assert f"{logged:.5f}" in kept.name
+    evaluation = compose_config("eval", [f"ckpt_path={pose}", f"dehazer_checkpoint={tmp_path / 'dehazer' / 'dehazer.pt'}",
+                                         f"data.root={root}", f"data.cache_dir={tmp_path / 'cache'}", "data.test_sequences=[7]",
+                                         "scenarios=[turbid]", "severity=1.0", "seed=3", "progress=false"])
+    measured = evaluate_checkpoint(evaluation, tmp_path / "eval")["h07"]["turbid"]["model"]
+    assert logged == pytest.approx(np.mean(measured["trans_rmse_m"]), rel=1e-4)
+    with pytest.raises(ValueError, match="monitor"):
+        train_dehazer(compose_config("train_dehazer", [*dehazer, "monitor=val/zero_shot_ate_m"]), tmp_path / "refused")
+    bigger = OmegaConf.merge(cfg, {"data": {"image_size": [96, 64], "cache_size": [96, 64]}})
+    with pytest.raises(ValueError, match=r"zero_shot.checkpoint=.*\[64, 32\] frames"):
+        train_dehazer(bigger, tmp_path / "refused")
+    assert not (tmp_path / "refused").exists()
