@@ -282,9 +282,26 @@ class TrainerConfig:
 
 @dataclass
 class DehazerRef:
-    """A trained dehazer to put, frozen, in front of the pose network (DU-VIO); ``None``: U-VIO."""
+    """A trained dehazer in front of the pose network (DU-VIO); ``checkpoint=None``: U-VIO.
+
+    Attributes:
+        checkpoint: a ``duvio-train-dehazer`` output (``dehazer.pt``).
+        trainable: fine-tune the dehazer through the pose loss (end to end), in its own learning-rate
+            group, anchored to the clean frames by ``fidelity_weight`` * (log-MSE + ``temporal_weight`` *
+            the temporal term); ``false``: frozen, as the paper has it.
+        start: ``trained`` (the checkpoint's weights) or ``identity``: the checkpoint's architecture at
+            its identity initialisation, the control of the same capacity for the end-to-end arm.
+        lr: the dehazer's learning rate when trainable.
+        fidelity_weight: weight of the image-fidelity anchor.
+        temporal_weight: weight of the temporal term inside the anchor.
+    """
 
     checkpoint: str | None = None
+    trainable: bool = False
+    start: str = "trained"
+    lr: float = 1e-5
+    fidelity_weight: float = 0.1
+    temporal_weight: float = 100.0
 
 
 @dataclass
@@ -575,6 +592,12 @@ def check_train(cfg: TrainConfig) -> None:
     """Every value of a ``duvio-train`` config that can be checked without data."""
     if cfg.require_dehazer and not cfg.dehazer.checkpoint:
         raise ValueError("this preset trains DU-VIO: pass dehazer.checkpoint=FILE (a duvio-train-dehazer output)")
+    _require(cfg.dehazer.start in ("trained", "identity"), "dehazer.start", cfg.dehazer.start, "trained or identity")
+    if cfg.dehazer.start == "identity" and not cfg.dehazer.trainable:
+        raise ValueError("dehazer.start=identity is the end-to-end arm's control: it needs dehazer.trainable=true")
+    _require(cfg.dehazer.lr > 0, "dehazer.lr", cfg.dehazer.lr, "above 0")
+    for key in ("fidelity_weight", "temporal_weight"):
+        _require(getattr(cfg.dehazer, key) >= 0, f"dehazer.{key}", getattr(cfg.dehazer, key), "0 or more")
     check_data(cfg.data)
     check_optim(cfg.optim.lr, cfg.optim.betas, "optim", cfg.optim.weight_decay)
     _require(cfg.optim.alpha >= 0, "optim.alpha", cfg.optim.alpha, "0 or more")

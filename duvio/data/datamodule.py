@@ -154,7 +154,8 @@ class PoseDataModule(_DeviceTransformDataModule):
     Batches on the device: ``frames`` (B, T, 1, H, W) float in [0, 1] at ``data.image_size``
     (training frames jittered in appearance first, ``data.appearance``), degraded by the split's scenario
     (training IMU windows given random errors, ``data.imu_augmentation``); ``imu`` (B, T-1, 11, 6); ``target`` (B, T-1, 6); ``gyro_rotation`` (B, T-1, 3);
-    ``sequence``, ``start``, ``window``. Training windows start every ``data.stride`` frames and are shuffled; validation and
+    ``sequence``, ``start``, ``window``; with ``keep_clean``, training batches also hold ``clean_frames``,
+    the same frames before the scenario. Training windows start every ``data.stride`` frames and are shuffled; validation and
     test windows share their end frames (stride ``seq_len - 1``), in order, and cover each sequence.
 
     Args:
@@ -163,6 +164,7 @@ class PoseDataModule(_DeviceTransformDataModule):
         progress: show progress bars while caching.
         splits: the splits this module serves (only their sequences are prepared).
         water: the ``turbid`` scenario's ranges (``None``: the defaults).
+        keep_clean: keep the training frames before degradation (an end-to-end dehazer's anchor).
     """
 
     def __init__(
@@ -172,8 +174,10 @@ class PoseDataModule(_DeviceTransformDataModule):
         progress: bool = True,
         splits: tuple[str, ...] = SPLITS,
         water: WaterConfig | None = None,
+        keep_clean: bool = False,
     ) -> None:
         super().__init__(data, progress)
+        self.keep_clean = keep_clean
         unknown = set(splits) - set(SPLITS)
         if unknown:
             raise ValueError(f"unknown splits {sorted(unknown)}; known: {SPLITS}")
@@ -232,6 +236,8 @@ class PoseDataModule(_DeviceTransformDataModule):
         if split == "train":
             if self.appearance is not None:
                 frames = self.appearance(frames)
+            if self.keep_clean:
+                batch = {**batch, "clean_frames": resize_frames(frames, self.image_size)}
             frames = scenario(frames)
             if self.imu_errors is not None:
                 batch = {**batch, "imu": self.imu_errors(batch["imu"])}

@@ -229,4 +229,4 @@ class DehazeGAN(L.LightningModule):
         if self.hparams.schedule == "constant":
             return optimizers
         steps = int(self.trainer.estimated_stepping_batches)
-        return optimizers, cosine_schedules(optimizers, steps, self.hparams.lr, self.hparams.final_lr_ratio)
+        return optimizers, cosine_schedules(optimizers, steps, self.hparams.final_lr_ratio)

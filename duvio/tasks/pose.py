@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+from contextlib import nullcontext
 from pathlib import Path
 
 import lightning as L
@@ -17,6 +18,7 @@ from duvio.errors import DataFormatError, read_torch_file
 from duvio.geometry import ROTATION, TRANSLATION
 from duvio.models.dehazer import build_dehazer, frozen, load_dehazer
 from duvio.models.vio import DUVIONet
+from duvio.tasks.dehaze import log_mse, temporal_l1
 from duvio.tasks.schedule import check_schedule, cosine_schedules
 
 log = logging.getLogger(__name__)
@@ -117,8 +119,12 @@ class PoseTask(L.LightningModule):
         alpha: rotation weight of the loss (VS-VIO: 100).
         schedule: ``constant`` or ``cosine`` (per step, down to ``lr * final_lr_ratio``).
         final_lr_ratio: end of the cosine schedule, relative to ``lr``.
-        dehazer: spec of a frozen dehazer in front of the encoder (``None``: U-VIO); its weights
-            come with the checkpoint, or from :func:`duvio.models.dehazer.load_dehazer` for a new run.
+        dehazer: spec of a dehazer in front of the encoder (``None``: U-VIO); its weights come with
+            the checkpoint, or from :func:`duvio.models.dehazer.load_dehazer` for a new run.
+        dehazer_training: ``{"lr", "fidelity_weight", "temporal_weight"}`` to train the dehazer through
+            the pose loss (its own learning-rate group; the anchor ``fidelity_weight`` * (log-MSE to the
+            clean frames + ``temporal_weight`` * the temporal term) needs the batch's ``clean_frames``);
+            ``None``: the dehazer stays frozen.
         frames: ``{"image_size", "cache_size"}`` of the training data (:func:`duvio.data.transforms.frame_sizes`),
             so that evaluation prepares frames alike.
         target: one of :data:`TARGETS` for training (validation always uses ``per_frame``, so that
@@ -137,6 +143,7 @@ class PoseTask(L.LightningModule):
         final_lr_ratio: float = 0.01,
         frames: dict | None = None,
         target: str = "per_frame",
+        dehazer_training: dict | None = None,
     ) -> None:
         super().__init__()
         check_schedule(schedule)
@@ -146,7 +153,9 @@ class PoseTask(L.LightningModule):
         widths = {k: v for k, v in model.items() if k != "image_size"}  # files before 0.2 kept the size here too
         self.frames = dict(frames) if frames else {"image_size": list(model["image_size"]), "cache_size": None}
         self.net = DUVIONet(ModelConfig(**widths), self.frames["image_size"])
-        self.dehazer = frozen(build_dehazer(dehazer)) if dehazer else None
+        self.dehazer = build_dehazer(dehazer) if dehazer else None
+        if self.dehazer is not None and dehazer_training is None:
+            frozen(self.dehazer)
         self.register_buffer("train_mean_translation", torch.zeros(3))
 
     @classmethod
@@ -155,9 +164,10 @@ class PoseTask(L.LightningModule):
         sizes, the dehazer's weights loaded when one is given, and ``init_from``'s network weights."""
         spec, dehazer = load_dehazer(absolute(cfg.dehazer.checkpoint)) if cfg.dehazer.checkpoint else (None, None)
         optim = OmegaConf.to_container(cfg.optim, resolve=True)
-        task = cls(model=OmegaConf.to_container(cfg.model, resolve=True), dehazer=spec,
+        training = {k: cfg.dehazer[k] for k in ("lr", "fidelity_weight", "temporal_weight")} if cfg.dehazer.trainable else None
+        task = cls(model=OmegaConf.to_container(cfg.model, resolve=True), dehazer=spec, dehazer_training=training,
                    frames=frame_sizes(cfg.data), **{**optim, "betas": tuple(optim["betas"])})
-        if dehazer is not None:
+        if dehazer is not None and cfg.dehazer.start == "trained":  # identity: the architecture's own start
             task.dehazer.load_state_dict(dehazer.state_dict())
         if cfg.init_from:
             task.load_network_weights(absolute(cfg.init_from))
@@ -194,30 +204,52 @@ class PoseTask(L.LightningModule):
         if train is not None and hasattr(train, "targets"):
             self.train_mean_translation.copy_(torch.from_numpy(mean_translation(train.targets)))
 
+    @property
+    def trains_dehazer(self) -> bool:
+        """Whether the dehazer in front learns with the pose network (end to end)."""
+        return self.dehazer is not None and self.hparams.get("dehazer_training") is not None
+
     def train(self, mode: bool = True) -> PoseTask:
         super().train(mode)
-        if self.dehazer is not None:
+        if self.dehazer is not None and not self.trains_dehazer:
             self.dehazer.eval()
         return self
 
     def dehaze(self, frames: Tensor) -> Tensor:
-        """(B, T, 1, H, W) -> the frames the encoder sees (through the frozen dehazer, if any)."""
+        """(B, T, 1, H, W) -> the frames the encoder sees (through the dehazer, if any)."""
         if self.dehazer is None:
             return frames
-        with torch.no_grad():
+        with nullcontext() if self.trains_dehazer else torch.no_grad():
             return self.dehazer(frames.flatten(0, 1)).view_as(frames)
 
     def forward(self, frames: Tensor, imu: Tensor, state=None, modality: str = "both", gyro_rotation: Tensor | None = None):
         """See :meth:`duvio.models.vio.DUVIONet.forward`."""
         return self.net(self.dehaze(frames), imu, state, modality, gyro_rotation)
 
+    def fidelity(self, seen: Tensor, clean: Tensor) -> Tensor:
+        """The end-to-end dehazer's anchor: log-MSE of the frames the encoder sees to the clean frames,
+        plus ``temporal_weight`` times the temporal term over consecutive frames.
+
+        Shape:
+            seen, clean: (B, T, 1, H, W) -> a scalar.
+        """
+        first, second = (t.flatten(0, 1) for t in (seen[:, :-1], seen[:, 1:]))
+        clean_first, clean_second = (t.flatten(0, 1) for t in (clean[:, :-1], clean[:, 1:]))
+        temporal = temporal_l1(first, second, clean_first, clean_second)
+        return log_mse(seen.flatten(0, 1), clean.flatten(0, 1)) + self.hparams.dehazer_training["temporal_weight"] * temporal
+
     def _step(self, batch: dict, split: str) -> Tensor:
-        prediction, _ = self(batch["frames"], batch["imu"], gyro_rotation=batch.get("gyro_rotation"))
+        seen = self.dehaze(batch["frames"])
+        prediction, _ = self.net(seen, batch["imu"], None, "both", batch.get("gyro_rotation"))
         if split == "train" and self.hparams.target == "measured":
             loss, translation, rotation = measured_pose_loss(prediction.float(), batch["target"], batch["measured"], self.hparams.alpha)
         else:
             loss, translation, rotation = pose_loss(prediction.float(), batch["target"], self.hparams.alpha)
         size = batch["frames"].shape[0]
+        if self.trains_dehazer and "clean_frames" in batch:
+            fidelity = self.fidelity(seen, batch["clean_frames"])
+            self.log(f"{split}/fidelity", fidelity, batch_size=size, sync_dist=split != "train")
+            loss = loss + self.hparams.dehazer_training["fidelity_weight"] * fidelity
         self.log(f"{split}/loss", loss, prog_bar=True, batch_size=size, sync_dist=split != "train")
         self.log(f"{split}/trans_mse", translation, batch_size=size, sync_dist=split != "train")
         self.log(f"{split}/rot_mse", rotation, batch_size=size, sync_dist=split != "train")
@@ -230,10 +262,11 @@ class PoseTask(L.LightningModule):
         return self._step(batch, "val")
 
     def configure_optimizers(self):
-        optimizer = torch.optim.Adam(
-            self.net.parameters(), lr=self.hparams.lr, betas=tuple(self.hparams.betas), weight_decay=self.hparams.weight_decay
-        )
+        groups = [{"params": list(self.net.parameters()), "lr": self.hparams.lr}]
+        if self.trains_dehazer and any(True for _ in self.dehazer.parameters()):
+            groups.append({"params": list(self.dehazer.parameters()), "lr": self.hparams.dehazer_training["lr"]})
+        optimizer = torch.optim.Adam(groups, betas=tuple(self.hparams.betas), weight_decay=self.hparams.weight_decay)
         if self.hparams.schedule == "constant":
             return optimizer
-        (schedule,) = cosine_schedules([optimizer], int(self.trainer.estimated_stepping_batches), self.hparams.lr, self.hparams.final_lr_ratio)
+        (schedule,) = cosine_schedules([optimizer], int(self.trainer.estimated_stepping_batches), self.hparams.final_lr_ratio)
         return {"optimizer": optimizer, "lr_scheduler": {"scheduler": schedule, "interval": "step"}}

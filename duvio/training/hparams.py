@@ -39,6 +39,7 @@ def pose_run_params(cfg: TrainConfig, dehazer_spec: dict | None) -> dict:
         "severity": "default" if cfg.scenario.severity is None else cfg.scenario.severity,
         "dehazer": str(Path(dehazer).parent.name or dehazer) if dehazer else "none",
         "backbone": backbone,
+        "dehazer_training": f"end to end from {cfg.dehazer.start}" if dehazer and cfg.dehazer.trainable else "frozen",
         "seed": cfg.seed,
         **_data_params(cfg.data),
         "seq_len": cfg.data.seq_len,

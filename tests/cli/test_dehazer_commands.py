@@ -147,3 +147,22 @@ def test_the_dehazer_kept_is_the_one_a_clean_trained_pose_network_does_best_behi
     with pytest.raises(ValueError, match=r"zero_shot.checkpoint=.*\[64, 32\] frames"):
         train_dehazer(bigger, tmp_path / "refused")
     assert not (tmp_path / "refused").exists()
+
+
+def test_an_end_to_end_dehazer_is_trained_with_the_pose_network_and_kept_in_its_checkpoint(dehazer_run, tiny_dataset, tmp_path):
+    from duvio.data.datamodule import PoseDataModule
+    from duvio.training.runs import train_pose
+    from tests.conftest import compose_config
+
+    cfg = compose_config("train", ["experiment=quickstart", f"dehazer.checkpoint={dehazer_run / 'dehazer.pt'}", "dehazer.trainable=true",
+                                   "dehazer.lr=1e-3", "scenario=turbid", "trainer.max_epochs=1", "trainer.limit_train_batches=2",
+                                   "data.seq_len=5", "trainer.enable_progress_bar=false", *_data(tiny_dataset[0], tmp_path / "cache")])
+    train_pose(cfg, tmp_path / "e2e")
+    checkpoint = torch.load(tmp_path / "e2e" / "checkpoints" / "last.ckpt", map_location="cpu", weights_only=False)
+    _, state = read_dehazer(dehazer_run / "dehazer.pt")
+    assert any(not torch.equal(checkpoint["state_dict"][f"dehazer.{k}"], v) for k, v in state.items() if v.is_floating_point())
+    assert checkpoint["hyper_parameters"]["dehazer_training"]["lr"] == pytest.approx(1e-3)
+    module = PoseDataModule(cfg.data, cfg.scenario, progress=False, keep_clean=True)
+    module.setup("fit")
+    batch = module.prepare_batch(next(iter(module.train_dataloader())), "train")
+    assert batch["clean_frames"].shape == batch["frames"].shape and (batch["clean_frames"] - batch["frames"]).abs().mean() > 0.01

@@ -590,8 +590,8 @@ def test_duvio_stream_in_realtime_feeds_each_sample_at_its_time(tiny_dataset, mo
 
         monkeypatch.setattr(stream_cli, "time", SimpleNamespace(perf_counter=lambda: now[0], sleep=sleep))
         stream = SimpleNamespace(shift_ns=-40_000_000, add_imu=lambda t, g, a: fed.append((now[0], t, "imu")) or [],
-                                 add_frame=lambda t, f: fed.append((now[0], t - 40_000_000, "frame")) or [])
-        stream_cli.replay(stream, files, realtime, progress=False)
+                                 add_frame=lambda t, f: fed.append((now[0], t - 40_000_000, "frame")) or [], flush=lambda: ["tail"])
+        assert stream_cli.replay(stream, files, realtime, progress=False) == ["tail"]  # what the last window held, at the end
         assert sorted(t for _, t, kind in fed if kind == "imu") == imu.tolist() and len(fed) == len(imu) + len(frames)
         start = min(imu.min(), frames.min() - 40_000_000)
         expected = [(t - start) / 1e9 if realtime else 0.0 for _, t, _ in fed]

@@ -197,9 +197,98 @@ def test_a_measured_target_trains_on_the_measured_loss_and_validates_on_the_per_
     task = PoseTask(model=SMALL, frames=FRAMES, target="measured", alpha=10.0)
     prediction = 0.01 * torch.randn(2, 3, 6, generator=torch.Generator().manual_seed(0))
     batch = {**_batch(), "measured": torch.tensor([[True, False, True, True], [True, True, False, True]])}
-    task.forward = lambda *args, **kwargs: (prediction, None)
+    task.net.forward = lambda *args, **kwargs: (prediction, None)
     measured = measured_pose_loss(prediction, batch["target"], batch["measured"], 10.0)[0]
     per_frame = pose_loss(prediction, batch["target"], 10.0)[0]
     assert float(measured) != pytest.approx(float(per_frame))
     assert float(task._step(batch, "train")) == pytest.approx(float(measured))
     assert float(task._step(batch, "val")) == pytest.approx(float(per_frame))
+
+
+def _generator_file(path, trained: bool = True):
+    """A small generator dehazer file; ``trained``: its head moved off the identity (brightens frames)."""
+    from duvio.models.dehazer import build_dehazer
+
+    spec = {"name": "generator", "backbone": "mobilenet_v2", "decoder_channels": [16, 8, 8, 8, 8], "output": "affine",
+            "frames": {"image_size": list(SIZE), "cache_size": None}}
+    generator = build_dehazer(spec)
+    if trained:
+        with torch.no_grad():
+            generator.head.bias.copy_(torch.tensor([0.2, 0.05]))
+    save_dehazer(path, spec, generator)
+    return path
+
+
+def _end_to_end(tmp_path, *overrides: str) -> PoseTask:
+    from tests.conftest import compose_config
+
+    cfg = compose_config("train", ["experiment=quickstart", f"dehazer.checkpoint={_generator_file(tmp_path / 'dehazer.pt')}",
+                                   f"data.image_size=[{SIZE[0]},{SIZE[1]}]", *overrides])
+    return PoseTask.from_config(cfg)
+
+
+def test_an_end_to_end_dehazer_learns_through_the_pose_loss_in_its_own_learning_rate_group(tmp_path):
+    torch.manual_seed(0)
+    task = _end_to_end(tmp_path, "dehazer.trainable=true", "dehazer.lr=1e-5", "optim.schedule=constant")
+    task.train()
+    assert task.trains_dehazer and task.dehazer.training and all(p.requires_grad for p in task.dehazer.parameters())
+    batch = {**_batch(), "gyro_rotation": torch.zeros(2, 3, 3)}  # the quickstart takes the gyro's rotation
+    batch["clean_frames"] = batch["frames"].clamp(0.1, 0.9)
+    task.training_step(batch, 0).backward()
+    assert task.dehazer.head.weight.grad.abs().sum() > 0  # the pose loss and the anchor reach the dehazer
+    groups = task.configure_optimizers().param_groups
+    assert [g["lr"] for g in groups] == [pytest.approx(task.hparams.lr), pytest.approx(1e-5)]
+    assert sum(len(g["params"]) for g in groups) == len(list(task.parameters()))
+    frozen = _end_to_end(tmp_path, "optim.schedule=constant")
+    frozen.train()
+    assert not frozen.trains_dehazer and not frozen.dehazer.training and len(frozen.configure_optimizers().param_groups) == 1
+    with torch.no_grad():  # both start from the file's weights
+        torch.testing.assert_close(task.dehaze(batch["frames"]), frozen.dehaze(batch["frames"]))
+
+
+def test_the_identity_control_has_the_dehazers_architecture_at_its_identity_start(tmp_path):
+    control = _end_to_end(tmp_path, "dehazer.trainable=true", "dehazer.start=identity")
+    trained = _end_to_end(tmp_path, "dehazer.trainable=true")
+    frames = torch.rand(2, 3, 1, SIZE[1], SIZE[0])
+    with torch.no_grad():
+        torch.testing.assert_close(control.dehaze(frames), frames)  # the identity, same capacity
+        assert (trained.dehaze(frames) - frames).abs().max() > 0.05
+    assert [p.shape for p in control.dehazer.parameters()] == [p.shape for p in trained.dehazer.parameters()]
+    with pytest.raises(ValueError, match="dehazer.trainable=true"):
+        from duvio.config import check_train
+        from tests.conftest import compose_config
+
+        check_train(compose_config("train", ["dehazer.checkpoint=x.pt", "dehazer.start=identity"]))
+
+
+def test_the_fidelity_anchor_is_the_log_mse_plus_the_temporal_term():
+    from duvio.tasks.dehaze import LOG_MSE_FLOOR
+
+    task = PoseTask(frames=FRAMES, model=SMALL, dehazer={"name": "identity"},
+                    dehazer_training={"lr": 1e-5, "fidelity_weight": 0.1, "temporal_weight": 100.0})
+    clean = torch.rand(2, 4, 1, 8, 8)
+    assert float(task.fidelity(clean, clean)) == pytest.approx(math.log(LOG_MSE_FLOOR), rel=1e-5)
+    veiled = clean + 0.1  # a still veil: only the log-MSE sees it
+    assert float(task.fidelity(veiled, clean)) == pytest.approx(math.log(0.01 + LOG_MSE_FLOOR), rel=1e-4)
+    flicker = clean.clone()
+    flicker[:, 1::2] += 0.01  # every other frame brighter: the change is off by 0.01 everywhere
+    expected = (math.log(1e-4 + LOG_MSE_FLOOR) + math.log(LOG_MSE_FLOOR)) / 2 + 100.0 * 0.01  # the mean of the frames' logs
+    assert float(task.fidelity(flicker, clean)) == pytest.approx(expected, rel=1e-4)
+
+
+def test_a_cosine_schedule_saved_before_resumes_where_it_was():
+    from duvio.tasks.schedule import CosineDecay
+
+    def optimiser():
+        return torch.optim.SGD([{"params": [torch.nn.Parameter(torch.zeros(1))], "lr": 1e-3}], lr=1e-3)
+
+    old = torch.optim.lr_scheduler.CosineAnnealingLR(optimiser(), 10, eta_min=1e-4)
+    for _ in range(4):
+        old.optimizer.step()
+        old.step()
+    resumed = CosineDecay(optimiser(), 10, final_lr_ratio=0.1)
+    resumed.load_state_dict(old.state_dict())
+    resumed.optimizer.step()
+    resumed.step()
+    assert resumed.last_epoch == 5
+    assert resumed.get_last_lr()[0] == pytest.approx(1e-4 + 0.9e-3 * (1 + math.cos(math.pi * 5 / 10)) / 2, rel=1e-9)
