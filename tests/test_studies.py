@@ -150,3 +150,35 @@ def test_the_robust_motion_criteria_hold_where_the_ratios_say(tmp_path):
     assert counts == {"beats trivial": "2 of 2 (sequence, seed) pairs", "fusion": "1 of 2 (sequence, seed) pairs",
                       "rotation": "2 of 2 (sequence, seed) pairs", "surveys": "0 of 1 (sequence, seed) pairs",
                       "turbid hurts": "1 of 2 (sequence, seed) pairs"}
+
+
+@pytest.mark.slow
+def test_the_paper_protocol_pairs_each_arm_with_uvio_of_the_same_seed(tiny_dataset, tmp_path):
+    """One seed, turbid at 1.0, two training steps per arm on the tiny dataset (about 3 min): every arm
+    trains and tests, and each ratio is the one its jobs measured."""
+    from duvio.models.dehazer import build_dehazer
+
+    spec = {"name": "generator", "backbone": "mobilenet_v2", "decoder_channels": [16, 8, 8, 8, 8], "output": "affine",
+            "frames": {"image_size": [128, 96], "cache_size": None}}
+    save_dehazer(tmp_path / "start.pt", spec, build_dehazer(spec))
+    sweep = tmp_path / "protocol"
+    printed = _study("dehazing_effect/paper_protocol.sh", str(tmp_path / "start.pt"), str(sweep), cwd=tmp_path,
+                     SEEDS="0", SEVERITIES="1.0", SCENARIOS="turbid",
+                     EXTRA=_data(tiny_dataset[0], tmp_path / "cache") + " data.train_sequences=[1] data.seq_len=5 "
+                           "trainer.limit_train_batches=2 trainer.limit_val_batches=1")
+    rows = {cells[3]: cells for cells in (line.strip("| ").split(" | ") for line in printed.splitlines()) if cells[0] == "turbid"}
+    assert set(rows) == {"duvio", "e2e", "control", "aa"} and all(row[2] == "h07" and row[1] == "1.0" for row in rows.values())
+
+    def error(arm: str) -> float:
+        (job,) = [p for p in (sweep / arm).iterdir() if p.name.isdigit()]
+        return sum(load_metrics(job / "metrics.json")[1]["h07"]["turbid"]["model"]["trans_rmse_m"]) / 3
+
+    for arm in ("duvio", "e2e", "control", "aa"):
+        ratio = error(arm) / error("uvio")
+        assert rows[arm][4] == f"{ratio:.3f}" and rows[arm][5] == f"{int(ratio < 1)} of 1", arm
+    assert rows["e2e"][6] == f"{error('e2e') / error('control'):.3f}"
+    assert (sweep / "paired.md").read_text().strip() in printed
+    for arm in ("uvio", "duvio", "e2e", "control", "aa"):
+        assert "1 of 1 runs have metrics." in (sweep / arm / "report.md").read_text()
+    seeds = {arm: (next((sweep / arm).glob("0/.hydra/overrides.yaml"))).read_text() for arm in ("uvio", "aa")}
+    assert "seed=0" in seeds["uvio"] and "seed=100" in seeds["aa"]  # the A/A pair: another seed

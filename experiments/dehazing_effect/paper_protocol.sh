@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Issue 24's paper protocol: per scenario and severity, every arm trains from the same initial weights (the
+# release, experiments/motion_from_images/uvio_motion.ckpt) for one whole epoch with paired seeds, then is
+# tested on the test sequences under its training scenario. Arms, one sweep each under SWEEP_DIR:
+#   uvio     nothing in front (U-VIO)
+#   duvio    DEHAZER_FILE frozen in front (the paper's DU-VIO)
+#   e2e      DEHAZER_FILE fine-tuned through the pose loss (dehazer.trainable)
+#   control  DEHAZER_FILE's architecture from its identity start, fine-tuned alike (same capacity)
+#   aa       U-VIO again with the seeds offset by 100: the noise floor of a paired comparison (A/A)
+# then duvio-report per arm and paired.py's table. Usage: paper_protocol.sh DEHAZER_FILE [SWEEP_DIR]
+# (SEEDS=0,1,2,3,4; SEVERITIES=0.5,1.0; SCENARIOS=original,turbid; EXTRA: more duvio-train overrides).
+set -euo pipefail
+here=$(dirname "$0")
+dehazer=$(realpath "$1"); sweep=${2:-outputs/paper_protocol}
+start=$(realpath "$here/../motion_from_images/uvio_motion.ckpt")
+seeds=${SEEDS:-0,1,2,3,4}
+offset=$(IFS=,; for s in $seeds; do printf '%s,' $((s + 100)); done); offset=${offset%,}
+arm() {  # NAME SEEDS [OVERRIDE ...]
+  local name=$1 arm_seeds=$2; shift 2
+  # shellcheck disable=SC2086
+  duvio-train -m experiment=motion init_from="$start" trainer.max_epochs=1 trainer.enable_progress_bar=false \
+      scenario.train="${SCENARIOS:-original,turbid}" 'scenario.val=${scenario.train}' 'test_scenarios=[${scenario.train}]' \
+      scenario.severity="${SEVERITIES:-0.5,1.0}" seed="$arm_seeds" "$@" ${EXTRA:-} hydra.sweep.dir="$sweep/$name"
+  duvio-report "$sweep/$name"
+}
+arm uvio "$seeds"
+arm duvio "$seeds" dehazer.checkpoint="$dehazer"
+arm e2e "$seeds" dehazer.checkpoint="$dehazer" dehazer.trainable=true
+arm control "$seeds" dehazer.checkpoint="$dehazer" dehazer.trainable=true dehazer.start=identity
+arm aa "$offset"
+python "$here/paired.py" "$sweep"
