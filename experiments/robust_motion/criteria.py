@@ -6,7 +6,8 @@ duvio-eval run over ``original``, and ``turbid`` where it was evaluated). Per se
 prints the model's translation RMSE (mean of thirds) over ``zero_motion``'s, ``mean_motion``'s and the
 ``survey_prior``'s, its ATE over the best of them, its RMSE over the better of ``vision_only`` and
 ``inertial_only`` (fusion), its rotation between measured poses over ``imu_only``'s, and ``turbid``'s
-RMSE over ``original``'s; then which criteria hold for every seed.
+RMSE over ``original``'s; then which criteria hold for every seed; then the errors themselves
+(translation RMSE, mean of thirds, and ATE) of the model, its ablations and the trivial answers.
 """
 
 from __future__ import annotations
@@ -69,6 +70,15 @@ def main(runs: list[str]) -> None:
     print()
     for name, oks in met.items():
         print(f"- {name}: {sum(oks)} of {len(oks)} (sequence, seed) pairs")
+    methods = ("model", "vision_only", "inertial_only", *TRIVIAL)
+    print()
+    print("| run | seq | " + " | ".join(f"{m} RMSE / ATE" for m in methods) + " |")
+    print("|---|---|" + "---|" * len(methods))
+    for sequence in seeds[0]:
+        for run, seed in zip(runs, seeds):
+            found = seed[sequence]["original"]
+            cells = [f"{mean_of_thirds(found[m]):.4f} / {found[m]['ate_rmse_m']:.3f}" if m in found else "" for m in methods]
+            print(f"| {Path(run).name} | {sequence} | " + " | ".join(cells) + " |")
 
 
 if __name__ == "__main__":
