@@ -225,5 +225,6 @@ class ZeroShotPoseValidation(L.Callback):
             return
         if self.module is None:
             self.module = PoseDataModule.test_split(self.data, OmegaConf.structured(self.scenario), progress=False, water=self.water)
-        self.task.to(pl_module.device).dehazer = pl_module.generator
+        self.task.to(pl_module.device)
+        self.task.dehazer = pl_module.generator  # the dehazer as this validation found it (eval mode)
         log_sequence_errors(pl_module, self.task, self.module, "bf16" in str(trainer.precision), ZERO_SHOT_MONITORS)
