@@ -249,6 +249,12 @@ def _segment_commands(character: str, count: int, preset: MotionPreset, rng: np.
     return direction, speed, yaw_rate
 
 
+def _along_heading(heading: np.ndarray, body_velocity: np.ndarray) -> np.ndarray:
+    """(N, 2) world-frame horizontal velocity of (N, 2) body-frame velocity (x forward, y left) at (N,) headings."""
+    cos, sin = np.cos(heading), np.sin(heading)
+    return np.column_stack([cos * body_velocity[:, 0] - sin * body_velocity[:, 1], sin * body_velocity[:, 0] + cos * body_velocity[:, 1]])
+
+
 def random_motion_trajectory(preset: MotionPreset, duration_s: float, rng: np.random.Generator) -> SplineTrajectory:
     """A random ROV-like trajectory over ``[0, duration_s]``: segments of 1.5-5 s, each with its own
     direction relative to the heading, speed (0 = hovering) and yaw rate, blended smoothly (starts
@@ -260,10 +266,7 @@ def random_motion_trajectory(preset: MotionPreset, duration_s: float, rng: np.ra
     smooth = 0.35 * KNOT_RATE_HZ  # Gaussian blend of the commands, in knots
     body_velocity = gaussian_filter1d(speed[:, None] * np.column_stack([np.cos(direction), np.sin(direction)]), smooth, axis=0)
     heading = rng.uniform(-np.pi, np.pi) + np.cumsum(gaussian_filter1d(yaw_rate, smooth)) * dt
-    cos, sin = np.cos(heading), np.sin(heading)
-    world_velocity = np.column_stack(
-        [cos * body_velocity[:, 0] - sin * body_velocity[:, 1], sin * body_velocity[:, 0] + cos * body_velocity[:, 1]]
-    )
+    world_velocity = _along_heading(heading, body_velocity)
     low, high = preset.altitude_m
     altitude = low + (high - low) * 0.5 * (1.0 + np.tanh(smooth_noise(t, rng, 0.05)))
     positions = np.column_stack([np.cumsum(world_velocity, axis=0) * dt, altitude])
@@ -320,10 +323,7 @@ def smooth_family_trajectory(preset: MotionPreset, duration_s: float, rng: np.ra
     t = np.arange(0.0, duration_s + dt, dt)
     body_velocity, yaw_rate = _family_commands(preset.character, t, rng)
     heading = rng.uniform(-np.pi, np.pi) + np.cumsum(yaw_rate) * dt
-    cos, sin = np.cos(heading), np.sin(heading)
-    world_velocity = np.column_stack(
-        [cos * body_velocity[:, 0] - sin * body_velocity[:, 1], sin * body_velocity[:, 0] + cos * body_velocity[:, 1]]
-    )
+    world_velocity = _along_heading(heading, body_velocity)
     low, high = preset.altitude_m
     altitude = low + (high - low) * 0.5 * (1.0 + np.tanh(smooth_noise(t, rng, 0.05)))
     positions = np.column_stack([np.cumsum(world_velocity, axis=0) * dt, altitude])
