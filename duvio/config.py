@@ -462,6 +462,9 @@ class ZeroShotConfig:
 
 ZERO_SHOT_MONITORS = ("val/zero_shot_ate_m", "val/zero_shot_trans_rmse_m")
 
+DEHAZER_TEST_IMAGES = ("sequences", "natural")
+"""What a dehazer is tested on: the test sequences' frames, or held-out natural photographs."""
+
 
 @dataclass
 class DehazeTrainConfig:
@@ -473,6 +476,8 @@ class DehazeTrainConfig:
         severity_range: ``[low, high]``: each training frame's severity drawn uniformly from it, so the
             dehazer learns clear to extreme water (``None``: ``severity`` throughout).
         water: the ``turbid`` scenario's ranges (group ``scenario/water``).
+        natural_share: share of the training frames that are crops of natural photographs, beyond
+            the generator's seabed (:data:`duvio.data.natural.NATURAL_TRAIN`); 0: none.
         train_fraction: share of each sequence used for training (paper: 80 % of the images).
         gap_frames: frames left out between the training and validation parts of a sequence.
         seed: fixes data order, degradations and initialisation.
@@ -491,6 +496,7 @@ class DehazeTrainConfig:
     severity: float | None = None
     severity_range: list[float] | None = None
     water: WaterConfig = field(default_factory=WaterConfig)
+    natural_share: float = 0.0
     train_fraction: float = 0.8
     gap_frames: int = 10
     seed: int = 0
@@ -514,6 +520,8 @@ class DehazeEvalConfig:
         water: the ``turbid`` scenario's ranges (group ``scenario/water``).
         seed: seeds the degradations.
         test_every: frame step on the test sequences.
+        images: ``sequences`` (every ``test_every``-th frame of ``data.test_sequences``) or ``natural``
+            (crops of held-out natural photographs, :data:`duvio.data.natural.NATURAL_TEST`).
         device: ``auto``, ``cpu`` or ``cuda``.
     """
 
@@ -525,6 +533,7 @@ class DehazeEvalConfig:
     water: WaterConfig = field(default_factory=WaterConfig)
     seed: int = 0
     test_every: int = 5
+    images: str = "sequences"
     device: str = "auto"
 
 
@@ -616,6 +625,7 @@ def check_train_dehazer(cfg: DehazeTrainConfig) -> None:
     check_optim(cfg.dehazer.lr, cfg.dehazer.betas, "dehazer")
     _require(0.0 < cfg.train_fraction < 1.0, "train_fraction", cfg.train_fraction, "in (0, 1)")
     _require(cfg.gap_frames >= 0, "gap_frames", cfg.gap_frames, "0 or more")
+    _require(0.0 <= cfg.natural_share < 1.0, "natural_share", cfg.natural_share, "in [0, 1)")
     if cfg.severity_range is not None:
         bounds = list(cfg.severity_range)
         _require(len(bounds) == 2 and 0.0 <= bounds[0] <= bounds[1] <= 1.0, "severity_range", bounds, "[low, high] with 0 <= low <= high <= 1")
@@ -623,6 +633,12 @@ def check_train_dehazer(cfg: DehazeTrainConfig) -> None:
         _require(getattr(cfg.dehazer, key) >= 0, f"dehazer.{key}", getattr(cfg.dehazer, key), "0 or more")
     monitors = ("val/l1", *ZERO_SHOT_MONITORS) if cfg.zero_shot.checkpoint else ("val/l1",)
     _require(cfg.monitor in monitors, "monitor", cfg.monitor, f"one of {monitors} (the zero-shot ones need zero_shot.checkpoint)")
+
+
+def check_eval_dehazer(cfg: DehazeEvalConfig) -> None:
+    """Every value of a ``duvio-eval-dehazer`` config that can be checked without data."""
+    _require(cfg.images in DEHAZER_TEST_IMAGES, "images", cfg.images, f"one of {list(DEHAZER_TEST_IMAGES)}")
+    _require(cfg.test_every >= 1, "test_every", cfg.test_every, "1 or more")
 
 
 def default_synthetic_root() -> Path:

@@ -16,11 +16,12 @@ import numpy as np
 import torch
 from lightning.pytorch.trainer.states import RunningStage
 from torch import Tensor
-from torch.utils.data import DataLoader, Dataset
+from torch.utils.data import ConcatDataset, DataLoader, Dataset
 
-from duvio.config import DataConfig, ScenarioConfig, WaterConfig, absolute
+from duvio.config import DEHAZER_TEST_IMAGES, DataConfig, ScenarioConfig, WaterConfig, absolute
 from duvio.data.cache import FrameCache
 from duvio.data.imu_augment import RandomImuErrors
+from duvio.data.natural import NATIVE_FRAME_SIZE, NATURAL_TEST, NATURAL_TRAIN, NaturalFrames
 from duvio.data.records import open_source
 from duvio.data.sync import SyncedSequence, read_synchronized
 from duvio.data.transforms import (
@@ -279,6 +280,11 @@ class DehazeDataModule(_DeviceTransformDataModule):
             medium, fresh noise): batches then also carry ``clean_next`` and ``degraded_next``.
         severity_range: ``(low, high)``: each training frame degraded at a severity drawn uniformly
             from it (validation and test at ``severity``); ``None``: ``severity`` throughout.
+        natural_share: share of the training frames that are crops of natural photographs
+            (:data:`duvio.data.natural.NATURAL_TRAIN`), added to the sequences' frames; 0: none.
+        test_images: ``sequences`` (the test sequences' frames) or ``natural``
+            (``natural_test_frames`` crops of the held-out :data:`duvio.data.natural.NATURAL_TEST`).
+        natural_test_frames: size of the natural test split.
     """
 
     def __init__(
@@ -295,6 +301,9 @@ class DehazeDataModule(_DeviceTransformDataModule):
         water: WaterConfig | None = None,
         next_frame: bool = False,
         severity_range: tuple[float, float] | None = None,
+        natural_share: float = 0.0,
+        test_images: str = "sequences",
+        natural_test_frames: int = 64,
     ) -> None:
         super().__init__(data, progress)
         self.stages = tuple(stages)
@@ -302,6 +311,10 @@ class DehazeDataModule(_DeviceTransformDataModule):
             raise ValueError("at least one scenario is needed")
         if not 0.0 < train_fraction < 1.0:
             raise ValueError(f"train_fraction must be in (0, 1), got {train_fraction}")
+        if not 0.0 <= natural_share < 1.0:
+            raise ValueError(f"natural_share must be in [0, 1), got {natural_share}")
+        if test_images not in DEHAZER_TEST_IMAGES:
+            raise ValueError(f"test_images={test_images!r}: expected one of {list(DEHAZER_TEST_IMAGES)}")
         self.scenario_names = list(scenarios)
         self.pair_scenarios = [build_scenario(n, severity, water) for n in self.scenario_names]
         self.degrades = any(changes_frames(s) for s in self.pair_scenarios)
@@ -312,10 +325,13 @@ class DehazeDataModule(_DeviceTransformDataModule):
         self.next_frame = next_frame
         self.severity_range = None if severity_range is None else (float(severity_range[0]), float(severity_range[1]))
         self.water = water
+        self.natural_share = natural_share
+        self.test_images = test_images
+        self.natural_test_frames = natural_test_frames
 
     def _numbers(self, split: str) -> list[int]:
         if split == "test":
-            return list(self.data.test_sequences)
+            return list(self.data.test_sequences) if self.test_images == "sequences" else []
         return sorted({*self.data.train_sequences, *self.data.val_sequences})
 
     def prepare_data(self) -> None:
@@ -329,6 +345,10 @@ class DehazeDataModule(_DeviceTransformDataModule):
         for split in STAGE_SPLITS[stage]:
             if split in self.datasets:
                 continue
+            if split == "test" and self.test_images == "natural":
+                size = tuple(self.data.cache_size) if self.data.cache_size else NATIVE_FRAME_SIZE
+                self.datasets[split] = NaturalFrames(NATURAL_TEST, size, self.natural_test_frames, self.seed, self.next_frame)
+                continue
             sequences = self.store.load(self._numbers(split))
             positions = [self._positions(s, split) for s in sequences]
             rows = [s.frame_rows[p] for s, p in zip(sequences, positions)]
@@ -340,6 +360,15 @@ class DehazeDataModule(_DeviceTransformDataModule):
                 )
             caches = [self.store.cache_path(s, self.degrades) for s in sequences]
             self.datasets[split] = Frames([s.name for s in sequences], caches, rows, following)
+            if split == "train" and self.natural_share > 0:
+                self.datasets[split] = self._with_natural(self.datasets[split])
+
+    def _with_natural(self, frames: Frames) -> ConcatDataset:
+        """The training frames and, after them, as many natural crops as ``natural_share`` asks, at their size."""
+        height, width = frames[0]["frame"].shape[-2:]
+        count = round(len(frames) * self.natural_share / (1.0 - self.natural_share))
+        natural = NaturalFrames(NATURAL_TRAIN, (width, height), count, self.data.seed, self.next_frame, first_index=len(frames))
+        return ConcatDataset([frames, natural])
 
     def _positions(self, sequence: SyncedSequence, split: str) -> np.ndarray:
         """Positions in the sequence's kept frames that the split serves (each with a next frame, if wanted)."""

@@ -1,4 +1,4 @@
-"""Dehazer evaluation: the generator and the classical baselines on the test sequences' frames."""
+"""Dehazer evaluation: the generator and the classical baselines on the test sequences' frames or natural photographs."""
 
 from __future__ import annotations
 
@@ -37,6 +37,7 @@ def evaluate_dehazer(
     progress: bool = True,
     grid_frames: int = 4,
     water: WaterConfig | None = None,
+    images: str = "sequences",
 ) -> dict:
     """PSNR, SSIM, MSE, RMSE (0-255) and latency per frame of every method under every scenario.
 
@@ -45,7 +46,8 @@ def evaluate_dehazer(
     The first ``grid_frames`` frames of each scenario are saved as ``frames/<scenario>.png``
     (:func:`duvio.visualization.restoration_grid`): a row per frame, a column per method (model,
     identity, i.e. the degraded frame, the baselines), then the clean frame. ``water``: the
-    ``turbid`` scenario's ranges (``None``: the defaults).
+    ``turbid`` scenario's ranges (``None``: the defaults). ``images=natural``: crops of held-out natural
+    photographs (:data:`duvio.data.natural.NATURAL_TEST`) instead of the test sequences' frames.
 
     Returns:
         ``{scenario: {method: {"psnr", "psnr_pooled", "ssim", "mse", "rmse", "pair_corr", "latency_ms"}}}``, also
@@ -57,7 +59,7 @@ def evaluate_dehazer(
     results: dict = {}
     for scenario in scenarios:
         module = DehazeDataModule(data, [scenario], severity, seed, test_every=test_every, progress=progress,
-                                  stages=("test",), water=water, next_frame=True)
+                                  stages=("test",), water=water, next_frame=True, test_images=images)
         module.prepare_data()
         module.setup("test")
         metrics = {name: image_metrics().to(device) for name in methods}

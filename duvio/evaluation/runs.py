@@ -7,7 +7,7 @@ from pathlib import Path
 from omegaconf import OmegaConf
 from torch.utils.tensorboard import SummaryWriter
 
-from duvio.config import DehazeEvalConfig, EvalConfig, absolute, check_eval
+from duvio.config import DehazeEvalConfig, EvalConfig, absolute, check_eval, check_eval_dehazer
 from duvio.data.transforms import recorded_frames
 from duvio.evaluation.images import evaluate_dehazer
 from duvio.evaluation.report import format_dehazer_metrics, format_metrics
@@ -43,14 +43,16 @@ def evaluate_checkpoint(cfg: EvalConfig, out_dir: Path) -> dict:
 
 
 def evaluate_dehazer_file(cfg: DehazeEvalConfig, out_dir: Path) -> dict:
-    """A dehazer file and the classical baselines on the test sequences' frames; prints and returns the metrics."""
+    """A dehazer file and the classical baselines on the test frames (``cfg.images``); prints and returns the metrics."""
+    check_eval_dehazer(cfg)
     for name in cfg.scenarios:
         build_scenario(name, cfg.severity, cfg.water)
     spec, generator = load_dehazer(absolute(cfg.ckpt_path))
     data = OmegaConf.merge(cfg.data, recorded_frames(spec.get("frames"), cfg.image_size, cfg.ckpt_path))
-    ensure_splits(data, ("test",))
+    if cfg.images == "sequences":
+        ensure_splits(data, ("test",))
     results = evaluate_dehazer(generator, data, list(cfg.scenarios), out_dir, cfg.severity, cfg.seed, cfg.test_every,
-                               resolve_device(cfg.device), water=cfg.water)
+                               resolve_device(cfg.device), water=cfg.water, images=cfg.images)
     print(format_dehazer_metrics(results))
     print(f"wrote {out_dir / 'metrics.json'}")
     return results

@@ -70,6 +70,7 @@ def dehazer_run_params(cfg: DehazeTrainConfig) -> dict:
         "severity": "default" if cfg.severity is None else cfg.severity,
         "seed": cfg.seed,
         **_data_params(cfg.data),
+        "natural_share": cfg.natural_share,
         "adversarial_weight": d.adversarial_weight,
         "l1_weight": d.l1_weight,
         "log_mse_weight": d.log_mse_weight,

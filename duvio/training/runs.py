@@ -72,7 +72,8 @@ def train_dehazer(cfg: DehazeTrainConfig, run_dir: Path) -> float:
         callbacks += (zero_shot_validation(cfg),)
     ensure_splits(cfg.data, ("train", "val", "test"))
     module = DehazeDataModule(cfg.data, list(cfg.scenarios), cfg.severity, cfg.seed, cfg.train_fraction, cfg.gap_frames,
-                              water=cfg.water, next_frame=cfg.dehazer.temporal_weight > 0, severity_range=cfg.severity_range)
+                              water=cfg.water, next_frame=cfg.dehazer.temporal_weight > 0, severity_range=cfg.severity_range,
+                              natural_share=cfg.natural_share)
     checkpoints = fit(gan, module, cfg, run_dir, cfg.monitor, extra_callbacks=callbacks)
     best = checkpoints.best_model_path
     if not best:

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 import torch
 
+from duvio.data.natural import NATURAL_TEST, NaturalFrames
 from duvio.evaluation.metrics_file import load_metrics
 from duvio.models.dehazer import read_dehazer
 from tests.conftest import hparams_tab, run_cli
@@ -30,7 +31,7 @@ def dehazer_run(tiny_dataset, tmp_path_factory) -> Path:
     run = tmp_path_factory.mktemp("dehazer")
     run_cli("duvio-train-dehazer", "experiment=dehazer_quickstart", "dehazer/backbone=mobilenet_v2",
          "dehazer.decoder_channels=[32,16,16,8,8]", "dehazer.disc_width=8", "gap_frames=2", "trainer.max_epochs=1",
-         "trainer.enable_progress_bar=false", *_data(root, run / "cache"), f"hydra.run.dir={run}", cwd=run)
+         "natural_share=0.2", "trainer.enable_progress_bar=false", *_data(root, run / "cache"), f"hydra.run.dir={run}", cwd=run)
     return run
 
 
@@ -43,6 +44,7 @@ def test_train_dehazer_leaves_checkpoints_and_a_dehazer_file(dehazer_run):
     settings, columns = hparams_tab(dehazer_run / "tensorboard")
     assert settings["backbone"] == "mobilenet_v2" and settings["output"] == "affine"
     assert settings["scenarios"] == "original,distortion,turbid" and settings["max_epochs"] == 1
+    assert settings["natural_share"] == pytest.approx(0.2)
     assert {"val/l1", "val/harm_db", "val/turbid/psnr", "val/original/ssim"} <= columns
 
 
@@ -66,6 +68,26 @@ def test_eval_dehazer_writes_metrics_for_every_method(dehazer_run, tiny_dataset,
     # The grid holds the evaluated frames: its 8-bit identity and clean columns give the identity's PSNR of those frames
     assert metrics["turbid"]["identity"]["psnr"] < 40 and abs(identity_psnr.mean() - metrics["turbid"]["identity"]["psnr"]) < 3
     assert not np.array_equal(cells[0][0], cells[0][1]) and not np.array_equal(cells[0][1], cells[0][4])
+
+
+def test_eval_dehazer_tests_on_held_out_natural_photographs_when_asked(dehazer_run, tiny_dataset, tmp_path):
+    from duvio.evaluation.runs import evaluate_dehazer_file
+    from tests.conftest import compose_config
+
+    def evaluate(*overrides: str) -> dict:
+        cfg = compose_config("eval_dehazer", [f"ckpt_path={dehazer_run / 'dehazer.pt'}", *_data(tiny_dataset[0], tmp_path / "cache"),
+                                              "scenarios=[original,turbid]", "severity=1.0", *overrides])
+        return evaluate_dehazer_file(cfg, tmp_path / "_".join(overrides or ("sequences",)))
+
+    natural = evaluate("images=natural")
+    assert natural["turbid"]["identity"]["psnr"] < 30 < natural["original"]["identity"]["psnr"]
+    assert all(set(values) == IMAGE_METRICS for values in natural["turbid"].values())
+    grid = cv2.imread(str(tmp_path / "images=natural" / "frames" / "turbid.png"), cv2.IMREAD_GRAYSCALE)
+    clean = grid[2:34, 2 + 4 * 64 : 2 + 5 * 64].astype(float)  # the first row's clean frame: the first held-out crop
+    expected = NaturalFrames(NATURAL_TEST, (64, 32), 1)[0]["frame"][0].numpy().astype(float)
+    assert np.abs(clean - expected).max() <= 1.0
+    with pytest.raises(ValueError, match="images='photos' is out of range"):
+        evaluate("images=photos")
 
 
 def test_duvio_trains_with_the_dehazer_in_front(dehazer_run, tiny_dataset, tmp_path):

@@ -249,3 +249,36 @@ def test_training_frames_draw_their_severity_from_the_range_and_validation_keeps
 
     assert error(murky) > 1.5 * error(mild) > 0
     assert torch.equal(batch((0.0, 0.0), "val")["degraded"], batch(None, "val")["degraded"]), "validation at `severity`"
+
+
+def test_natural_crops_join_the_dehazers_training_frames_in_their_share_and_can_be_its_test(tiny_dataset, tmp_path):
+    def module(**kwargs):
+        made = DehazeDataModule(_data(tiny_dataset[0], tmp_path), scenarios=["turbid"], severity=1.0, gap_frames=2,
+                                progress=False, next_frame=True, **kwargs)
+        made.prepare_data()
+        made.setup()
+        return made
+
+    plain, mixed = module(), module(natural_share=0.25)
+    synthetic = len(plain.datasets["train"])
+    assert len(mixed.datasets["train"]) == synthetic + round(synthetic / 3)
+    natural = mixed.datasets["train"][synthetic]
+    assert natural["index"] == synthetic, "scenario choice and the training order see one index range"
+    assert natural["frame"].shape == plain.datasets["train"][0]["frame"].shape
+    assert len(mixed.datasets["val"]) == len(plain.datasets["val"]), "validation stays on the sequences"
+    batch = mixed.prepare_batch(next(iter(mixed.train_dataloader())), "train")
+    assert batch["degraded"].shape == batch["clean"].shape == (3, 1, SIZE[1], SIZE[0])
+
+    test = DehazeDataModule(_data(tiny_dataset[0], tmp_path, test_sequences=[99]), scenarios=["turbid"], severity=1.0,
+                            progress=False, stages=("test",), next_frame=True, test_images="natural", natural_test_frames=5)
+    test.prepare_data()  # sequence 99 is not asked for
+    test.setup("test")
+    raw = next(iter(test.test_dataloader()))
+    pairs = test.prepare_batch(raw, "test")
+    assert raw["frame"].shape[-2:] == (512, 640) and pairs["degraded"].shape == (3, 1, SIZE[1], SIZE[0])
+    again = test.prepare_batch(next(iter(test.test_dataloader())), "test")
+    assert torch.equal(pairs["degraded"], again["degraded"]), "the natural test is seeded per frame"
+    with pytest.raises(ValueError, match="natural_share"):
+        DehazeDataModule(_data(tiny_dataset[0], tmp_path), natural_share=1.0)
+    with pytest.raises(ValueError, match="test_images='photos'"):
+        DehazeDataModule(_data(tiny_dataset[0], tmp_path), test_images="photos")
