@@ -37,6 +37,7 @@ first-look: $(DEMO_STAMP)
 ## ends with the report of its runs ($(DEMO)/report.md and its figures).
 DEMO ?= outputs/demo
 RELEASED := experiments/motion_from_images/uvio_motion.ckpt
+RELEASED_DEHAZER := experiments/dehazing_effect/dehazer_odometry.pt
 demo: $(DEMO_STAMP)
 	$(BIN)/duvio-synth hydra.run.dir=$(DEMO)/synth
 	$(BIN)/duvio-train experiment=quickstart hydra.run.dir=$(DEMO)/uvio
@@ -48,11 +49,16 @@ demo: $(DEMO_STAMP)
 	$(BIN)/duvio-eval ckpt_path=$(DEMO)/duvio/checkpoints/last.ckpt hydra.run.dir=$(DEMO)/duvio_eval
 	$(BIN)/duvio-compare $(DEMO)/uvio_eval/metrics.json $(DEMO)/duvio_eval/metrics.json $(DEMO)/released_eval/metrics.json \
 	    --names U-VIO DU-VIO released
+	$(BIN)/duvio-eval ckpt_path=$(RELEASED) scenarios=[turbid] severity=1.0 hydra.run.dir=$(DEMO)/released_turbid_1.0
+	$(BIN)/duvio-eval ckpt_path=$(RELEASED) dehazer_checkpoint=$(RELEASED_DEHAZER) scenarios=[turbid] severity=1.0 \
+	    hydra.run.dir=$(DEMO)/released_dehazed_turbid_1.0
+	$(BIN)/duvio-compare $(DEMO)/released_turbid_1.0/metrics.json $(DEMO)/released_dehazed_turbid_1.0/metrics.json \
+	    --names "released (turbid 1.0)" "released + dehazer (turbid 1.0)"
 	$(BIN)/duvio-report $(DEMO)
 
-## The test suite (tests marked gpu skip without CUDA).
+## The test suite (tests marked gpu skip without CUDA), one worker per core (at most 4), a file per worker at a time.
 test: $(STAMP)
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n auto --maxprocesses 4 --dist loadfile
 
 ## Mutation testing of the numerical core (slow; not part of `make test`): the score per module and
 ## the surviving mutants. `mutmut show NAME` prints one; tests/judged_mutants.toml records the judged ones by content.

@@ -31,6 +31,11 @@ from duvio.data.aqualoc import (
 from duvio.inertial import InertialState
 from duvio.synth.generator import GeneratedSequence, generate_dataset
 
+if os.environ.get("PYTEST_XDIST_WORKER"):  # `make test` runs the suite on one worker per core: one thread each
+    _THREADS = str(max(1, (os.cpu_count() or 1) // int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))))
+    os.environ["OMP_NUM_THREADS"] = _THREADS  # the commands the tests start inherit it
+    torch.set_num_threads(int(_THREADS))
+
 settings.register_profile("ci", derandomize=True, print_blob=True)
 settings.register_profile("dev")
 settings.load_profile("ci" if os.environ.get("CI") else "dev")

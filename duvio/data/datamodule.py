@@ -70,16 +70,21 @@ class SequenceStore:
         """The sequences, validated and synchronised, with ``data.fraction`` applied."""
         return [read_synchronized(self.source, n).head(self.data.fraction) for n in numbers]
 
-    def cache_path(self, sequence: SyncedSequence, degraded: bool = False) -> Path:
-        """The sequence's frame cache (built on first use), at ``data.cache_size``; for frames that a
-        scenario will degrade (``degraded``), at least at :func:`~duvio.data.transforms.degradation_size`."""
+    def frame_size(self, native: tuple[int, int], degraded: bool = False) -> tuple[int, int] | None:
+        """(W, H) frames of ``native`` size are kept at: ``data.cache_size`` (``None``: native); for
+        frames that a scenario will degrade (``degraded``), at least :func:`~duvio.data.transforms.degradation_size`."""
         size = tuple(self.data.cache_size) if self.data.cache_size else None
         if degraded and size is not None:
             image_size = (int(self.data.image_size[0]), int(self.data.image_size[1]))
-            work = degradation_size(image_size, tuple(sequence.calibration.resolution))
+            work = degradation_size(image_size, native)
             size = (max(size[0], work[0]), max(size[1], work[1]))
-        native = tuple(sequence.calibration.resolution) if self.data.check_frame_size else None
-        return self.cache.ensure(sequence.images, size, progress=self.progress, native=native)
+        return size
+
+    def cache_path(self, sequence: SyncedSequence, degraded: bool = False) -> Path:
+        """The sequence's frame cache (built on first use), at :meth:`frame_size`."""
+        resolution = tuple(sequence.calibration.resolution)
+        native = resolution if self.data.check_frame_size else None
+        return self.cache.ensure(sequence.images, self.frame_size(resolution, degraded), progress=self.progress, native=native)
 
 
 class _DeviceTransformDataModule(L.LightningDataModule):
@@ -345,8 +350,8 @@ class DehazeDataModule(_DeviceTransformDataModule):
         for split in STAGE_SPLITS[stage]:
             if split in self.datasets:
                 continue
-            if split == "test" and self.test_images == "natural":
-                size = tuple(self.data.cache_size) if self.data.cache_size else NATIVE_FRAME_SIZE
+            if split == "test" and self.test_images == "natural":  # kept as the harbor camera's frames would be
+                size = self.store.frame_size(NATIVE_FRAME_SIZE, self.degrades) or NATIVE_FRAME_SIZE
                 self.datasets[split] = NaturalFrames(NATURAL_TEST, size, self.natural_test_frames, self.seed, self.next_frame)
                 continue
             sequences = self.store.load(self._numbers(split))

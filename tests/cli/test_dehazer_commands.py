@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 import torch
 
-from duvio.data.natural import NATURAL_TEST, NaturalFrames
+from duvio.data.natural import NATIVE_FRAME_SIZE, NATURAL_TEST, NaturalFrames
+from duvio.data.transforms import degradation_size, to_network_input
 from duvio.evaluation.metrics_file import load_metrics
 from duvio.models.dehazer import read_dehazer
 from tests.conftest import hparams_tab, run_cli
@@ -83,8 +84,10 @@ def test_eval_dehazer_tests_on_held_out_natural_photographs_when_asked(dehazer_r
     assert natural["turbid"]["identity"]["psnr"] < 30 < natural["original"]["identity"]["psnr"]
     assert all(set(values) == IMAGE_METRICS for values in natural["turbid"].values())
     grid = cv2.imread(str(tmp_path / "images=natural" / "frames" / "turbid.png"), cv2.IMREAD_GRAYSCALE)
-    clean = grid[2:34, 2 + 4 * 64 : 2 + 5 * 64].astype(float)  # the first row's clean frame: the first held-out crop
-    expected = NaturalFrames(NATURAL_TEST, (64, 32), 1)[0]["frame"][0].numpy().astype(float)
+    # the first row's clean frame: the first held-out crop, kept at the degradation size as a sequence's frames are
+    clean = grid[2:34, 2 + 4 * 64 : 2 + 5 * 64].astype(float)
+    kept = NaturalFrames(NATURAL_TEST, degradation_size((64, 32), NATIVE_FRAME_SIZE), 1)[0]["frame"]
+    expected = to_network_input(kept[None], (64, 32))[0, 0].numpy() * 255
     assert np.abs(clean - expected).max() <= 1.0
     with pytest.raises(ValueError, match="images='photos' is out of range"):
         evaluate("images=photos")

@@ -269,15 +269,23 @@ def test_natural_crops_join_the_dehazers_training_frames_in_their_share_and_can_
     batch = mixed.prepare_batch(next(iter(mixed.train_dataloader())), "train")
     assert batch["degraded"].shape == batch["clean"].shape == (3, 1, SIZE[1], SIZE[0])
 
-    test = DehazeDataModule(_data(tiny_dataset[0], tmp_path, test_sequences=[99]), scenarios=["turbid"], severity=1.0,
-                            progress=False, stages=("test",), next_frame=True, test_images="natural", natural_test_frames=5)
-    test.prepare_data()  # sequence 99 is not asked for
-    test.setup("test")
+    def natural_test(**data):
+        made = DehazeDataModule(_data(tiny_dataset[0], tmp_path, test_sequences=[99], **data), scenarios=["turbid"],
+                                severity=1.0, progress=False, stages=("test",), next_frame=True, test_images="natural",
+                                natural_test_frames=5)
+        made.prepare_data()  # sequence 99 is not asked for
+        made.setup("test")
+        return made
+
+    test = natural_test()
     raw = next(iter(test.test_dataloader()))
     pairs = test.prepare_batch(raw, "test")
     assert raw["frame"].shape[-2:] == (512, 640) and pairs["degraded"].shape == (3, 1, SIZE[1], SIZE[0])
     again = test.prepare_batch(next(iter(test.test_dataloader())), "test")
     assert torch.equal(pairs["degraded"], again["degraded"]), "the natural test is seeded per frame"
+    width, height = degradation_size(SIZE, (640, 512))
+    cached = natural_test(cache_size=list(SIZE)).datasets["test"][0]["frame"]
+    assert cached.shape[-2:] == (height, width), "degraded at the size a sequence's frames would be"
     with pytest.raises(ValueError, match="natural_share"):
         DehazeDataModule(_data(tiny_dataset[0], tmp_path), natural_share=1.0)
     with pytest.raises(ValueError, match="test_images='photos'"):
