@@ -32,3 +32,20 @@ def test_the_release_answers_one_window_as_recorded(released):
     recorded = json.loads(RECORD.read_text())
     assert recorded["checkpoint"] == RELEASED.name
     np.testing.assert_allclose(motions(released), recorded["motions"], rtol=1e-4, atol=1e-6)
+
+
+def test_the_released_dehazer_is_sized_as_the_release_and_leaves_a_clean_frame_alone(released):
+    """``make demo`` puts experiments/dehazing_effect/dehazer_odometry.pt in front of the release."""
+    import torch
+
+    from duvio.models.dehazer import load_dehazer
+
+    spec, generator = load_dehazer(RELEASED.parents[1] / "dehazing_effect" / "dehazer_odometry.pt")
+    assert spec["frames"]["image_size"] == released.frames["image_size"] and spec["output"] == "affine_residual"
+    generator.eval()
+    y, x = torch.meshgrid(torch.linspace(0, 1, 96), torch.linspace(0, 1, 128), indexing="ij")
+    clean = (0.5 + 0.3 * torch.sin(25 * x) * torch.cos(17 * y))[None, None]  # a textured, clear frame
+    with torch.no_grad():
+        restored = generator(clean)
+    psnr = 10 * torch.log10(1 / (restored - clean).square().mean())
+    assert psnr > 35, f"{psnr:.1f} dB"
