@@ -17,6 +17,7 @@ from functools import cache
 import cv2
 import numpy as np
 import torch
+from skimage import data as skimage_data
 from torch.utils.data import Dataset
 
 NATURAL_TRAIN = ("astronaut", "brick", "coffee", "coins", "grass", "hubble_deep_field", "immunohistochemistry", "moon", "rocket")
@@ -35,11 +36,7 @@ MAX_SHIFT_PX = 6.0
 @cache
 def natural_photograph(name: str) -> np.ndarray:
     """One scikit-image sample as (H, W) uint8 grayscale (``motorcycle``: the stereo pair's left view)."""
-    try:
-        from skimage import data
-    except ImportError as error:  # pragma: no cover - scikit-image is a dependency
-        raise ImportError("natural photographs need scikit-image (pip install scikit-image)") from error
-    image = data.stereo_motorcycle()[0] if name == "motorcycle" else getattr(data, name)()
+    image = skimage_data.stereo_motorcycle()[0] if name == "motorcycle" else getattr(skimage_data, name)()
     if image.ndim == 3:
         image = cv2.cvtColor(image[..., :3], cv2.COLOR_RGB2GRAY)
     return np.ascontiguousarray(image, dtype=np.uint8)
