@@ -7,7 +7,9 @@ import json
 
 import numpy as np
 import pytest
+import torch
 
+from duvio.models.dehazer import load_dehazer
 from duvio.tasks.pose import PoseTask
 from tests.training.record_release_window import RECORD, RELEASED, motions
 
@@ -36,10 +38,6 @@ def test_the_release_answers_one_window_as_recorded(released):
 
 def test_the_released_dehazer_is_sized_as_the_release_and_leaves_a_clean_frame_alone(released):
     """``make demo`` puts experiments/dehazing_effect/dehazer_odometry.pt in front of the release."""
-    import torch
-
-    from duvio.models.dehazer import load_dehazer
-
     spec, generator = load_dehazer(RELEASED.parents[1] / "dehazing_effect" / "dehazer_odometry.pt")
     assert spec["frames"]["image_size"] == released.frames["image_size"] and spec["output"] == "affine_residual"
     generator.eval()
