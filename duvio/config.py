@@ -213,6 +213,9 @@ class ModelConfig:
             switched off, so that ``vision_only`` and ``inertial_only`` are inputs the network trained on.
         fusion: ``concat`` (the paper's) or ``soft`` (VS-VIO's learned gate over the concatenated
             features, :mod:`duvio.models.fusion`).
+        derotate: turn each pair's second frame back by the gyro's rotation before the visual
+            encoder, so the images carry only translation (:mod:`duvio.models.derotation`; not in the
+            paper). The camera is the training data's, kept in the checkpoint.
     """
 
     imu_window: int = 11
@@ -231,6 +234,7 @@ class ModelConfig:
     gyro_correction: bool = True
     modality_dropout: float = 0.0
     fusion: str = "concat"
+    derotate: bool = False
 
 
 @dataclass

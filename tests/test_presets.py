@@ -11,15 +11,17 @@ from lightning.pytorch import Callback
 from omegaconf import OmegaConf
 
 from duvio.config import CONF_DIR
+from duvio.data.aqualoc import HARBOR_CALIBRATION
 from duvio.data.datamodule import PoseDataModule
 from duvio.models.vio import DUVIONet
 from duvio.models.dehazer import IdentityDehazer, save_dehazer
+from duvio.models.derotation import normalised_intrinsics
 from duvio.tasks.pose import PoseTask
 from duvio.training.runs import train_dehazer
 from duvio.training.runs import train_pose as train
 from tests.conftest import compose_config, run_cli
 
-POSE_PRESETS = ["quickstart", "motion", "robust_motion", "paper_uvio", "paper_duvio"]
+POSE_PRESETS = ["quickstart", "motion", "robust_motion", "derotated_motion", "paper_uvio", "paper_duvio"]
 DEHAZER_PRESETS = ["dehazer_quickstart", "dehazer_paper", "dehazer_odometry"]
 
 
@@ -58,7 +60,8 @@ class StepWitness(Callback):
     def on_train_end(self, trainer, pl_module) -> None:
         changed = {k.split(".")[0] for k, v in pl_module.named_parameters() if not torch.equal(v, self.before[k])}
         sizes = {name: sum(p.numel() for p in child.parameters()) for name, child in pl_module.named_children()}
-        StepWitness.fits.append({"changed": changed, "sizes": sizes, "steps": trainer.global_step})
+        camera = getattr(pl_module.net, "camera", None)
+        StepWitness.fits.append({"changed": changed, "sizes": sizes, "steps": trainer.global_step, "camera": camera})
 
 
 WITNESS = "+callbacks.witness._target_=tests.test_presets.StepWitness"
@@ -77,6 +80,10 @@ def test_pose_preset_trains_its_own_network_for_one_step(preset, tiny_dataset, t
     (fit,) = StepWitness.fits
     assert fit["steps"] == 1 and fit["changed"] == {"net"}  # the dehazer in front (if any) stays frozen
     assert fit["sizes"]["net"] == sum(p.numel() for p in DUVIONet(cfg.model, tuple(cfg.data.image_size)).parameters())
+    if cfg.model.derotate:  # the training data's camera, kept with the weights
+        assert fit["camera"].tolist() == pytest.approx(normalised_intrinsics(HARBOR_CALIBRATION.intrinsics, HARBOR_CALIBRATION.resolution))
+    else:
+        assert fit["camera"] is None
     written = OmegaConf.load(tmp_path / "run" / "config.yaml")
     assert written.model == OmegaConf.to_container(cfg.model, resolve=True)
 
@@ -175,6 +182,7 @@ from hydra import compose, initialize_config_dir
 
 from duvio.tasks.pose import PoseTask
 from duvio.config import CONF_DIR
+from duvio.data.aqualoc import HARBOR_CALIBRATION
 from duvio.data.datamodule import PoseDataModule
 from duvio.models.vio import DUVIONet
 

@@ -4,3 +4,4 @@ defaults:
   - _self_
 
 fusion: concat   # the paper's; soft: VS-VIO's learned gate (duvio/models/fusion.py)
+derotate: false  # the paper's; true: frames turned back by the gyro before the encoder (duvio/models/derotation.py)

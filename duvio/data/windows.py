@@ -138,6 +138,7 @@ class PoseWindows(Dataset):
         include_tail: bool = False,
     ) -> None:
         self.names = [s.name for s in sequences]
+        self.calibrations = [s.calibration for s in sequences]
         self.frame_rows = [s.frame_rows for s in sequences]
         self.imu = [np.ascontiguousarray(s.imu_windows(), dtype=np.float32) for s in sequences]
         self.targets = [s.relative_poses().astype(np.float32) for s in sequences]

@@ -12,6 +12,7 @@ from torch import Tensor, nn
 from duvio.config import ModelConfig
 from duvio.errors import read_torch_file
 from duvio.geometry import ROTATION, TRANSLATION
+from duvio.models.derotation import derotate
 from duvio.models.dropout import ByteDropout
 from duvio.models.fusion import build_fusion
 
@@ -114,7 +115,9 @@ class DUVIONet(nn.Module):
     With ``config.gyro_prior`` the rotation outputs are a correction added to the gyro-integrated
     rotation of each pair; their weights start at zero, so an untrained network returns the gyro's
     rotation. Without ``config.gyro_correction`` the gyro's rotation is taken as it is wherever the
-    IMU is in, and the rotation outputs serve only the windows without it.
+    IMU is in, and the rotation outputs serve only the windows without it. With ``config.derotate``
+    each pair's second frame is turned back by the gyro's rotation before the visual encoder
+    (:mod:`duvio.models.derotation`; the camera, a buffer, is the training data's, :meth:`set_camera`).
 
     Args:
         config: widths and dropout.
@@ -148,6 +151,8 @@ class DUVIONet(nn.Module):
                 self.head[-1].bias[ROTATION].zero_()
         if config.flownets_checkpoint:
             load_flownets_checkpoint(self.visual, config.flownets_checkpoint)
+        if config.derotate:
+            self.register_buffer("camera", torch.zeros(4))
         self.set_memory_format(torch.channels_last)
 
     def set_memory_format(self, memory_format: torch.memory_format) -> None:
@@ -155,6 +160,10 @@ class DUVIONet(nn.Module):
         oneDNN's bf16 convolutions run fastest on; ``contiguous_format`` is the plain way."""
         self.memory_format = memory_format
         self.visual.to(memory_format=memory_format)
+
+    def set_camera(self, camera: list[float]) -> None:
+        """Sets the resolution-free camera ``(fx/W, fy/H, cx/W, cy/H)`` that ``derotate`` warps with."""
+        self.camera.copy_(torch.as_tensor(camera, dtype=self.camera.dtype))
 
     def forward(
         self,
@@ -171,8 +180,9 @@ class DUVIONet(nn.Module):
             imu: (B, T-1, window, 6) raw IMU per frame pair.
             state: LSTM (h, c) carried from the previous window, or ``None``.
             modality: ``both``, or ``vision`` / ``inertial`` to mask the other encoder's features
-                (``vision`` masks the gyro prior too).
-            gyro_rotation: (B, T-1, 3) gyro-integrated rotations; required with ``config.gyro_prior``.
+                (``vision`` masks the gyro prior too, not the derotation).
+            gyro_rotation: (B, T-1, 3) gyro-integrated rotations; required with ``config.gyro_prior``
+                or ``config.derotate``.
 
         Returns:
             (B, T-1, 6) relative poses (``tx ty tz rx ry rz``) and the LSTM state after the window.
@@ -182,10 +192,16 @@ class DUVIONet(nn.Module):
         b, t = frames.shape[:2]
         if imu.shape[:2] != (b, t - 1):
             raise ValueError(f"{t} frames need {t - 1} IMU windows per item, got IMU of shape {tuple(imu.shape)}")
-        if self.config.gyro_prior and (gyro_rotation is None or gyro_rotation.shape != (b, t - 1, 3)):
+        needs_gyro = [key for key in ("gyro_prior", "derotate") if getattr(self.config, key)]
+        if needs_gyro and (gyro_rotation is None or gyro_rotation.shape != (b, t - 1, 3)):
             shape = None if gyro_rotation is None else tuple(gyro_rotation.shape)
-            raise ValueError(f"model.gyro_prior needs gyro_rotation of shape {(b, t - 1, 3)}, got {shape}")
-        pairs = torch.cat([frames[:, :-1], frames[:, 1:]], dim=2).flatten(0, 1) - PIXEL_OFFSET
+            raise ValueError(f"model.{needs_gyro[0]} needs gyro_rotation of shape {(b, t - 1, 3)}, got {shape}")
+        first, second = frames[:, :-1].flatten(0, 1), frames[:, 1:].flatten(0, 1)
+        if self.config.derotate:
+            if not torch.compiler.is_compiling() and not bool(self.camera.any()):  # exports trace no data checks
+                raise ValueError("model.derotate has no camera: train it (duvio-train sets the training data's) or call set_camera")
+            second = derotate(second, gyro_rotation.flatten(0, 1), self.camera)
+        pairs = torch.cat([first, second], dim=1) - PIXEL_OFFSET
         visual = self.visual(pairs.contiguous(memory_format=self.memory_format)).view(b, t - 1, -1)
         inertial = self.inertial(imu.flatten(0, 1).to(visual.dtype)).view(b, t - 1, -1)
         keep_visual, keep_inertial = self._modality_masks(b, modality, visual)

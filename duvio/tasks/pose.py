@@ -17,6 +17,7 @@ from duvio.data.windows import mean_translation
 from duvio.errors import DataFormatError, read_torch_file
 from duvio.geometry import ROTATION, TRANSLATION
 from duvio.models.dehazer import build_dehazer, frozen, load_dehazer
+from duvio.models.derotation import training_camera
 from duvio.models.vio import DUVIONet
 from duvio.tasks.dehaze import log_mse, temporal_l1
 from duvio.tasks.schedule import check_schedule, cosine_schedules
@@ -199,10 +200,13 @@ class PoseTask(L.LightningModule):
         log.info(f"started from the weights of {path} (optimiser and schedule start afresh)")
 
     def on_fit_start(self) -> None:
-        """Records the training split's mean translation per frame pair (the ``mean_motion`` baseline)."""
+        """Records the training split's mean translation per frame pair (the ``mean_motion`` baseline),
+        and, with ``model.derotate``, its camera."""
         train = getattr(self.trainer.datamodule, "datasets", {}).get("train")
         if train is not None and hasattr(train, "targets"):
             self.train_mean_translation.copy_(torch.from_numpy(mean_translation(train.targets)))
+        if self.net.config.derotate and train is not None:
+            self.net.set_camera(training_camera(train.names, train.calibrations))
 
     @property
     def trains_dehazer(self) -> bool:
