@@ -66,6 +66,7 @@ class StreamingVIO:
         self.device = torch.device(device)
         self.bf16 = bf16
         self.calibration = calibration
+        task.net.warn_if_other_camera("the stream", calibration)
         self.shift_ns = int(round(calibration.timeshift_cam_imu * 1e9))
         self.size = tuple(task.frames["image_size"])
         self.cache_size = tuple(task.frames["cache_size"]) if task.frames.get("cache_size") else None

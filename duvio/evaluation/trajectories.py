@@ -154,6 +154,8 @@ def evaluate(task: PoseTask, cfg: EvalConfig, out_dir: Path, writer=None, step: 
             bar.reset(total=len(module.datasets["test"]) * len(cfg.scenarios) * (1 if cfg.time_symmetric == "off" else 2))
         for index, sequence in enumerate(module.store.load(list(cfg.data.test_sequences))):
             bar.set_postfix_str(f"{sequence.name} {scenario}")
+            if scenario == cfg.scenarios[0]:
+                task.net.warn_if_other_camera(sequence.name, sequence.calibration)
             relative = predict(task, module, index, device, cfg.bf16, cfg.carry_state, time_symmetric=cfg.time_symmetric,
                                on_window=bar.update)
             relative.update(baselines.baseline_motions(sequence, statistics))

@@ -84,6 +84,11 @@ def derotate(frames: Tensor, rotation: Tensor, camera: Tensor) -> Tensor:
     return F.grid_sample(frames, grid, mode="bilinear", padding_mode="border", align_corners=True)
 
 
+def same_camera(a: list[float], b: list[float], tolerance: float = 1e-3) -> bool:
+    """Whether two resolution-free cameras agree within ``tolerance`` (relative)."""
+    return bool(np.allclose(a, b, rtol=tolerance, atol=0.0))
+
+
 def training_camera(names: list[str], calibrations: list[Calibration], tolerance: float = 1e-3) -> list[float]:
     """The one resolution-free camera of a training split's sequences.
 
@@ -92,7 +97,7 @@ def training_camera(names: list[str], calibrations: list[Calibration], tolerance
     """
     cameras = [normalised_intrinsics(c.intrinsics, c.resolution) for c in calibrations]
     for name, camera in zip(names[1:], cameras[1:]):
-        if not np.allclose(camera, cameras[0], rtol=tolerance, atol=0.0):
+        if not same_camera(camera, cameras[0], tolerance):
             raise ValueError(
                 f"model.derotate needs one camera for the training split: {names[0]} has {cameras[0]}, {name} has "
                 f"{camera} (fx/W, fy/H, cx/W, cy/H); train cameras apart, or set model.derotate=false"

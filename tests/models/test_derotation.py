@@ -113,3 +113,14 @@ def test_a_derotating_step_exports_to_onnx_and_agrees_with_pytorch(tmp_path):
         expected = PoseStep(task)(frames, imu, gyro, h, c)[0]
     feed = dict(zip(POSE_INPUTS, (frames.numpy(), imu.numpy(), gyro.numpy(), h.numpy(), c.numpy())))
     np.testing.assert_allclose(onnxruntime.InferenceSession(str(path)).run(None, feed)[0], expected.numpy(), atol=1e-5)
+
+
+def test_a_sequence_of_another_camera_is_warned_about_by_name(caplog):
+    net = DUVIONet(ModelConfig(**SMALL, gyro_prior=True, derotate=True), (64, 48))
+    net.set_camera(HARBOR_CAMERA)
+    with caplog.at_level("WARNING", logger="duvio.models.vio"):
+        net.warn_if_other_camera("h01", HARBOR_CALIBRATION)
+        assert not caplog.records
+        net.warn_if_other_camera("mh_01", replace(HARBOR_CALIBRATION, resolution=(752, 480)))
+    (record,) = caplog.records
+    assert record.getMessage().startswith("mh_01: its camera") and "training camera" in record.getMessage()
