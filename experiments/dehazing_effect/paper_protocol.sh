@@ -8,7 +8,8 @@
 #   control  DEHAZER_FILE's architecture from its identity start, fine-tuned alike (same capacity)
 #   aa       U-VIO again with the seeds offset by 100: the noise floor of a paired comparison (A/A)
 # then duvio-report per arm and paired.py's table. Usage: paper_protocol.sh DEHAZER_FILE [SWEEP_DIR]
-# (SEEDS=0,1,2,3,4; SEVERITIES=0.5,1.0; SCENARIOS=original,turbid; EXTRA: more duvio-train overrides).
+# (SEEDS=0,1,2,3,4; SEVERITIES=0.5,1.0; SCENARIOS=original,turbid; ARMS="uvio duvio e2e control aa", uvio
+# always; EXTRA: more duvio-train overrides).
 set -euo pipefail
 here=$(dirname "$0")
 dehazer=$(realpath "$1"); sweep=${2:-outputs/paper_protocol}
@@ -23,9 +24,11 @@ arm() {  # NAME SEEDS [OVERRIDE ...]
       scenario.severity="${SEVERITIES:-0.5,1.0}" seed="$arm_seeds" "$@" ${EXTRA:-} hydra.sweep.dir="$sweep/$name"
   duvio-report "$sweep/$name"
 }
+arms=" ${ARMS:-uvio duvio e2e control aa} "
+wanted() { [[ $arms == *" $1 "* ]]; }
 arm uvio "$seeds"
-arm duvio "$seeds" dehazer.checkpoint="$dehazer"
-arm e2e "$seeds" dehazer.checkpoint="$dehazer" dehazer.trainable=true
-arm control "$seeds" dehazer.checkpoint="$dehazer" dehazer.trainable=true dehazer.start=identity
-arm aa "$offset"
+if wanted duvio; then arm duvio "$seeds" dehazer.checkpoint="$dehazer"; fi
+if wanted e2e; then arm e2e "$seeds" dehazer.checkpoint="$dehazer" dehazer.trainable=true; fi
+if wanted control; then arm control "$seeds" dehazer.checkpoint="$dehazer" dehazer.trainable=true dehazer.start=identity; fi
+if wanted aa; then arm aa "$offset"; fi
 python "$here/paired.py" "$sweep"
