@@ -22,6 +22,7 @@ from duvio.data.cache import resize_frame
 from duvio.data.sync import camera_gyro_rotations, imu_grid
 from duvio.data.transforms import to_network_input
 from duvio.data.windows import inverse_motion, reversed_batch
+from duvio.models.derotation import warn_if_other_camera
 from duvio.tasks.pose import PoseTask
 
 
@@ -66,7 +67,7 @@ class StreamingVIO:
         self.device = torch.device(device)
         self.bf16 = bf16
         self.calibration = calibration
-        task.net.warn_if_other_camera("the stream", calibration)
+        warn_if_other_camera(task.net, "the stream", calibration)
         self.shift_ns = int(round(calibration.timeshift_cam_imu * 1e9))
         self.size = tuple(task.frames["image_size"])
         self.cache_size = tuple(task.frames["cache_size"]) if task.frames.get("cache_size") else None

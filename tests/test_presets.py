@@ -60,7 +60,7 @@ class StepWitness(Callback):
     def on_train_end(self, trainer, pl_module) -> None:
         changed = {k.split(".")[0] for k, v in pl_module.named_parameters() if not torch.equal(v, self.before[k])}
         sizes = {name: sum(p.numel() for p in child.parameters()) for name, child in pl_module.named_children()}
-        camera = getattr(pl_module.net, "camera", None)
+        camera = getattr(getattr(pl_module, "net", None), "camera", None)  # a derotating pose network's
         StepWitness.fits.append({"changed": changed, "sizes": sizes, "steps": trainer.global_step, "camera": camera})
 
 

@@ -32,6 +32,7 @@ from duvio.evaluation import baselines
 from duvio.evaluation.metrics import align, trajectory_metrics
 from duvio.evaluation.metrics_file import write_metrics
 from duvio.hardware import resolve_device
+from duvio.models.derotation import warn_if_other_camera
 from duvio.tasks.pose import PoseTask
 from duvio.visualization import plot_trajectories
 
@@ -155,7 +156,7 @@ def evaluate(task: PoseTask, cfg: EvalConfig, out_dir: Path, writer=None, step: 
         for index, sequence in enumerate(module.store.load(list(cfg.data.test_sequences))):
             bar.set_postfix_str(f"{sequence.name} {scenario}")
             if scenario == cfg.scenarios[0]:
-                task.net.warn_if_other_camera(sequence.name, sequence.calibration)
+                warn_if_other_camera(task.net, sequence.name, sequence.calibration)
             relative = predict(task, module, index, device, cfg.bf16, cfg.carry_state, time_symmetric=cfg.time_symmetric,
                                on_window=bar.update)
             relative.update(baselines.baseline_motions(sequence, statistics))

@@ -13,12 +13,16 @@ native frames (:func:`normalised_intrinsics`), since the frames are only resized
 
 from __future__ import annotations
 
+import logging
+
 import numpy as np
 import torch
-from torch import Tensor
+from torch import Tensor, nn
 from torch.nn import functional as F
 
 from duvio.data.records import Calibration
+
+log = logging.getLogger(__name__)
 
 
 def normalised_intrinsics(intrinsics: np.ndarray, resolution: tuple[int, int]) -> list[float]:
@@ -103,3 +107,16 @@ def training_camera(names: list[str], calibrations: list[Calibration], tolerance
                 f"{camera} (fx/W, fy/H, cx/W, cy/H); train cameras apart, or set model.derotate=false"
             )
     return cameras[0]
+
+
+def warn_if_other_camera(net: nn.Module, name: str, calibration: Calibration) -> None:
+    """Logs a warning when ``net`` derotates (it holds a ``camera``) with another camera than ``name``'s."""
+    trained = getattr(net, "camera", None)
+    if trained is None:
+        return
+    camera = normalised_intrinsics(calibration.intrinsics, calibration.resolution)
+    if not same_camera(camera, trained.tolist()):
+        log.warning(
+            f"{name}: its camera {[round(v, 4) for v in camera]} (fx/W, fy/H, cx/W, cy/H) is not the one the network "
+            f"derotates with ({[round(v, 4) for v in trained.tolist()]}): its frames are turned back with the training camera"
+        )

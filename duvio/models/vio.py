@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import logging
 import os
 from pathlib import Path
 
@@ -13,8 +12,7 @@ from torch import Tensor, nn
 from duvio.config import ModelConfig
 from duvio.errors import read_torch_file
 from duvio.geometry import ROTATION, TRANSLATION
-from duvio.data.records import Calibration
-from duvio.models.derotation import derotate, normalised_intrinsics, same_camera
+from duvio.models.derotation import derotate
 from duvio.models.dropout import ByteDropout
 from duvio.models.fusion import build_fusion
 
@@ -33,7 +31,6 @@ FLOWNETS_LAYERS = (
 PIXEL_OFFSET = 0.5
 """Frames in [0, 1] enter the encoder minus this (as in VS-VIO)."""
 MODALITIES = ("both", "vision", "inertial")
-log = logging.getLogger(__name__)
 
 
 def _conv_out(size: int, kernel: int, stride: int) -> int:
@@ -167,17 +164,6 @@ class DUVIONet(nn.Module):
     def set_camera(self, camera: list[float]) -> None:
         """Sets the resolution-free camera ``(fx/W, fy/H, cx/W, cy/H)`` that ``derotate`` warps with."""
         self.camera.copy_(torch.as_tensor(camera, dtype=self.camera.dtype))
-
-    def warn_if_other_camera(self, name: str, calibration: Calibration) -> None:
-        """Logs a warning when ``name``'s camera is not the one this network derotates with."""
-        if not self.config.derotate:
-            return
-        camera = normalised_intrinsics(calibration.intrinsics, calibration.resolution)
-        if not same_camera(camera, self.camera.tolist()):
-            log.warning(
-                f"{name}: its camera {[round(v, 4) for v in camera]} (fx/W, fy/H, cx/W, cy/H) is not the one the network "
-                f"derotates with ({[round(v, 4) for v in self.camera.tolist()]}): its frames are turned back with the training camera"
-            )
 
     def forward(
         self,

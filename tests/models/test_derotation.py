@@ -12,7 +12,14 @@ from scipy.spatial.transform import Rotation
 from duvio.config import ModelConfig
 from duvio.data.aqualoc import HARBOR_CALIBRATION
 from duvio.geometry import make_pose
-from duvio.models.derotation import camera_matrix, derotate, euler_xyz_to_matrix, normalised_intrinsics, training_camera
+from duvio.models.derotation import (
+    camera_matrix,
+    derotate,
+    euler_xyz_to_matrix,
+    normalised_intrinsics,
+    training_camera,
+    warn_if_other_camera,
+)
 from duvio.models.vio import DUVIONet
 from duvio.synth.render import FisheyeCamera, exposure_for_altitude, render_frame
 from duvio.synth.seabed import make_seabed
@@ -118,9 +125,10 @@ def test_a_derotating_step_exports_to_onnx_and_agrees_with_pytorch(tmp_path):
 def test_a_sequence_of_another_camera_is_warned_about_by_name(caplog):
     net = DUVIONet(ModelConfig(**SMALL, gyro_prior=True, derotate=True), (64, 48))
     net.set_camera(HARBOR_CAMERA)
-    with caplog.at_level("WARNING", logger="duvio.models.vio"):
-        net.warn_if_other_camera("h01", HARBOR_CALIBRATION)
-        assert not caplog.records
-        net.warn_if_other_camera("mh_01", replace(HARBOR_CALIBRATION, resolution=(752, 480)))
+    with caplog.at_level("WARNING", logger="duvio.models.derotation"):
+        warn_if_other_camera(net, "h01", HARBOR_CALIBRATION)
+        warn_if_other_camera(DUVIONet(ModelConfig(**SMALL), (64, 48)), "mh_01", replace(HARBOR_CALIBRATION, resolution=(752, 480)))
+        assert not caplog.records  # the same camera; a network that does not derotate
+        warn_if_other_camera(net, "mh_01", replace(HARBOR_CALIBRATION, resolution=(752, 480)))
     (record,) = caplog.records
     assert record.getMessage().startswith("mh_01: its camera") and "training camera" in record.getMessage()
