@@ -1,0 +1,6 @@
+- ckpt_path=/work/main/outputs/derotated/s0/checkpoints/last.ckpt
+- dehazer_checkpoint=/work/main/experiments/dehazing_effect/dehazer_odometry.pt
+- severity=0.0
+- scenarios=[turbid]
+- data.test_sequences=[1,7,8,9]
+- progress=False
