@@ -17,7 +17,7 @@ from duvio.data.windows import mean_translation
 from duvio.errors import DataFormatError, read_torch_file
 from duvio.geometry import ROTATION, TRANSLATION
 from duvio.models.dehazer import build_dehazer, frozen, load_dehazer
-from duvio.models.derotation import training_camera
+from duvio.models.derotation import euler_xyz_to_matrix, training_camera
 from duvio.models.vio import DUVIONet
 from duvio.tasks.dehaze import log_mse, temporal_l1
 from duvio.tasks.schedule import check_schedule, cosine_schedules
@@ -48,18 +48,8 @@ def pose_loss(prediction: Tensor, target: Tensor, alpha: float = DEFAULT_ROTATIO
 
 def vector_to_matrix(vector: Tensor) -> Tensor:
     """(..., 6) pose vectors -> (..., 4, 4) poses, the convention of :mod:`duvio.geometry` (differentiable)."""
-    rx, ry, rz = vector[..., 3], vector[..., 4], vector[..., 5]
-    cx, sx, cy, sy, cz, sz = rx.cos(), rx.sin(), ry.cos(), ry.sin(), rz.cos(), rz.sin()
-    rotation = torch.stack(
-        [
-            cz * cy, cz * sy * sx - sz * cx, cz * sy * cx + sz * sx,
-            sz * cy, sz * sy * sx + cz * cx, sz * sy * cx - cz * sx,
-            -sy, cy * sx, cy * cx,
-        ],
-        dim=-1,
-    ).unflatten(-1, (3, 3))
     pose = torch.zeros(*vector.shape[:-1], 4, 4, dtype=vector.dtype, device=vector.device)
-    pose[..., :3, :3] = rotation
+    pose[..., :3, :3] = euler_xyz_to_matrix(vector[..., ROTATION])
     pose[..., :3, 3] = vector[..., TRANSLATION]
     pose[..., 3, 3] = 1.0
     return pose
