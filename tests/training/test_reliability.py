@@ -66,6 +66,27 @@ def test_only_the_missing_sequences_are_generated_and_said(dataset_copy, tmp_pat
     assert any("sequences ['h05'] missing: generating them" in r.getMessage() for r in caplog.records)
 
 
+def test_training_generates_its_test_split_with_the_others_before_reading_any(tmp_path, monkeypatch):
+    """A training without test scenarios still prepares the test split: it is generated with the rest."""
+    from duvio.training.runs import train_pose
+
+    calls = []
+
+    def tiny(root, numbers, **kw):
+        calls.append(numbers)
+        return generate_dataset(root, numbers, num_frames=TINY_FRAMES, seabed_texels=TINY_TEXELS, progress=False)
+
+    monkeypatch.setattr(on_demand, "generate_dataset", tiny)
+    root = tmp_path / "generated"
+    cfg = compose_config("train", [
+        "experiment=quickstart", f"data.root={root}", "data.generate=true", f"data.cache_dir={tmp_path / 'cache'}",
+        "data.train_sequences=[1]", "data.val_sequences=[7]", "data.test_sequences=[5]", "data.image_size=[64,32]",
+        "data.num_workers=0", "data.batch_size=2", "data.seq_len=3", "debug=fast_dev_run", "trainer.precision=32-true",
+    ])
+    train_pose(cfg, tmp_path / "run")
+    assert calls == [[1, 5, 7]] and aqualoc.available_sequences(root) == [1, 5, 7]
+
+
 def test_data_is_generated_only_at_the_default_location_or_when_asked(dataset_copy, tmp_path, monkeypatch):
     calls = []
     monkeypatch.setattr(on_demand, "generate_dataset", lambda root, numbers, **kw: calls.append((root, numbers)))
