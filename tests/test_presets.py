@@ -21,7 +21,7 @@ from duvio.training.runs import train_dehazer
 from duvio.training.runs import train_pose as train
 from tests.conftest import compose_config, run_cli
 
-POSE_PRESETS = ["quickstart", "motion", "robust_motion", "derotated_motion", "paper_uvio", "paper_duvio"]
+POSE_PRESETS = ["quickstart", "motion", "robust_motion", "paper_uvio", "paper_duvio"]
 DEHAZER_PRESETS = ["dehazer_quickstart", "dehazer_paper", "dehazer_odometry"]
 
 
@@ -114,6 +114,7 @@ def test_paper_presets_hold_the_papers_values():
     dehazer = compose_config("train_dehazer", ["experiment=dehazer_paper"])
     assert dehazer.trainer.max_epochs == 50 and dehazer.train_fraction == 0.8 and dehazer.dehazer.backbone.name == "densenet121"
     assert uvio.model.fusion == "concat", "the paper concatenates"
+    assert not uvio.model.derotate, "the paper's encoder sees the frames as recorded"
     odometry = compose_config("train_dehazer", ["experiment=dehazer_odometry"])
     release = Path(__file__).resolve().parents[1] / "experiments" / "motion_from_images" / "uvio_motion.ckpt"
     frames = torch.load(release, map_location="cpu", weights_only=False)["hyper_parameters"]["frames"]

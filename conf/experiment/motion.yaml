@@ -1,8 +1,8 @@
 # @package _global_
-# The released U-VIO (experiments/motion_from_images/uvio_motion.ckpt is seed 0 of it): the quickstart
-# at 128 x 96 (640 x 512 frames shrink 5x across and 5.3x down, where 128 x 64 squeezed rows 8x),
-# trained 8 epochs on the surveys h02/h04/h06 and the 24 randomised-motion sequences h11-h34
-# (generated on first use). About 23 min on 2 CPU cores.
+# The released U-VIO (experiments/motion_from_images/uvio_motion.ckpt is seed 1 of it): the quickstart
+# (gyro derotation included) at 128 x 96 (640 x 512 frames shrink 5x across and 5.3x down, where
+# 128 x 64 squeezed rows 8x), trained 8 epochs on the surveys h02/h04/h06 and the 24 randomised-motion
+# sequences h11-h34 (generated on first use). About 55 min on 2 CPU cores.
 defaults:
   - quickstart
 

@@ -1,7 +1,10 @@
 # @package _global_
 # U-VIO in minutes on 2 CPU cores: small network, 128 x 64 frames (bf16 autocast where the CPU computes in bf16: trainer.precision=auto), and the rotation
 # taken from the gyro wherever the IMU is in (model.gyro_prior without gyro_correction, not in the
-# paper: a correction learned against the interpolated reference made the rotation worse).
+# paper: a correction learned against the interpolated reference made the rotation worse). Each
+# pair's second frame is turned back by that rotation before the visual encoder (model.derotate, not
+# in the paper), so fast turns cannot be read as translation (experiments/robust_motion: h07's
+# forward error halved, hovering with turns won).
 # Learning motion from the images needs a gentle learning rate (2e-3 left the translation at the
 # training mean; 3e-4 learns it), a rotation weight that does not drown the translation (alpha 1),
 # windows played backwards half the time, appearance jitter, and modality dropout
@@ -12,6 +15,7 @@ defaults:
 model:
   gyro_prior: true
   gyro_correction: false
+  derotate: true
   modality_dropout: 0.2
 
 data:

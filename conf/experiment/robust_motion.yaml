@@ -5,7 +5,8 @@
 # smooth families (h35-h46: cruise, back and forth, circling, drift, hovering with turns in turn,
 # duvio.synth.trajectory.SMOOTH_FAMILIES). Tests: the surveys h01/h07, the held-out characters
 # h08-h10 and one held-out sequence of each smooth family, h90-h94, whose random draws no training
-# sequence shares. Generated on first use.
+# sequence shares. Generated on first use. Gyro derotation comes with experiment=motion since
+# 2026-12-18; the measured soft seed 0 predates it (experiments/robust_motion/results/soft_seed0_config.yaml).
 defaults:
   - motion
 

@@ -17,6 +17,7 @@ from duvio.models.dehazer import (
     save_dehazer,
 )
 from duvio.tasks.pose import PoseTask, measured_pose_loss, pose_loss, vector_to_matrix
+from tests.models.test_derotation import HARBOR_CAMERA
 from tests.models.test_vio import SIZE, SMALL
 
 FRAMES = {"image_size": list(SIZE), "cache_size": None}
@@ -224,7 +225,9 @@ def _end_to_end(tmp_path, *overrides: str) -> PoseTask:
 
     cfg = compose_config("train", ["experiment=quickstart", f"dehazer.checkpoint={_generator_file(tmp_path / 'dehazer.pt')}",
                                    f"data.image_size=[{SIZE[0]},{SIZE[1]}]", *overrides])
-    return PoseTask.from_config(cfg)
+    task = PoseTask.from_config(cfg)
+    task.net.set_camera(HARBOR_CAMERA)  # the quickstart derotates; duvio-train sets the camera at fit start
+    return task
 
 
 def test_an_end_to_end_dehazer_learns_through_the_pose_loss_in_its_own_learning_rate_group(tmp_path):
