@@ -11,11 +11,10 @@ from lightning.pytorch import Callback
 from omegaconf import OmegaConf
 
 from duvio.config import CONF_DIR
-from duvio.data.aqualoc import HARBOR_CALIBRATION
 from duvio.data.datamodule import PoseDataModule
 from duvio.models.vio import DUVIONet
 from duvio.models.dehazer import IdentityDehazer, save_dehazer
-from duvio.models.derotation import normalised_intrinsics
+from duvio.models.derotation import HARBOR_CAMERA
 from duvio.tasks.pose import PoseTask
 from duvio.training.runs import train_dehazer
 from duvio.training.runs import train_pose as train
@@ -81,7 +80,7 @@ def test_pose_preset_trains_its_own_network_for_one_step(preset, tiny_dataset, t
     assert fit["steps"] == 1 and fit["changed"] == {"net"}  # the dehazer in front (if any) stays frozen
     assert fit["sizes"]["net"] == sum(p.numel() for p in DUVIONet(cfg.model, tuple(cfg.data.image_size)).parameters())
     if cfg.model.derotate:  # the training data's camera, kept with the weights
-        assert fit["camera"].tolist() == pytest.approx(normalised_intrinsics(HARBOR_CALIBRATION.intrinsics, HARBOR_CALIBRATION.resolution))
+        assert fit["camera"].tolist() == pytest.approx(HARBOR_CAMERA)
     else:
         assert fit["camera"] is None
     written = OmegaConf.load(tmp_path / "run" / "config.yaml")

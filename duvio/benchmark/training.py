@@ -16,9 +16,8 @@ from torch.utils.data import DataLoader
 
 from duvio.benchmark.timing import BatchTimer
 from duvio.config import CONF_DIR
-from duvio.data.aqualoc import HARBOR_CALIBRATION
 from duvio.hardware import auto_precision
-from duvio.models.derotation import normalised_intrinsics
+from duvio.models.derotation import HARBOR_CAMERA
 from duvio.models.dropout import ByteDropout
 from duvio.tasks.dehaze import DehazeGAN
 from duvio.tasks.pose import PoseTask
@@ -106,7 +105,7 @@ def pose_windows_per_s(
     torch.manual_seed(seed)
     task = PoseTask.from_config(cfg)
     if cfg.model.derotate:  # duvio-train takes the training data's camera; random frames take the harbor's
-        task.net.set_camera(normalised_intrinsics(HARBOR_CALIBRATION.intrinsics, HARBOR_CALIBRATION.resolution))
+        task.net.set_camera(HARBOR_CAMERA)
     follow_path(task, path)
     (width, height), frames = cfg.data.image_size, cfg.data.seq_len
 

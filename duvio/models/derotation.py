@@ -20,6 +20,7 @@ import torch
 from torch import Tensor, nn
 from torch.nn import functional as F
 
+from duvio.data.aqualoc import HARBOR_CALIBRATION
 from duvio.data.records import Calibration
 
 log = logging.getLogger(__name__)
@@ -30,6 +31,10 @@ def normalised_intrinsics(intrinsics: np.ndarray, resolution: tuple[int, int]) -
     fx, fy, cx, cy = (float(v) for v in intrinsics)
     width, height = (float(v) for v in resolution)
     return [fx / width, fy / height, (cx + 0.5) / width, (cy + 0.5) / height]
+
+
+HARBOR_CAMERA = normalised_intrinsics(HARBOR_CALIBRATION.intrinsics, HARBOR_CALIBRATION.resolution)
+"""The resolution-free camera of the AQUALOC harbor calibration (the one duvio's generator renders with)."""
 
 
 def camera_matrix(camera: Tensor, image_size: tuple[int, int]) -> Tensor:

@@ -13,10 +13,10 @@ from duvio.config import ModelConfig
 from duvio.data.aqualoc import HARBOR_CALIBRATION
 from duvio.geometry import make_pose
 from duvio.models.derotation import (
+    HARBOR_CAMERA,
     camera_matrix,
     derotate,
     euler_xyz_to_matrix,
-    normalised_intrinsics,
     training_camera,
     warn_if_other_camera,
 )
@@ -25,7 +25,6 @@ from duvio.synth.render import FisheyeCamera, exposure_for_altitude, render_fram
 from duvio.synth.seabed import make_seabed
 
 SMALL = dict(encoder_channels=[4] * 9, visual_dim=8, inertial_channels=[4, 4, 4], inertial_dim=4, lstm_hidden=8, head_hidden=4)
-HARBOR_CAMERA = normalised_intrinsics(HARBOR_CALIBRATION.intrinsics, HARBOR_CALIBRATION.resolution)
 
 
 def test_euler_angles_become_scipys_matrices():

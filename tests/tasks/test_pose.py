@@ -16,8 +16,8 @@ from duvio.models.dehazer import (
     read_dehazer,
     save_dehazer,
 )
+from duvio.models.derotation import HARBOR_CAMERA
 from duvio.tasks.pose import PoseTask, measured_pose_loss, pose_loss, vector_to_matrix
-from tests.models.test_derotation import HARBOR_CAMERA
 from tests.models.test_vio import SIZE, SMALL
 
 FRAMES = {"image_size": list(SIZE), "cache_size": None}

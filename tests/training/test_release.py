@@ -9,9 +9,8 @@ import numpy as np
 import pytest
 import torch
 
-from duvio.data.aqualoc import HARBOR_CALIBRATION
 from duvio.models.dehazer import load_dehazer
-from duvio.models.derotation import normalised_intrinsics
+from duvio.models.derotation import HARBOR_CAMERA
 from duvio.tasks.pose import PoseTask
 from tests.training.record_release_window import RECORD, RELEASED, motions
 
@@ -26,7 +25,7 @@ def test_the_release_holds_the_model_cards_settings(released):
     assert released.frames["image_size"] == [128, 96] and released.dehazer is None  # U-VIO at 128 x 96
     assert model["gyro_prior"] and not model["gyro_correction"]  # the rotation from the gyro
     assert model["derotate"] and model["fusion"] == "concat"  # frames turned back by the gyro, the paper's fusion
-    assert released.net.camera.tolist() == pytest.approx(normalised_intrinsics(HARBOR_CALIBRATION.intrinsics, HARBOR_CALIBRATION.resolution))
+    assert released.net.camera.tolist() == pytest.approx(HARBOR_CAMERA)
     assert list(model["encoder_channels"]) == [16, 32, 64, 64, 128, 128, 128, 128, 256]  # the small network
     assert sum(p.numel() for p in released.net.parameters()) == pytest.approx(2.1e6, rel=0.05)
     assert released.net.inertial.window == 11 and np.all(np.isfinite(released.train_mean_translation.numpy()))
