@@ -8,7 +8,8 @@
 # Learning motion from the images needs a gentle learning rate (2e-3 left the translation at the
 # training mean; 3e-4 learns it), a rotation weight that does not drown the translation (alpha 1),
 # windows played backwards half the time, appearance jitter, and modality dropout
-# (experiments/motion_from_images).
+# (experiments/motion_from_images). Twelve epochs (about 1,500 steps): at six, whether the network
+# learned to see by the end was the seed's luck (experiments/quickstart_vs_baselines).
 defaults:
   - override /model: small
 
@@ -31,5 +32,5 @@ optim:
   alpha: 1.0
   schedule: cosine
 trainer:
-  max_epochs: 6
+  max_epochs: 12
   log_every_n_steps: 5
