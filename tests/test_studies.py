@@ -152,6 +152,22 @@ def test_the_robust_motion_criteria_hold_where_the_ratios_say(tmp_path):
                       "turbid hurts": "1 of 2 (sequence, seed) pairs"}
 
 
+def test_the_validation_curve_lists_each_runs_val_loss_per_epoch(tmp_path):
+    from torch.utils.tensorboard import SummaryWriter
+
+    for run, losses in {"long": [5e-4, 2e-4, 8e-5], "short": [6e-4]}.items():
+        with SummaryWriter(str(tmp_path / run / "tensorboard")) as writer:
+            for step, loss in enumerate(losses):
+                writer.add_scalar("val/loss", loss, 100 * step)
+                writer.add_scalar("train/loss", 1.0, 100 * step)  # not the validation loss: left out
+    printed = subprocess.run([str(BIN / "python"), str(REPO / "experiments/quickstart_vs_baselines/val_curve.py"),
+                              str(tmp_path / "long"), str(tmp_path / "short")], capture_output=True, text=True, check=True).stdout
+    cells = [[cell.strip() for cell in line.split("|")[1:-1]] for line in printed.splitlines() if line.startswith(f"| {tmp_path}")]
+    rows = {row[0]: row[1:] for row in cells}
+    assert rows == {str(tmp_path / "long"): ["5.00", "2.00", "0.80"], str(tmp_path / "short"): ["6.00", "", ""]}
+    assert printed.splitlines()[0] == "| run | 1 | 2 | 3 |"
+
+
 @pytest.mark.slow
 def test_the_paper_protocol_pairs_each_arm_with_uvio_of_the_same_seed(tiny_dataset, tmp_path):
     """One seed, turbid at 1.0, two training steps per arm on the tiny dataset (about 3 min): every arm
