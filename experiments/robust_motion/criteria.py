@@ -1,8 +1,9 @@
 """Issue 25's criteria from duvio-eval runs, per seed: the model against the trivial answers, the survey
 prior and its own ablations.
 
-Usage: python experiments/robust_motion/criteria.py EVAL_DIR [EVAL_DIR ...] (one per seed; each a
-duvio-eval run over ``original``, and ``turbid`` where it was evaluated). Per sequence and seed it
+Usage: python experiments/robust_motion/criteria.py RUN [RUN ...] (one per seed; each a duvio-eval run
+dir, or its ``metrics.json`` under any name, such as the files in ``results/``; evaluated over
+``original``, and ``turbid`` where it was). Per sequence and seed it
 prints the model's translation RMSE (mean of thirds) over ``zero_motion``'s, ``mean_motion``'s and the
 ``survey_prior``'s, its ATE over the best of them, its RMSE over the better of ``vision_only`` and
 ``inertial_only`` (fusion), its rotation between measured poses over ``imu_only``'s, and ``turbid``'s
@@ -55,8 +56,18 @@ def holds(row: dict[str, float]) -> dict[str, bool]:
     return verdict
 
 
+def metrics_path(run: str) -> Path:
+    """A run dir's ``metrics.json``, or the file itself."""
+    return Path(run) / "metrics.json" if Path(run).is_dir() else Path(run)
+
+
+def run_name(run: str) -> str:
+    """What the tables call a run: its dir's name, or its file's name without ``.json``."""
+    return Path(run).name if Path(run).is_dir() else Path(run).stem
+
+
 def main(runs: list[str]) -> None:
-    seeds = [load_metrics(Path(r) / "metrics.json")[1] for r in runs]
+    seeds = [load_metrics(metrics_path(r))[1] for r in runs]
     columns = ("zero_motion", "mean_motion", "survey_prior", "ate", "worst_third_vs_survey", "fusion", "rotation", "turbid")
     print("| seq | run | " + " | ".join(columns) + " |")
     print("|---|---|" + "---|" * len(columns))
@@ -64,7 +75,7 @@ def main(runs: list[str]) -> None:
     for sequence in seeds[0]:
         for run, seed in zip(runs, seeds):
             row = ratios(sequence, seed[sequence])
-            print(f"| {sequence} | {Path(run).name} | " + " | ".join(f"{row[c]:.3f}" if c in row else "" for c in columns) + " |")
+            print(f"| {sequence} | {run_name(run)} | " + " | ".join(f"{row[c]:.3f}" if c in row else "" for c in columns) + " |")
             for name, ok in holds(row).items():
                 met.setdefault(name, []).append(ok)
     print()
@@ -78,7 +89,7 @@ def main(runs: list[str]) -> None:
         for run, seed in zip(runs, seeds):
             found = seed[sequence]["original"]
             cells = [f"{mean_of_thirds(found[m]):.4f} / {found[m]['ate_rmse_m']:.3f}" if m in found else "" for m in methods]
-            print(f"| {Path(run).name} | {sequence} | " + " | ".join(cells) + " |")
+            print(f"| {run_name(run)} | {sequence} | " + " | ".join(cells) + " |")
 
 
 if __name__ == "__main__":
