@@ -429,6 +429,10 @@ class DehazerConfig:
         temporal_weight: weight of the temporal term: the L1 between the dehazed change from a frame to the
             next and the clean change (frames degraded in one window: one medium, fresh noise); what
             odometry needs from a dehazer. Above 0, training pairs come with their next frame (0: off).
+        pose_feature_weight: weight of the pose-feature term: the relative squared error between the
+            visual features that the frozen encoder of ``zero_shot.checkpoint`` reads from the dehazed
+            pair and from the clean pair, so the dehazer is trained for what that pose network sees
+            (0: off; above 0 it needs ``zero_shot.checkpoint``, and training pairs come with their next frame).
     """
 
     backbone: BackboneConfig = field(default_factory=BackboneConfig)
@@ -442,6 +446,7 @@ class DehazerConfig:
     perceptual_weight: float = 0.0
     perceptual_weights_path: str | None = None
     temporal_weight: float = 0.0
+    pose_feature_weight: float = 0.0
     lr: float = 2e-4
     betas: list[float] = field(default_factory=lambda: [0.5, 0.999])
     schedule: str = "constant"
@@ -633,8 +638,10 @@ def check_train_dehazer(cfg: DehazeTrainConfig) -> None:
     if cfg.severity_range is not None:
         bounds = list(cfg.severity_range)
         _require(len(bounds) == 2 and 0.0 <= bounds[0] <= bounds[1] <= 1.0, "severity_range", bounds, "[low, high] with 0 <= low <= high <= 1")
-    for key in ("adversarial_weight", "l1_weight", "log_mse_weight", "perceptual_weight", "temporal_weight"):
+    for key in ("adversarial_weight", "l1_weight", "log_mse_weight", "perceptual_weight", "temporal_weight", "pose_feature_weight"):
         _require(getattr(cfg.dehazer, key) >= 0, f"dehazer.{key}", getattr(cfg.dehazer, key), "0 or more")
+    _require(cfg.dehazer.pose_feature_weight == 0 or bool(cfg.zero_shot.checkpoint), "dehazer.pose_feature_weight",
+             cfg.dehazer.pose_feature_weight, "0 without zero_shot.checkpoint (the pose network whose features the term matches)")
     monitors = ("val/l1", *ZERO_SHOT_MONITORS) if cfg.zero_shot.checkpoint else ("val/l1",)
     _require(cfg.monitor in monitors, "monitor", cfg.monitor, f"one of {monitors} (the zero-shot ones need zero_shot.checkpoint)")
 

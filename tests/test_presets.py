@@ -10,7 +10,7 @@ import torch
 from lightning.pytorch import Callback
 from omegaconf import OmegaConf
 
-from duvio.config import CONF_DIR
+from duvio.config import CONF_DIR, check_train_dehazer
 from duvio.data.datamodule import PoseDataModule
 from duvio.models.vio import DUVIONet
 from duvio.models.dehazer import IdentityDehazer, save_dehazer
@@ -21,7 +21,8 @@ from duvio.training.runs import train_pose as train
 from tests.conftest import compose_config, run_cli
 
 POSE_PRESETS = ["quickstart", "motion", "robust_motion", "paper_uvio", "paper_duvio"]
-DEHAZER_PRESETS = ["dehazer_quickstart", "dehazer_paper", "dehazer_odometry"]
+DEHAZER_PRESETS = ["dehazer_quickstart", "dehazer_paper", "dehazer_odometry", "dehazer_pose_features"]
+RELEASE = Path(__file__).resolve().parents[1] / "experiments" / "motion_from_images" / "uvio_motion.ckpt"
 
 
 def _experiments() -> set[str]:
@@ -91,11 +92,14 @@ def test_pose_preset_trains_its_own_network_for_one_step(preset, tiny_dataset, t
 def test_dehazer_preset_trains_both_networks_for_one_step(preset, tiny_dataset, tmp_path):
     from duvio.tasks.dehaze import DehazeGAN
 
-    cfg = compose_config("train_dehazer", [f"experiment={preset}", *_tiny(tiny_dataset[0], tmp_path), "gap_frames=2", WITNESS])
+    overrides = [f"experiment={preset}", *_tiny(tiny_dataset[0], tmp_path), "gap_frames=2", WITNESS]
+    if preset == "dehazer_pose_features":  # trained for the release's encoder
+        overrides.append(f"zero_shot.checkpoint={RELEASE}")
+    cfg = compose_config("train_dehazer", overrides)
     StepWitness.fits.clear()
     train_dehazer(cfg, tmp_path / "run")
     (fit,) = StepWitness.fits
-    assert fit["changed"] == {"generator", "discriminator"} and fit["steps"] == 2  # one step of each optimiser
+    assert fit["changed"] == {"generator", "discriminator"} and fit["steps"] == 2  # one step of each optimiser, the pose encoder frozen
     assert fit["sizes"]["generator"] == sum(p.numel() for p in DehazeGAN.from_config(cfg).generator.parameters())
     written = OmegaConf.load(tmp_path / "run" / "config.yaml")
     assert written.dehazer == OmegaConf.to_container(cfg.dehazer, resolve=True)
@@ -115,11 +119,14 @@ def test_paper_presets_hold_the_papers_values():
     assert uvio.model.fusion == "concat", "the paper concatenates"
     assert not uvio.model.derotate, "the paper's encoder sees the frames as recorded"
     odometry = compose_config("train_dehazer", ["experiment=dehazer_odometry"])
-    release = Path(__file__).resolve().parents[1] / "experiments" / "motion_from_images" / "uvio_motion.ckpt"
-    frames = torch.load(release, map_location="cpu", weights_only=False)["hyper_parameters"]["frames"]
+    frames = torch.load(RELEASE, map_location="cpu", weights_only=False)["hyper_parameters"]["frames"]
     assert list(odometry.data.image_size) == frames["image_size"], "the odometry dehazer is made for the release's frames"
     assert odometry.dehazer.output == "affine_residual" and odometry.dehazer.temporal_weight > 0
     assert list(odometry.severity_range) == [0.0, 1.0]
+    for_pose = compose_config("train_dehazer", ["experiment=dehazer_pose_features", f"zero_shot.checkpoint={RELEASE}"])
+    check_train_dehazer(for_pose)
+    assert for_pose.dehazer.pose_feature_weight > 0 and for_pose.monitor == "val/zero_shot_trans_rmse_m"
+    assert for_pose.dehazer.temporal_weight == odometry.dehazer.temporal_weight and list(for_pose.data.image_size) == frames["image_size"]
 
 
 def test_the_robust_recipe_tests_each_smooth_family_on_a_sequence_it_never_trained_on():
@@ -181,7 +188,7 @@ import torch
 from hydra import compose, initialize_config_dir
 
 from duvio.tasks.pose import PoseTask
-from duvio.config import CONF_DIR
+from duvio.config import CONF_DIR, check_train_dehazer
 from duvio.data.aqualoc import HARBOR_CALIBRATION
 from duvio.data.datamodule import PoseDataModule
 from duvio.models.vio import DUVIONet

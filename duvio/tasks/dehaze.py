@@ -2,7 +2,9 @@
 
 Generator loss: ``adversarial_weight`` * adversarial + ``l1_weight`` * L1 + ``log_mse_weight`` * the mean over images of
 log(MSE) (+ optional perceptual term) + ``temporal_weight`` * the L1 between the dehazed and the
-clean change from each frame to the next (batches with ``degraded_next``); discriminator loss:
+clean change from each frame to the next (batches with ``degraded_next``) + ``pose_feature_weight`` *
+the error of a frozen pose network's visual features on the dehazed pair against the clean pair's
+(:class:`PoseFeatureLoss`); discriminator loss:
 BCE-with-logits on real and generated pairs. With two optimisers stepped per batch, Lightning's
 ``global_step`` counts both (it advances by two per batch).
 """
@@ -22,6 +24,7 @@ from duvio.data.transforms import frame_sizes
 from duvio.image_metrics import PIXEL_RANGE, image_metrics
 from duvio.models.backbones import create_backbone
 from duvio.models.dehazer import DehazeGenerator, PatchDiscriminator
+from duvio.models.vio import PIXEL_OFFSET
 from duvio.tasks.schedule import check_schedule, cosine_schedules
 from duvio.visualization import restoration_grid
 
@@ -74,6 +77,37 @@ class PerceptualLoss(nn.Module):
         return sum(F.l1_loss(a, b) for a, b in zip(self.features(output), self.features(target)))
 
 
+class PoseFeatureLoss(nn.Module):
+    """What a pose network reads from a dehazed frame pair against what it reads from the clean pair.
+
+    The relative squared error between the visual features of a frozen (eval-mode) FlowNetS encoder,
+    ``|f(dehazed) - f(clean)|^2 / |f(clean)|^2`` over the batch: zero when the dehazer gives the pose network
+    the clean pair's features, one when it gives it nothing. The pairs are not derotated (the dehazer's
+    batches carry no gyro), so a derotating network sees them as at a standstill in rotation.
+
+    Args:
+        encoder: the pose network's visual encoder (:class:`~duvio.models.vio.FlowNetSEncoder`); copied
+            by reference and frozen.
+    """
+
+    def __init__(self, encoder: nn.Module) -> None:
+        super().__init__()
+        self.encoder = encoder
+        for parameter in self.encoder.parameters():
+            parameter.requires_grad_(False)
+        self.eval()
+
+    def train(self, mode: bool = True) -> PoseFeatureLoss:
+        return super().train(False)
+
+    def forward(self, first: Tensor, second: Tensor, clean_first: Tensor, clean_second: Tensor) -> Tensor:
+        """Shape: four (B, 1, H, W) frames in [0, 1] -> a scalar."""
+        seen = self.encoder(torch.cat([first, second], 1) - PIXEL_OFFSET).float()
+        with torch.no_grad():
+            target = self.encoder(torch.cat([clean_first, clean_second], 1) - PIXEL_OFFSET).float()
+        return (seen - target).square().sum() / target.square().sum().clamp_min(1e-12)
+
+
 class DehazeGAN(L.LightningModule):
     """The dehazer and its adversarial training.
 
@@ -90,6 +124,8 @@ class DehazeGAN(L.LightningModule):
         perceptual_weight: weight of the perceptual term (0: off).
         perceptual_weights_path: local VGG-16 weights for the perceptual term.
         temporal_weight: weight of the temporal term (0: off; it needs batches with the next frames).
+        pose_feature_weight: weight of the pose-feature term (0: off; it needs :meth:`set_pose_encoder`
+            before training and batches with the next frames).
         lr: Adam learning rate of both networks.
         betas: Adam betas.
         schedule: ``constant`` or ``cosine`` (both learning rates, per batch, down to ``lr * final_lr_ratio``).
@@ -109,6 +145,7 @@ class DehazeGAN(L.LightningModule):
         perceptual_weight: float = 0.0,
         perceptual_weights_path: str | None = None,
         temporal_weight: float = 0.0,
+        pose_feature_weight: float = 0.0,
         lr: float = 2e-4,
         betas: tuple[float, float] = (0.5, 0.999),
         schedule: str = "constant",
@@ -128,6 +165,7 @@ class DehazeGAN(L.LightningModule):
                 "state dict, vgg16-397923af.pth): with random weights the perceptual term means nothing"
             )
         self.perceptual = PerceptualLoss(weights_path=perceptual_weights_path) if perceptual_weight > 0 else None
+        self.pose_features: PoseFeatureLoss | None = None
         self.metrics = nn.ModuleDict({name: image_metrics() for name in scenarios})
         self.untouched = nn.ModuleDict({name: PeakSignalNoiseRatio(data_range=PIXEL_RANGE) for name in scenarios})
 
@@ -140,6 +178,14 @@ class DehazeGAN(L.LightningModule):
         generator = {"backbone": backbone["name"], "in_channels": 1, "pretrained": backbone["pretrained"],
                      "weights_path": backbone["weights_path"], "decoder_channels": d.pop("decoder_channels"), "output": d.pop("output")}
         return cls(generator=generator, frames=frame_sizes(cfg.data), scenarios=tuple(cfg.scenarios), **{**d, "betas": tuple(d["betas"])})
+
+    def set_pose_encoder(self, encoder: nn.Module) -> None:
+        """The frozen visual encoder of the pose network the dehazer is trained for (the pose-feature term)."""
+        self.pose_features = PoseFeatureLoss(encoder)
+
+    def on_fit_start(self) -> None:
+        if self.hparams.pose_feature_weight > 0 and self.pose_features is None:
+            raise ValueError("dehazer.pose_feature_weight > 0 needs the pose network's encoder (zero_shot.checkpoint)")
 
     def forward(self, degraded: Tensor) -> Tensor:
         return self.generator(degraded)
@@ -176,6 +222,10 @@ class DehazeGAN(L.LightningModule):
         temporal = temporal_l1(*fake.chunk(2), *clean.chunk(2)) if pairs else None
         if temporal is not None and self.hparams.temporal_weight > 0:
             loss_g = loss_g + self.hparams.temporal_weight * temporal
+        weighted = pairs and self.hparams.pose_feature_weight > 0
+        pose_features = self.pose_features(*fake.chunk(2), *clean.chunk(2)) if weighted else None
+        if pose_features is not None:
+            loss_g = loss_g + self.hparams.pose_feature_weight * pose_features
         opt_g.zero_grad()
         self.manual_backward(loss_g)
         opt_g.step()
@@ -188,6 +238,8 @@ class DehazeGAN(L.LightningModule):
         logged = {"train/loss_g": loss_g, "train/loss_d": loss_d, "train/l1": l1, "train/adversarial": adversarial}
         if temporal is not None:
             logged["train/temporal"] = temporal
+        if pose_features is not None:
+            logged["train/pose_features"] = pose_features
         self.log_dict(logged, prog_bar=True, batch_size=size)
 
     def validation_step(self, batch: dict, batch_idx: int) -> None:

@@ -74,6 +74,8 @@ def dehazer_run_params(cfg: DehazeTrainConfig) -> dict:
         "adversarial_weight": d.adversarial_weight,
         "l1_weight": d.l1_weight,
         "log_mse_weight": d.log_mse_weight,
+        "temporal_weight": d.temporal_weight,
+        "pose_feature_weight": d.pose_feature_weight,
         "lr": d.lr,
         "schedule": d.schedule,
         "max_epochs": cfg.trainer.max_epochs,

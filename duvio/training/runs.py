@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 from pathlib import Path
 
 import lightning as L
@@ -69,10 +70,14 @@ def train_dehazer(cfg: DehazeTrainConfig, run_dir: Path) -> float:
     gan = DehazeGAN.from_config(cfg)
     callbacks = (HParamsSummary(dehazer_run_params(cfg), dehazer_run_metrics(cfg)),)
     if cfg.zero_shot.checkpoint:
-        callbacks += (zero_shot_validation(cfg),)
+        pose = zero_shot_validation(cfg)
+        callbacks += (pose,)
+        if cfg.dehazer.pose_feature_weight > 0:
+            gan.set_pose_encoder(copy.deepcopy(pose.task.net.visual))
     ensure_splits(cfg.data, ("train", "val", "test"))
+    pairs = cfg.dehazer.temporal_weight > 0 or cfg.dehazer.pose_feature_weight > 0
     module = DehazeDataModule(cfg.data, list(cfg.scenarios), cfg.severity, cfg.seed, cfg.train_fraction, cfg.gap_frames,
-                              water=cfg.water, next_frame=cfg.dehazer.temporal_weight > 0, severity_range=cfg.severity_range,
+                              water=cfg.water, next_frame=pairs, severity_range=cfg.severity_range,
                               natural_share=cfg.natural_share)
     checkpoints = fit(gan, module, cfg, run_dir, cfg.monitor, extra_callbacks=callbacks)
     best = checkpoints.best_model_path

@@ -21,7 +21,8 @@ from duvio.models.dehazer import (
     save_dehazer,
 )
 from duvio.models.dehazer import NOISE_BOUND
-from duvio.tasks.dehaze import LOG_MSE_FLOOR, DehazeGAN, log_mse, temporal_l1
+from duvio.models.vio import FlowNetSEncoder
+from duvio.tasks.dehaze import LOG_MSE_FLOOR, DehazeGAN, PoseFeatureLoss, log_mse, temporal_l1
 
 
 @pytest.mark.parametrize(("name", "channels"), [*((name, 1) for name in BACKBONES), ("mobilenet_v2", 3)])
@@ -284,6 +285,49 @@ def test_a_gan_step_on_frame_pairs_trains_on_both_frames_and_logs_the_temporal_t
     trainer.fit(gan, DataLoader([batch], batch_size=None))
     expected = temporal_l1(0.5 * clean + 0.2, 0.5 * following + 0.2, clean, following)  # near the identity still
     assert float(trainer.callback_metrics["train/temporal"]) == pytest.approx(float(expected), rel=0.2)
+
+
+def _pose_encoder() -> FlowNetSEncoder:
+    torch.manual_seed(1)
+    return FlowNetSEncoder((64, 32), [8, 8, 8, 8, 8, 8, 8, 8, 8], [0.0] * 8 + [0.5], out_dim=16)
+
+
+def test_the_pose_feature_term_is_the_relative_error_of_a_frozen_encoders_features_and_trains_only_the_frames():
+    encoder = _pose_encoder()
+    term = PoseFeatureLoss(encoder).train()
+    assert not encoder.training and not any(p.requires_grad for p in encoder.parameters())  # dropout and BN stay off
+    clean_a, clean_b = torch.rand(2, 1, 32, 64), torch.rand(2, 1, 32, 64)
+    assert float(term(clean_a, clean_b, clean_a, clean_b)) == 0.0  # the clean pair's features: nothing to learn
+    seen_a = (0.6 * clean_a + 0.2).requires_grad_(True)
+    value = term(seen_a, clean_b, clean_a, clean_b)
+    with torch.no_grad():
+        seen, target = encoder(torch.cat([seen_a, clean_b], 1) - 0.5), encoder(torch.cat([clean_a, clean_b], 1) - 0.5)
+    assert float(value) == pytest.approx(float((seen - target).square().sum() / target.square().sum()), rel=1e-5)
+    value.backward()
+    assert seen_a.grad.abs().sum() > 0 and all(p.grad is None for p in encoder.parameters())
+
+
+def test_a_gan_step_with_the_pose_feature_term_logs_it_and_refuses_to_train_without_the_encoder():
+    generator = {"backbone": "mobilenet_v2", "decoder_channels": [16, 8, 8, 8, 8], "output": "affine_residual"}
+    clean, following = torch.rand(2, 1, 32, 64), torch.rand(2, 1, 32, 64)
+    batch = {"clean": clean, "degraded": 0.5 * clean + 0.2, "clean_next": following, "degraded_next": 0.5 * following + 0.2,
+             "scenario": torch.zeros(2, dtype=torch.long)}
+
+    def fit(gan: DehazeGAN) -> L.Trainer:
+        trainer = L.Trainer(logger=False, enable_progress_bar=False, accelerator="cpu", max_steps=2, enable_checkpointing=False)
+        trainer.fit(gan, DataLoader([batch], batch_size=None))
+        return trainer
+
+    gan = DehazeGAN(generator=generator, disc_width=8, scenarios=("turbid",), pose_feature_weight=1.0)
+    with pytest.raises(ValueError, match="pose_feature_weight"):
+        fit(gan)
+    gan.set_pose_encoder(_pose_encoder())
+    frozen_weights = {k: v.clone() for k, v in gan.pose_features.state_dict().items()}
+    logged = float(fit(gan).callback_metrics["train/pose_features"])
+    expected = PoseFeatureLoss(_pose_encoder())(batch["degraded"], batch["degraded_next"], clean, following)  # near the identity still
+    assert logged == pytest.approx(float(expected), rel=0.2) and logged > 0
+    for key, value in gan.pose_features.state_dict().items():
+        torch.testing.assert_close(value, frozen_weights[key])  # the pose network is not trained, its BN statistics neither
 
 
 def test_log_mse_is_the_mean_log_error_of_each_image_and_guards_clean_images_hardest():

@@ -232,6 +232,8 @@ def test_bad_dehazer_values_fail_naming_the_key():
         check_train_dehazer(compose_config("train_dehazer", ["severity_range=[0.5,1.5]"]))
     with pytest.raises(ValueError, match=r"dehazer.temporal_weight=-1.0 is out of range"):
         check_train_dehazer(compose_config("train_dehazer", ["dehazer.temporal_weight=-1"]))
+    with pytest.raises(ValueError, match=r"dehazer.pose_feature_weight=10.0 is out of range: allowed 0 without zero_shot.checkpoint"):
+        check_train_dehazer(compose_config("train_dehazer", ["experiment=dehazer_pose_features"]))
 
 
 def test_bad_water_ranges_fail_naming_the_key_before_any_work(tmp_path):
