@@ -40,8 +40,8 @@ def test_the_release_answers_one_window_as_recorded(released):
 
 
 def test_the_released_dehazer_is_sized_as_the_release_and_leaves_a_clean_frame_alone(released):
-    """``make demo`` puts experiments/dehazing_effect/dehazer_odometry.pt in front of the release."""
-    spec, generator = load_dehazer(RELEASED.parents[1] / "dehazing_effect" / "dehazer_odometry.pt")
+    """``make demo`` puts experiments/dehazing_effect/dehazer_pose_features.pt in front of the release."""
+    spec, generator = load_dehazer(RELEASED.parents[1] / "dehazing_effect" / "dehazer_pose_features.pt")
     assert spec["frames"]["image_size"] == released.frames["image_size"] and spec["output"] == "affine_residual"
     generator.eval()
     y, x = torch.meshgrid(torch.linspace(0, 1, 96), torch.linspace(0, 1, 128), indexing="ij")
