@@ -82,12 +82,12 @@ class PoseFeatureLoss(nn.Module):
 
     The relative squared error between the visual features of a frozen (eval-mode) FlowNetS encoder,
     ``|f(dehazed) - f(clean)|^2 / |f(clean)|^2`` over the batch: zero when the dehazer gives the pose network
-    the clean pair's features, one when it gives it nothing. The pairs are not derotated (the dehazer's
-    batches carry no gyro), so a derotating network sees them as at a standstill in rotation.
+    the clean pair's features, one when they are as far from the clean ones as those are from zero. The
+    pairs are not derotated first (the dehazer's batches carry no gyro), as a derotating network would.
 
     Args:
-        encoder: the pose network's visual encoder (:class:`~duvio.models.vio.FlowNetSEncoder`); copied
-            by reference and frozen.
+        encoder: the pose network's visual encoder (:class:`~duvio.models.vio.FlowNetSEncoder`); held,
+            not copied, and frozen.
     """
 
     def __init__(self, encoder: nn.Module) -> None:
