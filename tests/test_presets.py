@@ -188,7 +188,7 @@ import torch
 from hydra import compose, initialize_config_dir
 
 from duvio.tasks.pose import PoseTask
-from duvio.config import CONF_DIR, check_train_dehazer
+from duvio.config import CONF_DIR
 from duvio.data.aqualoc import HARBOR_CALIBRATION
 from duvio.data.datamodule import PoseDataModule
 from duvio.models.vio import DUVIONet

@@ -23,7 +23,7 @@ from duvio.config import DehazeTrainConfig
 from duvio.data.transforms import frame_sizes
 from duvio.image_metrics import PIXEL_RANGE, image_metrics
 from duvio.models.backbones import create_backbone
-from duvio.models.dehazer import DehazeGenerator, PatchDiscriminator
+from duvio.models.dehazer import DehazeGenerator, PatchDiscriminator, frozen
 from duvio.models.vio import PIXEL_OFFSET
 from duvio.tasks.schedule import check_schedule, cosine_schedules
 from duvio.visualization import restoration_grid
@@ -92,10 +92,7 @@ class PoseFeatureLoss(nn.Module):
 
     def __init__(self, encoder: nn.Module) -> None:
         super().__init__()
-        self.encoder = encoder
-        for parameter in self.encoder.parameters():
-            parameter.requires_grad_(False)
-        self.eval()
+        self.encoder = frozen(encoder)
 
     def train(self, mode: bool = True) -> PoseFeatureLoss:
         return super().train(False)

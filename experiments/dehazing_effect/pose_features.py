@@ -5,6 +5,7 @@ Usage: python experiments/dehazing_effect/pose_features.py SEVERITY [DEHAZER_FIL
 """
 
 import sys
+from itertools import islice
 
 import torch
 from hydra import compose, initialize_config_dir
@@ -30,7 +31,7 @@ data.setup("validate")
 fronts = {"raw frames": lambda frames: frames, **{file: load_dehazer(file)[1].eval() for file in files}}
 totals = dict.fromkeys(fronts, 0.0)
 with torch.no_grad():
-    for index, batch in zip(range(BATCHES), data.val_dataloader()):
+    for batch in islice(data.val_dataloader(), BATCHES):
         batch = data.prepare_batch(batch, "val")
         for name, front in fronts.items():
             totals[name] += float(term(front(batch["degraded"]), front(batch["degraded_next"]), batch["clean"], batch["clean_next"]))
