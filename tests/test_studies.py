@@ -5,6 +5,7 @@ import os
 import subprocess
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from duvio.evaluation.metrics_file import load_metrics
@@ -198,3 +199,55 @@ def test_the_paper_protocol_pairs_each_arm_with_uvio_of_the_same_seed(tiny_datas
         assert "1 of 1 runs have metrics." in (sweep / arm / "report.md").read_text()
     seeds = {arm: (next((sweep / arm).glob("0/.hydra/overrides.yaml"))).read_text() for arm in ("uvio", "aa")}
     assert "seed=0" in seeds["uvio"] and "seed=100" in seeds["aa"]  # the A/A pair: another seed
+
+
+def test_the_scale_response_renders_the_asked_motion_and_reads_it_per_condition(tmp_path):
+    import importlib.util
+
+    from scipy.spatial.transform import Rotation
+
+    from duvio import geometry
+
+    spec = importlib.util.spec_from_file_location("scale_response", REPO / "experiments/robust_motion/scale_response.py")
+    study = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(study)
+    poses = study.window_poses(0.02, 1.0, 1.5, 5, np.random.default_rng(0))
+    relative = np.linalg.inv(poses[:-1]) @ poses[1:]
+    half = np.radians(0.5)  # each step runs along the chord: ahead and to the side by half the turn
+    np.testing.assert_allclose(relative[:, :3, 3], np.tile([0.02 * np.cos(half), -0.02 * np.sin(half), 0.0], (4, 1)), atol=1e-12)
+    np.testing.assert_allclose(Rotation.from_matrix(relative[:, :3, :3]).as_rotvec(), np.tile([0, 0, -np.radians(1.0)], (4, 1)), atol=1e-12)
+    np.testing.assert_allclose(poses[:, 2, 3], 1.5)  # camera z points down: a left turn is a negative turn about it
+    assert np.allclose(poses[:, :3, :3] @ [0, 0, 1], [0, 0, -1])  # level, looking straight down
+    assert geometry.path_length(poses) == pytest.approx(0.08)
+
+    out = tmp_path / "rows.json"
+    printed = subprocess.run([str(BIN / "python"), str(REPO / "experiments/robust_motion/scale_response.py"),
+                              str(REPO / "experiments/motion_from_images/uvio_motion.ckpt"), "--speeds", "0.01", "0.03",
+                              "--turns", "0", "--windows", "1", "--frames", "3", "--json", str(out)],
+                             capture_output=True, text=True, check=True).stdout
+    rows = json.loads(out.read_text())["rows"]
+    assert [(r["speed_m_per_frame"], r["turn_deg_per_frame"], r["pairs"]) for r in rows] == [(0.01, 0.0, 2), (0.03, 0.0, 2)]
+    assert all(r["read_over_true"] > 0.5 for r in rows)  # the release reads motion ahead as motion ahead
+    assert [line.split(" | ")[:3] for line in printed.splitlines() if line.startswith("| 0.0")] == [["| 0.01", "2.0", "0.0"], ["| 0.03", "2.0", "0.0"]]
+
+
+def test_the_scale_by_altitude_is_each_bins_least_squares_ratio_and_skips_slow_and_thin_bins(tmp_path):
+    from duvio.data.trajectory_files import write_tum
+
+    def track(steps: list[float], height: float) -> np.ndarray:
+        poses = np.tile(np.eye(4), (len(steps) + 1, 1, 1))
+        poses[1:, 0, 3], poses[:, 2, 3] = np.cumsum(steps), height
+        return poses
+
+    folder = tmp_path / "run" / "trajectories"
+    true_steps = [0.02] * 30 + [0.001] * 10  # the last ten pairs barely move: left out
+    for name, height, gain in (("h92", 1.4, 1.3), ("h97", 2.6, 0.8)):
+        read_steps = [gain * step for step in true_steps[:30]] + [0.01] * 10  # ten-fold over-reads while slow
+        times = np.arange(len(true_steps) + 1) / 20.0
+        write_tum(folder / f"{name}_original_gt.tum", times, track(true_steps, height))
+        write_tum(folder / f"{name}_original_est.tum", times, track(read_steps, height))
+    write_tum(folder / "h98_original_gt.tum", times[:11], track(true_steps[:10], 1.4))  # ten pairs: too few for a bin
+    write_tum(folder / "h98_original_est.tum", times[:11], track(true_steps[:10], 1.4))
+    printed = subprocess.run([str(BIN / "python"), str(REPO / "experiments/robust_motion/scale_by_altitude.py"), str(tmp_path / "run"),
+                              "h92", "h97", "h98", "--edges", "1.2", "2.0", "2.8"], capture_output=True, text=True, check=True).stdout
+    assert printed.splitlines()[-3:] == ["| h92 | 1.30 (30) |  |", "| h97 |  | 0.80 (30) |", "| h98 |  |  |"]
