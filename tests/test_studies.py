@@ -251,3 +251,31 @@ def test_the_scale_by_altitude_is_each_bins_least_squares_ratio_and_skips_slow_a
     printed = subprocess.run([str(BIN / "python"), str(REPO / "experiments/robust_motion/scale_by_altitude.py"), str(tmp_path / "run"),
                               "h92", "h97", "h98", "--edges", "1.2", "2.0", "2.8"], capture_output=True, text=True, check=True).stdout
     assert printed.splitlines()[-3:] == ["| h92 | 1.30 (30) |  |", "| h97 |  | 0.80 (30) |", "| h98 |  |  |"]
+
+
+def test_the_motion_read_fits_each_models_gain_and_bias_over_its_sequences(tmp_path):
+    from duvio.data.trajectory_files import write_tum
+    from duvio.evaluation.metrics_file import write_metrics
+
+    rng = np.random.default_rng(0)
+    truths = {"h01": 0.012 + 0.003 * rng.standard_normal((50, 3)), "h09": -0.012 + 0.003 * rng.standard_normal((50, 3))}
+    for run, dehazer, bias in (("u", "null", -0.004), ("du", "/d/dehazer_pose_features.pt", 0.003)):
+        folder = tmp_path / run
+        (folder / ".hydra").mkdir(parents=True)
+        (folder / ".hydra" / "overrides.yaml").write_text(f"- dehazer_checkpoint={dehazer}\n- severity=1.0\n")
+        for sequence, steps in truths.items():
+            chain = lambda t: np.concatenate([np.eye(4)[None], np.tile(np.eye(4), (len(t), 1, 1))])  # noqa: E731
+            truth, read = chain(steps), chain(steps)
+            truth[1:, :3, 3], read[1:, :3, 3] = np.cumsum(steps, 0), np.cumsum(0.5 * steps + bias, 0)  # no rotation: sums chain
+            times = np.arange(len(steps) + 1) / 20.0
+            write_tum(folder / "trajectories" / f"{sequence}_turbid_gt.tum", times, truth)
+            write_tum(folder / "trajectories" / f"{sequence}_turbid_est.tum", times, read)
+        write_metrics(folder / "metrics.json", "pose",
+                      {s: {"turbid": {"model": {"trans_rmse_m": [0.01] * 3, "rot_rmse_deg": [0.1] * 3, "ate_rmse_m": 0.1}}} for s in truths})
+    printed = subprocess.run([str(BIN / "python"), str(REPO / "experiments/dehazing_effect/motion_read.py"), str(tmp_path)],
+                             capture_output=True, text=True, check=True).stdout
+    rows = [line.split(" | ") for line in printed.splitlines()[2:]]
+    assert [row[1:4] for row in rows] == [["U-VIO", "0.50 / 0.50 / 0.50", "-4.0 / -4.0 / -4.0"],
+                                          ["DU-VIO dehazer_pose_features", "0.50 / 0.50 / 0.50", "+3.0 / +3.0 / +3.0"]]
+    h09 = 1e3 * truths["h09"][:, 0].mean()
+    assert rows[0][5] == f"{0.5 * h09 - 4.0:+.1f} ({h09:+.1f}) |"

@@ -15,14 +15,14 @@ from pathlib import Path
 
 import numpy as np
 
+from duvio import geometry
 from duvio.data.trajectory_files import read_tum
 
 
 def translations(path: Path) -> tuple[np.ndarray, np.ndarray]:
     """(N-1, 3) per-frame translations in the first frame's axes and (N-1,) mean heights of each pair."""
     _, poses = read_tum(path)
-    relative = np.linalg.inv(poses[:-1]) @ poses[1:]
-    return relative[:, :3, 3], 0.5 * (poses[:-1, 2, 3] + poses[1:, 2, 3])
+    return geometry.consecutive_relative_poses(poses)[:, :3, 3], 0.5 * (poses[:-1, 2, 3] + poses[1:, 2, 3])
 
 
 def scale_by_altitude(truth: np.ndarray, estimate: np.ndarray, altitude: np.ndarray, edges: list[float], slowest: float,
