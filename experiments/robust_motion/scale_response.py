@@ -2,8 +2,8 @@
 
 Each window is rendered through the generator's harbor camera (clean, with sensor noise) over a seabed
 of its own, at a fixed altitude, moving ahead at a fixed speed per frame and turning by a fixed yaw per
-frame; nothing else moves. The checkpoint (vision only by default: the inertial features masked, the
-derotation fed the true rotation) reads each pair's forward motion; the table gives the mean read over
+frame; nothing else moves. The checkpoint's vision (the inertial features masked, the derotation fed
+the true rotation) reads each pair's forward motion; the table gives the mean read over
 the true speed (1 = right) and its standard deviation. It tells a turn's effect on the reading apart
 from speed's and altitude's, which a recorded sequence mixes.
 
@@ -49,22 +49,21 @@ def window_poses(speed: float, turn_deg: float, altitude: float, frames: int, rn
 
 
 @torch.no_grad()
-def forward_reads(task: PoseTask, camera: FisheyeCamera, seabed: Seabed, poses: np.ndarray, rng: np.random.Generator,
-                  modality: str) -> np.ndarray:
+def forward_reads(task: PoseTask, camera: FisheyeCamera, seabed: Seabed, poses: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     """(T-1,) the forward motion the network reads from one window rendered over ``seabed`` (camera x, m per frame)."""
     image_size = tuple(task.frames["image_size"])
     stored = tuple(task.frames.get("cache_size") or image_size)
     altitude = np.array([poses[0, 2, 3]])
     frames = [resize_frame(render_frame(camera, seabed, pose, float(exposure_for_altitude(altitude)[0]), rng), stored) for pose in poses]
     window = to_network_input(torch.from_numpy(np.stack(frames))[None, :, None], image_size)
-    relative = geometry.pose_to_vector(np.linalg.inv(poses[:-1]) @ poses[1:])
+    relative = geometry.pose_to_vector(geometry.consecutive_relative_poses(poses))
     rotation = torch.as_tensor(relative[:, geometry.ROTATION], dtype=torch.float32)[None]
-    imu = torch.zeros(1, len(poses) - 1, task.net.inertial.window, 6)  # a still IMU; masked in vision-only reads
-    motion, _ = task(window, imu, None, modality, rotation)
+    imu = torch.zeros(1, len(poses) - 1, task.net.inertial.window, 6)  # masked: vision only
+    motion, _ = task(window, imu, None, "vision", rotation)
     return motion[0, :, 0].numpy()
 
 
-def scale_response(task: PoseTask, speeds, altitudes, turns, windows: int, frames: int, seed: int, modality: str) -> list[dict]:
+def scale_response(task: PoseTask, speeds, altitudes, turns, windows: int, frames: int, seed: int) -> list[dict]:
     """One row per (speed, altitude, turn): the mean forward read over the true speed and its spread.
     Every condition meets the same ``windows`` seabeds, starts and sensor noise, so rows differ by the motion alone."""
     camera = FisheyeCamera(HARBOR_CALIBRATION)
@@ -74,7 +73,7 @@ def scale_response(task: PoseTask, speeds, altitudes, turns, windows: int, frame
         reads = []
         for k, seabed in enumerate(seabeds):
             rng = np.random.default_rng([seed, k, 1])
-            reads.append(forward_reads(task, camera, seabed, window_poses(speed, turn, altitude, frames, rng), rng, modality))
+            reads.append(forward_reads(task, camera, seabed, window_poses(speed, turn, altitude, frames, rng), rng))
         reads = np.concatenate(reads)
         rows.append({"speed_m_per_frame": speed, "altitude_m": altitude, "turn_deg_per_frame": turn, "pairs": len(reads),
                      "read_over_true": float(reads.mean() / speed), "sd": float(reads.std() / speed)})
@@ -90,18 +89,16 @@ def main() -> None:
     parser.add_argument("--turns", type=float, nargs="+", default=[0.0, 1.0, -1.0], help="yaw, deg per frame")
     parser.add_argument("--windows", type=int, default=8, help="windows per condition")
     parser.add_argument("--frames", type=int, default=11, help="frames per window (the recipes train on 11)")
-    parser.add_argument("--modality", choices=("vision", "both"), default="vision",
-                        help="both: the inertial input is zero (a still IMU), so vision is the honest reading")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", type=Path, help="also write the rows here")
     args = parser.parse_args()
     task, _ = PoseTask.from_checkpoint(args.checkpoint)
     task.eval()
-    print(f"{args.checkpoint}, {args.modality}: forward read over true speed\n")
+    print(f"{args.checkpoint}, vision only: forward read over true speed\n")
     print("| speed (m/frame) | altitude (m) | turn (deg/frame) | read / true | sd | pairs |\n|---|---|---|---|---|---|")
-    rows = scale_response(task, args.speeds, args.altitudes, args.turns, args.windows, args.frames, args.seed, args.modality)
+    rows = scale_response(task, args.speeds, args.altitudes, args.turns, args.windows, args.frames, args.seed)
     if args.json:
-        args.json.write_text(json.dumps({"checkpoint": str(args.checkpoint), "modality": args.modality, "rows": rows}, indent=1))
+        args.json.write_text(json.dumps({"checkpoint": str(args.checkpoint), "modality": "vision", "rows": rows}, indent=1))
 
 
 if __name__ == "__main__":
