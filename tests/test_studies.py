@@ -201,6 +201,14 @@ def test_the_paper_protocol_pairs_each_arm_with_uvio_of_the_same_seed(tiny_datas
     assert "seed=0" in seeds["uvio"] and "seed=100" in seeds["aa"]  # the A/A pair: another seed
 
 
+def _translating(steps: np.ndarray, height: float = 0.0) -> np.ndarray:
+    """(N + 1, 4, 4) poses without rotation at ``height`` whose per-frame translations are the (N, 3) ``steps``."""
+    poses = np.tile(np.eye(4), (len(steps) + 1, 1, 1))
+    poses[1:, :3, 3] = np.cumsum(steps, 0)
+    poses[:, 2, 3] += height
+    return poses
+
+
 def test_the_scale_response_renders_the_asked_motion_and_reads_it_per_condition(tmp_path):
     import importlib.util
 
@@ -234,10 +242,8 @@ def test_the_scale_response_renders_the_asked_motion_and_reads_it_per_condition(
 def test_the_scale_by_altitude_is_each_bins_least_squares_ratio_and_skips_slow_and_thin_bins(tmp_path):
     from duvio.data.trajectory_files import write_tum
 
-    def track(steps: list[float], height: float) -> np.ndarray:
-        poses = np.tile(np.eye(4), (len(steps) + 1, 1, 1))
-        poses[1:, 0, 3], poses[:, 2, 3] = np.cumsum(steps), height
-        return poses
+    def track(ahead: list[float], height: float) -> np.ndarray:
+        return _translating(np.column_stack([ahead, np.zeros((len(ahead), 2))]), height)
 
     folder = tmp_path / "run" / "trajectories"
     true_steps = [0.02] * 30 + [0.001] * 10  # the last ten pairs barely move: left out
@@ -263,13 +269,10 @@ def test_the_motion_read_fits_each_models_gain_and_bias_over_its_sequences(tmp_p
         folder = tmp_path / run
         (folder / ".hydra").mkdir(parents=True)
         (folder / ".hydra" / "overrides.yaml").write_text(f"- dehazer_checkpoint={dehazer}\n- severity=1.0\n")
-        for sequence, steps in truths.items():
-            chain = lambda t: np.concatenate([np.eye(4)[None], np.tile(np.eye(4), (len(t), 1, 1))])  # noqa: E731
-            truth, read = chain(steps), chain(steps)
-            truth[1:, :3, 3], read[1:, :3, 3] = np.cumsum(steps, 0), np.cumsum(0.5 * steps + bias, 0)  # no rotation: sums chain
+        for sequence, steps in truths.items():  # the model reads half of each step, plus its bias
             times = np.arange(len(steps) + 1) / 20.0
-            write_tum(folder / "trajectories" / f"{sequence}_turbid_gt.tum", times, truth)
-            write_tum(folder / "trajectories" / f"{sequence}_turbid_est.tum", times, read)
+            write_tum(folder / "trajectories" / f"{sequence}_turbid_gt.tum", times, _translating(steps))
+            write_tum(folder / "trajectories" / f"{sequence}_turbid_est.tum", times, _translating(0.5 * steps + bias))
         write_metrics(folder / "metrics.json", "pose",
                       {s: {"turbid": {"model": {"trans_rmse_m": [0.01] * 3, "rot_rmse_deg": [0.1] * 3, "ate_rmse_m": 0.1}}} for s in truths})
     printed = subprocess.run([str(BIN / "python"), str(REPO / "experiments/dehazing_effect/motion_read.py"), str(tmp_path)],
