@@ -433,6 +433,9 @@ class DehazerConfig:
             visual features that the frozen encoder of ``zero_shot.checkpoint`` reads from the dehazed
             pair and from the clean pair, so the dehazer is trained for what that pose network sees
             (0: off; above 0 it needs ``zero_shot.checkpoint``, and training pairs come with their next frame).
+        pose_read_weight: weight of the pose-read term: the relative squared error between the translation
+            that the frozen ``zero_shot.checkpoint`` reads with its vision from the dehazed pair and from
+            the clean pair, so the dehazer is paid for the motion that network reads (the same needs).
     """
 
     backbone: BackboneConfig = field(default_factory=BackboneConfig)
@@ -447,6 +450,7 @@ class DehazerConfig:
     perceptual_weights_path: str | None = None
     temporal_weight: float = 0.0
     pose_feature_weight: float = 0.0
+    pose_read_weight: float = 0.0
     lr: float = 2e-4
     betas: list[float] = field(default_factory=lambda: [0.5, 0.999])
     schedule: str = "constant"
@@ -470,6 +474,8 @@ class ZeroShotConfig:
 
 
 ZERO_SHOT_MONITORS = ("val/zero_shot_ate_m", "val/zero_shot_trans_rmse_m")
+POSE_TERMS = ("pose_feature_weight", "pose_read_weight")
+"""The dehazer's loss weights whose terms read through the pose network of ``zero_shot.checkpoint``."""
 
 DEHAZER_TEST_IMAGES = ("sequences", "natural")
 """What a dehazer is tested on: the test sequences' frames, or held-out natural photographs."""
@@ -638,10 +644,11 @@ def check_train_dehazer(cfg: DehazeTrainConfig) -> None:
     if cfg.severity_range is not None:
         bounds = list(cfg.severity_range)
         _require(len(bounds) == 2 and 0.0 <= bounds[0] <= bounds[1] <= 1.0, "severity_range", bounds, "[low, high] with 0 <= low <= high <= 1")
-    for key in ("adversarial_weight", "l1_weight", "log_mse_weight", "perceptual_weight", "temporal_weight", "pose_feature_weight"):
+    for key in ("adversarial_weight", "l1_weight", "log_mse_weight", "perceptual_weight", "temporal_weight", *POSE_TERMS):
         _require(getattr(cfg.dehazer, key) >= 0, f"dehazer.{key}", getattr(cfg.dehazer, key), "0 or more")
-    _require(cfg.dehazer.pose_feature_weight == 0 or bool(cfg.zero_shot.checkpoint), "dehazer.pose_feature_weight",
-             cfg.dehazer.pose_feature_weight, "0 without zero_shot.checkpoint (the pose network whose features the term matches)")
+    for key in POSE_TERMS:
+        _require(getattr(cfg.dehazer, key) == 0 or bool(cfg.zero_shot.checkpoint), f"dehazer.{key}",
+                 getattr(cfg.dehazer, key), "0 without zero_shot.checkpoint (the pose network the term trains for)")
     monitors = ("val/l1", *ZERO_SHOT_MONITORS) if cfg.zero_shot.checkpoint else ("val/l1",)
     _require(cfg.monitor in monitors, "monitor", cfg.monitor, f"one of {monitors} (the zero-shot ones need zero_shot.checkpoint)")
 

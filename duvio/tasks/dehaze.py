@@ -4,7 +4,8 @@ Generator loss: ``adversarial_weight`` * adversarial + ``l1_weight`` * L1 + ``lo
 log(MSE) (+ optional perceptual term) + ``temporal_weight`` * the L1 between the dehazed and the
 clean change from each frame to the next (batches with ``degraded_next``) + ``pose_feature_weight`` *
 the error of a frozen pose network's visual features on the dehazed pair against the clean pair's
-(:class:`PoseFeatureLoss`); discriminator loss:
+(:class:`PoseFeatureLoss`) + ``pose_read_weight`` * the error of the translation that network reads
+from the dehazed pair against the clean pair's (:class:`PoseReadLoss`); discriminator loss:
 BCE-with-logits on real and generated pairs. With two optimisers stepped per batch, Lightning's
 ``global_step`` counts both (it advances by two per batch).
 """
@@ -77,6 +78,11 @@ class PerceptualLoss(nn.Module):
         return sum(F.l1_loss(a, b) for a, b in zip(self.features(output), self.features(target)))
 
 
+def relative_error(seen: Tensor, target: Tensor) -> Tensor:
+    """``|seen - target|^2 / |target|^2`` over the whole batch (0: the target; 1: as far from it as it is from zero)."""
+    return (seen.float() - target.float()).square().sum() / target.float().square().sum().clamp_min(1e-12)
+
+
 class PoseFeatureLoss(nn.Module):
     """What a pose network reads from a dehazed frame pair against what it reads from the clean pair.
 
@@ -99,10 +105,45 @@ class PoseFeatureLoss(nn.Module):
 
     def forward(self, first: Tensor, second: Tensor, clean_first: Tensor, clean_second: Tensor) -> Tensor:
         """Shape: four (B, 1, H, W) frames in [0, 1] -> a scalar."""
-        seen = self.encoder(torch.cat([first, second], 1) - PIXEL_OFFSET).float()
+        seen = self.encoder(torch.cat([first, second], 1) - PIXEL_OFFSET)
         with torch.no_grad():
-            target = self.encoder(torch.cat([clean_first, clean_second], 1) - PIXEL_OFFSET).float()
-        return (seen - target).square().sum() / target.square().sum().clamp_min(1e-12)
+            target = self.encoder(torch.cat([clean_first, clean_second], 1) - PIXEL_OFFSET)
+        return relative_error(seen, target)
+
+
+class PoseReadLoss(nn.Module):
+    """The translation a pose network reads from a dehazed frame pair against what it reads from the clean pair.
+
+    The frozen (eval-mode) network reads each pair as a window of two frames, from a zero LSTM state, with
+    its vision alone (``modality="vision"``) and no rotation to derotate by (the dehazer's batches carry
+    no IMU); the term is :func:`relative_error` of the three translations over the batch. Unlike
+    :class:`PoseFeatureLoss` it weighs each feature by what the head makes of it: a dehazer that makes the
+    network read less motion (a lower gain) or motion in one direction (a bias) pays for it directly.
+
+    Args:
+        net: the pose network (:class:`~duvio.models.vio.DUVIONet`); held, not copied, and frozen.
+    """
+
+    def __init__(self, net: nn.Module) -> None:
+        super().__init__()
+        self.net = frozen(net)
+
+    def train(self, mode: bool = True) -> PoseReadLoss:
+        return super().train(False)
+
+    def read(self, first: Tensor, second: Tensor) -> Tensor:
+        """Shape: two (B, 1, H, W) frames in [0, 1] -> (B, 3) translations in the camera frame."""
+        b = first.shape[0]
+        imu = first.new_zeros(b, 1, self.net.config.imu_window, 6)
+        with torch.backends.cudnn.flags(enabled=False):  # cuDNN's LSTM has no backward in eval mode
+            motion, _ = self.net(torch.stack([first, second], 1), imu, modality="vision", gyro_rotation=first.new_zeros(b, 1, 3))
+        return motion[:, 0, :3]
+
+    def forward(self, first: Tensor, second: Tensor, clean_first: Tensor, clean_second: Tensor) -> Tensor:
+        """Shape: four (B, 1, H, W) frames in [0, 1] -> a scalar."""
+        with torch.no_grad():
+            target = self.read(clean_first, clean_second)
+        return relative_error(self.read(first, second), target)
 
 
 class DehazeGAN(L.LightningModule):
@@ -121,8 +162,9 @@ class DehazeGAN(L.LightningModule):
         perceptual_weight: weight of the perceptual term (0: off).
         perceptual_weights_path: local VGG-16 weights for the perceptual term.
         temporal_weight: weight of the temporal term (0: off; it needs batches with the next frames).
-        pose_feature_weight: weight of the pose-feature term (0: off; it needs :meth:`set_pose_encoder`
+        pose_feature_weight: weight of the pose-feature term (0: off; it needs :meth:`set_pose_network`
             before training and batches with the next frames).
+        pose_read_weight: weight of the pose-read term (the same needs).
         lr: Adam learning rate of both networks.
         betas: Adam betas.
         schedule: ``constant`` or ``cosine`` (both learning rates, per batch, down to ``lr * final_lr_ratio``).
@@ -143,6 +185,7 @@ class DehazeGAN(L.LightningModule):
         perceptual_weights_path: str | None = None,
         temporal_weight: float = 0.0,
         pose_feature_weight: float = 0.0,
+        pose_read_weight: float = 0.0,
         lr: float = 2e-4,
         betas: tuple[float, float] = (0.5, 0.999),
         schedule: str = "constant",
@@ -163,6 +206,7 @@ class DehazeGAN(L.LightningModule):
             )
         self.perceptual = PerceptualLoss(weights_path=perceptual_weights_path) if perceptual_weight > 0 else None
         self.pose_features: PoseFeatureLoss | None = None
+        self.pose_read: PoseReadLoss | None = None
         self.metrics = nn.ModuleDict({name: image_metrics() for name in scenarios})
         self.untouched = nn.ModuleDict({name: PeakSignalNoiseRatio(data_range=PIXEL_RANGE) for name in scenarios})
 
@@ -176,13 +220,15 @@ class DehazeGAN(L.LightningModule):
                      "weights_path": backbone["weights_path"], "decoder_channels": d.pop("decoder_channels"), "output": d.pop("output")}
         return cls(generator=generator, frames=frame_sizes(cfg.data), scenarios=tuple(cfg.scenarios), **{**d, "betas": tuple(d["betas"])})
 
-    def set_pose_encoder(self, encoder: nn.Module) -> None:
-        """The frozen visual encoder of the pose network the dehazer is trained for (the pose-feature term)."""
-        self.pose_features = PoseFeatureLoss(encoder)
+    def set_pose_network(self, net: nn.Module) -> None:
+        """The pose network (:class:`~duvio.models.vio.DUVIONet`, frozen) that the pose terms train the dehazer for."""
+        self.pose_features = PoseFeatureLoss(net.visual) if self.hparams.pose_feature_weight > 0 else None
+        self.pose_read = PoseReadLoss(net) if self.hparams.pose_read_weight > 0 else None
 
     def on_fit_start(self) -> None:
-        if self.hparams.pose_feature_weight > 0 and self.pose_features is None:
-            raise ValueError("dehazer.pose_feature_weight > 0 needs the pose network's encoder (zero_shot.checkpoint)")
+        for key, term in (("pose_feature_weight", self.pose_features), ("pose_read_weight", self.pose_read)):
+            if self.hparams[key] > 0 and term is None:
+                raise ValueError(f"dehazer.{key} > 0 needs the pose network (zero_shot.checkpoint)")
 
     def forward(self, degraded: Tensor) -> Tensor:
         return self.generator(degraded)
@@ -219,10 +265,11 @@ class DehazeGAN(L.LightningModule):
         temporal = temporal_l1(*fake.chunk(2), *clean.chunk(2)) if pairs else None
         if temporal is not None and self.hparams.temporal_weight > 0:
             loss_g = loss_g + self.hparams.temporal_weight * temporal
-        weighted = pairs and self.hparams.pose_feature_weight > 0
-        pose_features = self.pose_features(*fake.chunk(2), *clean.chunk(2)) if weighted else None
-        if pose_features is not None:
-            loss_g = loss_g + self.hparams.pose_feature_weight * pose_features
+        pose_terms = {}
+        for key, name, term in (("pose_feature_weight", "pose_features", self.pose_features), ("pose_read_weight", "pose_read", self.pose_read)):
+            if pairs and self.hparams[key] > 0:
+                pose_terms[name] = term(*fake.chunk(2), *clean.chunk(2))
+                loss_g = loss_g + self.hparams[key] * pose_terms[name]
         opt_g.zero_grad()
         self.manual_backward(loss_g)
         opt_g.step()
@@ -235,8 +282,7 @@ class DehazeGAN(L.LightningModule):
         logged = {"train/loss_g": loss_g, "train/loss_d": loss_d, "train/l1": l1, "train/adversarial": adversarial}
         if temporal is not None:
             logged["train/temporal"] = temporal
-        if pose_features is not None:
-            logged["train/pose_features"] = pose_features
+        logged.update({f"train/{name}": value for name, value in pose_terms.items()})
         self.log_dict(logged, prog_bar=True, batch_size=size)
 
     def validation_step(self, batch: dict, batch_idx: int) -> None:

@@ -76,6 +76,7 @@ def dehazer_run_params(cfg: DehazeTrainConfig) -> dict:
         "log_mse_weight": d.log_mse_weight,
         "temporal_weight": d.temporal_weight,
         "pose_feature_weight": d.pose_feature_weight,
+        "pose_read_weight": d.pose_read_weight,
         "lr": d.lr,
         "schedule": d.schedule,
         "max_epochs": cfg.trainer.max_epochs,

@@ -10,6 +10,7 @@ from lightning.pytorch.utilities import rank_zero_only
 from omegaconf import OmegaConf
 
 from duvio.config import (
+    POSE_TERMS,
     DehazeTrainConfig,
     EvalConfig,
     ScenarioConfig,
@@ -72,10 +73,10 @@ def train_dehazer(cfg: DehazeTrainConfig, run_dir: Path) -> float:
     if cfg.zero_shot.checkpoint:
         pose = zero_shot_validation(cfg)
         callbacks += (pose,)
-        if cfg.dehazer.pose_feature_weight > 0:
-            gan.set_pose_encoder(copy.deepcopy(pose.task.net.visual))
+        if any(getattr(cfg.dehazer, key) > 0 for key in POSE_TERMS):
+            gan.set_pose_network(copy.deepcopy(pose.task.net))
     ensure_splits(cfg.data, ("train", "val", "test"))
-    pairs = cfg.dehazer.temporal_weight > 0 or cfg.dehazer.pose_feature_weight > 0
+    pairs = any(getattr(cfg.dehazer, key) > 0 for key in ("temporal_weight", *POSE_TERMS))
     module = DehazeDataModule(cfg.data, list(cfg.scenarios), cfg.severity, cfg.seed, cfg.train_fraction, cfg.gap_frames,
                               water=cfg.water, next_frame=pairs, severity_range=cfg.severity_range,
                               natural_share=cfg.natural_share)

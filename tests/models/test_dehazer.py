@@ -21,8 +21,9 @@ from duvio.models.dehazer import (
     save_dehazer,
 )
 from duvio.models.dehazer import NOISE_BOUND
-from duvio.models.vio import FlowNetSEncoder
-from duvio.tasks.dehaze import LOG_MSE_FLOOR, DehazeGAN, PoseFeatureLoss, log_mse, temporal_l1
+from duvio.config import ModelConfig
+from duvio.models.vio import DUVIONet, FlowNetSEncoder
+from duvio.tasks.dehaze import LOG_MSE_FLOOR, DehazeGAN, PoseFeatureLoss, PoseReadLoss, log_mse, temporal_l1
 
 
 @pytest.mark.parametrize(("name", "channels"), [*((name, 1) for name in BACKBONES), ("mobilenet_v2", 3)])
@@ -307,6 +308,32 @@ def test_the_pose_feature_term_is_the_relative_error_of_a_frozen_encoders_featur
     assert seen_a.grad.abs().sum() > 0 and all(p.grad is None for p in encoder.parameters())
 
 
+def _pose_network() -> DUVIONet:
+    torch.manual_seed(2)
+    net = DUVIONet(ModelConfig(encoder_channels=[8] * 9, encoder_dropout=[0.5] * 9, visual_dim=16, inertial_channels=[8, 8, 8],
+                               inertial_dim=8, lstm_hidden=16, head_hidden=8, head_dropout=0.5, derotate=True, gyro_prior=True), (64, 32))
+    net.set_camera([1.0, 1.0, 0.5, 0.5])
+    return net
+
+
+def test_the_pose_read_term_is_the_relative_error_of_the_translation_a_frozen_network_reads_with_its_vision():
+    net = _pose_network()
+    term = PoseReadLoss(net).train()
+    assert not net.training and not any(p.requires_grad for p in net.parameters())
+    clean_a, clean_b = torch.rand(3, 1, 32, 64), torch.rand(3, 1, 32, 64)
+    assert float(term(clean_a, clean_b, clean_a, clean_b)) == 0.0
+    seen_a = (0.6 * clean_a + 0.2).requires_grad_(True)
+    value = term(seen_a, clean_b, clean_a, clean_b)
+    with torch.no_grad():  # the network's own forward over a two-frame window, an IMU of noise: vision masks it out
+        imu, still = torch.randn(3, 1, net.config.imu_window, 6), torch.zeros(3, 1, 3)
+        seen = net(torch.stack([seen_a, clean_b], 1), imu, modality="vision", gyro_rotation=still)[0][:, 0, :3]
+        target = net(torch.stack([clean_a, clean_b], 1), imu, modality="vision", gyro_rotation=still)[0][:, 0, :3]
+    assert float(value) == pytest.approx(float((seen - target).square().sum() / target.square().sum()), rel=1e-5)
+    assert torch.equal(term.read(clean_a, clean_b), term.read(clean_a, clean_b))  # dropout stays off
+    value.backward()
+    assert seen_a.grad.abs().sum() > 0 and all(p.grad is None for p in net.parameters())
+
+
 def test_a_gan_step_with_the_pose_feature_term_logs_it_and_refuses_to_train_without_the_encoder():
     generator = {"backbone": "mobilenet_v2", "decoder_channels": [16, 8, 8, 8, 8], "output": "affine_residual"}
     clean, following = torch.rand(2, 1, 32, 64), torch.rand(2, 1, 32, 64)
@@ -321,13 +348,22 @@ def test_a_gan_step_with_the_pose_feature_term_logs_it_and_refuses_to_train_with
     gan = DehazeGAN(generator=generator, disc_width=8, scenarios=("turbid",), pose_feature_weight=1.0)
     with pytest.raises(ValueError, match="pose_feature_weight"):
         fit(gan)
-    gan.set_pose_encoder(_pose_encoder())
+    gan.set_pose_network(_pose_network())
+    assert gan.pose_read is None  # its weight is 0
     frozen_weights = {k: v.clone() for k, v in gan.pose_features.state_dict().items()}
     logged = float(fit(gan).callback_metrics["train/pose_features"])
-    expected = PoseFeatureLoss(_pose_encoder())(batch["degraded"], batch["degraded_next"], clean, following)  # near the identity still
+    expected = PoseFeatureLoss(_pose_network().visual)(batch["degraded"], batch["degraded_next"], clean, following)  # near the identity still
     assert logged == pytest.approx(float(expected), rel=0.2) and logged > 0
     for key, value in gan.pose_features.state_dict().items():
         torch.testing.assert_close(value, frozen_weights[key])  # the pose network is not trained, its BN statistics neither
+
+    reading = DehazeGAN(generator=generator, disc_width=8, scenarios=("turbid",), pose_read_weight=1.0)
+    with pytest.raises(ValueError, match="pose_read_weight"):
+        fit(reading)
+    reading.set_pose_network(_pose_network())
+    metrics = fit(reading).callback_metrics
+    expected = PoseReadLoss(_pose_network())(batch["degraded"], batch["degraded_next"], clean, following)
+    assert "train/pose_features" not in metrics and float(metrics["train/pose_read"]) == pytest.approx(float(expected), rel=0.2)
 
 
 def test_log_mse_is_the_mean_log_error_of_each_image_and_guards_clean_images_hardest():
