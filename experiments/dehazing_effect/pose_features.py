@@ -1,5 +1,5 @@
-"""The pose-feature term (duvio.tasks.dehaze.PoseFeatureLoss) of the raw turbid frames and of each
-dehazer, over the first 96 validation pairs (h03, h05) at one severity, with the release's encoder.
+"""The pose terms (duvio.tasks.dehaze.PoseFeatureLoss and PoseReadLoss) of the raw turbid frames and of
+each dehazer, over the first 96 validation pairs (h03, h05) at one severity, with the release.
 
 Usage: python experiments/dehazing_effect/pose_features.py SEVERITY [DEHAZER_FILE ...]
 """
@@ -14,7 +14,7 @@ from omegaconf import OmegaConf
 from duvio.config import CONF_DIR, DehazeTrainConfig
 from duvio.data.datamodule import DehazeDataModule
 from duvio.models.dehazer import load_dehazer
-from duvio.tasks.dehaze import PoseFeatureLoss
+from duvio.tasks.dehaze import PoseFeatureLoss, PoseReadLoss
 from duvio.tasks.pose import PoseTask
 
 RELEASE = "experiments/motion_from_images/uvio_motion.ckpt"
@@ -24,16 +24,19 @@ severity, files = float(sys.argv[1]), sys.argv[2:]
 with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
     cfg = compose("train_dehazer", ["experiment=dehazer_odometry", f"severity={severity}", "scenarios=[turbid]"])
 cfg = OmegaConf.merge(OmegaConf.structured(DehazeTrainConfig), cfg)
-term = PoseFeatureLoss(PoseTask.from_checkpoint(RELEASE)[0].net.visual)
+net = PoseTask.from_checkpoint(RELEASE)[0].net
+terms = {"pose-feature": PoseFeatureLoss(net.visual), "pose-read": PoseReadLoss(net)}
 data = DehazeDataModule(cfg.data, ["turbid"], severity, cfg.seed, cfg.train_fraction, cfg.gap_frames, water=cfg.water,
                         next_frame=True, progress=False)
 data.setup("validate")
 fronts = {"raw frames": lambda frames: frames, **{file: load_dehazer(file)[1].eval() for file in files}}
-totals = dict.fromkeys(fronts, 0.0)
+totals = {(name, kind): 0.0 for name in fronts for kind in terms}
 with torch.no_grad():
     for batch in islice(data.val_dataloader(), BATCHES):
         batch = data.prepare_batch(batch, "val")
         for name, front in fronts.items():
-            totals[name] += float(term(front(batch["degraded"]), front(batch["degraded_next"]), batch["clean"], batch["clean_next"]))
-for name, total in totals.items():
-    print(f"severity {severity:g}, {name}: pose-feature term {total / BATCHES:.3f}")
+            seen = front(batch["degraded"]), front(batch["degraded_next"])
+            for kind, term in terms.items():
+                totals[name, kind] += float(term(*seen, batch["clean"], batch["clean_next"]))
+for name in fronts:
+    print(f"severity {severity:g}, {name}: " + ", ".join(f"{kind} term {totals[name, kind] / BATCHES:.3f}" for kind in terms))
