@@ -436,6 +436,8 @@ class DehazerConfig:
         pose_read_weight: weight of the pose-read term: the relative squared error between the translation
             that the frozen ``zero_shot.checkpoint`` reads with its vision from the dehazed pair and from
             the clean pair, so the dehazer is paid for the motion that network reads (the same needs).
+        pose_both_ways: the pose terms also read each pair reversed (second frame first), so that the
+            pairs' motions cancel and moving what the network reads one way (a bias) cannot pay off.
     """
 
     backbone: BackboneConfig = field(default_factory=BackboneConfig)
@@ -451,6 +453,7 @@ class DehazerConfig:
     temporal_weight: float = 0.0
     pose_feature_weight: float = 0.0
     pose_read_weight: float = 0.0
+    pose_both_ways: bool = False
     lr: float = 2e-4
     betas: list[float] = field(default_factory=lambda: [0.5, 0.999])
     schedule: str = "constant"

@@ -83,6 +83,17 @@ def relative_error(seen: Tensor, target: Tensor) -> Tensor:
     return (seen.float() - target.float()).square().sum() / target.float().square().sum().clamp_min(1e-12)
 
 
+def pose_pairs(frames: Tensor, both_ways: bool) -> tuple[Tensor, Tensor]:
+    """The first and second frames of a batch of pairs stacked as ``cat([firsts, seconds])``; ``both_ways``
+    adds each pair reversed, so that the pairs' motions cancel and a constant shift of what the pose
+    network reads (a bias) cannot pay off for a dehazer, which sees one frame at a time.
+
+    Shape: (2B, 1, H, W) -> two (B, 1, H, W), or two (2B, 1, H, W) with ``both_ways``.
+    """
+    first, second = frames.chunk(2)
+    return (torch.cat([first, second]), torch.cat([second, first])) if both_ways else (first, second)
+
+
 class PoseFeatureLoss(nn.Module):
     """What a pose network reads from a dehazed frame pair against what it reads from the clean pair.
 
@@ -165,6 +176,7 @@ class DehazeGAN(L.LightningModule):
         pose_feature_weight: weight of the pose-feature term (0: off; it needs :meth:`set_pose_network`
             before training and batches with the next frames).
         pose_read_weight: weight of the pose-read term (the same needs).
+        pose_both_ways: the pose terms also read each pair reversed (:func:`pose_pairs`).
         lr: Adam learning rate of both networks.
         betas: Adam betas.
         schedule: ``constant`` or ``cosine`` (both learning rates, per batch, down to ``lr * final_lr_ratio``).
@@ -186,6 +198,7 @@ class DehazeGAN(L.LightningModule):
         temporal_weight: float = 0.0,
         pose_feature_weight: float = 0.0,
         pose_read_weight: float = 0.0,
+        pose_both_ways: bool = False,
         lr: float = 2e-4,
         betas: tuple[float, float] = (0.5, 0.999),
         schedule: str = "constant",
@@ -268,7 +281,7 @@ class DehazeGAN(L.LightningModule):
         pose_terms = {}
         for key, name, term in (("pose_feature_weight", "pose_features", self.pose_features), ("pose_read_weight", "pose_read", self.pose_read)):
             if pairs and self.hparams[key] > 0:
-                pose_terms[name] = term(*fake.chunk(2), *clean.chunk(2))
+                pose_terms[name] = term(*pose_pairs(fake, self.hparams.pose_both_ways), *pose_pairs(clean, self.hparams.pose_both_ways))
                 loss_g = loss_g + self.hparams[key] * pose_terms[name]
         opt_g.zero_grad()
         self.manual_backward(loss_g)

@@ -77,6 +77,7 @@ def dehazer_run_params(cfg: DehazeTrainConfig) -> dict:
         "temporal_weight": d.temporal_weight,
         "pose_feature_weight": d.pose_feature_weight,
         "pose_read_weight": d.pose_read_weight,
+        "pose_both_ways": d.pose_both_ways,
         "lr": d.lr,
         "schedule": d.schedule,
         "max_epochs": cfg.trainer.max_epochs,

@@ -23,7 +23,7 @@ from duvio.models.dehazer import (
 from duvio.models.dehazer import NOISE_BOUND
 from duvio.config import ModelConfig
 from duvio.models.vio import DUVIONet, FlowNetSEncoder
-from duvio.tasks.dehaze import LOG_MSE_FLOOR, DehazeGAN, PoseFeatureLoss, PoseReadLoss, log_mse, temporal_l1
+from duvio.tasks.dehaze import LOG_MSE_FLOOR, DehazeGAN, PoseFeatureLoss, PoseReadLoss, log_mse, pose_pairs, temporal_l1
 
 
 @pytest.mark.parametrize(("name", "channels"), [*((name, 1) for name in BACKBONES), ("mobilenet_v2", 3)])
@@ -309,10 +309,21 @@ def test_the_pose_feature_term_is_the_relative_error_of_a_frozen_encoders_featur
 
 
 def _pose_network() -> DUVIONet:
+    """A small random pose network whose reading depends on its frames: at PyTorch's default init the
+    biases drown them, so batch norm gets the statistics of random frames, the projection more weight
+    and the head no bias."""
     torch.manual_seed(2)
     net = DUVIONet(ModelConfig(encoder_channels=[8] * 9, encoder_dropout=[0.5] * 9, visual_dim=16, inertial_channels=[8, 8, 8],
                                inertial_dim=8, lstm_hidden=16, head_hidden=8, head_dropout=0.5, derotate=True, gyro_prior=True), (64, 32))
     net.set_camera([1.0, 1.0, 0.5, 0.5])
+    for norm in net.visual.modules():
+        if isinstance(norm, torch.nn.BatchNorm2d):
+            norm.momentum = None
+    with torch.no_grad():
+        net.visual.train()(torch.rand(16, 2, 32, 64) - 0.5)
+        net.visual.project.weight.mul_(30.0)
+        net.visual.project.bias.zero_()
+        net.head[-1].bias.zero_()
     return net
 
 
@@ -364,6 +375,21 @@ def test_a_gan_step_with_the_pose_feature_term_logs_it_and_refuses_to_train_with
     metrics = fit(reading).callback_metrics
     expected = PoseReadLoss(_pose_network())(batch["degraded"], batch["degraded_next"], clean, following)
     assert "train/pose_features" not in metrics and float(metrics["train/pose_read"]) == pytest.approx(float(expected), rel=0.2)
+
+    both_ways = DehazeGAN(generator=generator, disc_width=8, scenarios=("turbid",), pose_read_weight=1.0, pose_both_ways=True)
+    both_ways.set_pose_network(_pose_network())
+    logged = float(fit(both_ways).callback_metrics["train/pose_read"])
+    seen, clean_pairs = (torch.cat([batch["degraded"], batch["degraded_next"]]), torch.cat([clean, following]))
+    expected = PoseReadLoss(_pose_network())(*pose_pairs(seen, True), *pose_pairs(clean_pairs, True))
+    assert logged == pytest.approx(float(expected), rel=0.2)
+
+
+def test_pose_pairs_read_each_pair_forward_and_with_both_ways_reversed_too():
+    frames = torch.arange(4.0).view(4, 1, 1, 1)  # firsts 0, 1; seconds 2, 3
+    first, second = pose_pairs(frames, False)
+    assert first.flatten().tolist() == [0, 1] and second.flatten().tolist() == [2, 3]
+    first, second = pose_pairs(frames, True)
+    assert first.flatten().tolist() == [0, 1, 2, 3] and second.flatten().tolist() == [2, 3, 0, 1]
 
 
 def test_log_mse_is_the_mean_log_error_of_each_image_and_guards_clean_images_hardest():
