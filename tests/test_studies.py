@@ -259,22 +259,26 @@ def test_the_scale_by_altitude_is_each_bins_least_squares_ratio_and_skips_slow_a
     assert printed.splitlines()[-3:] == ["| h92 | 1.30 (30) |  |", "| h97 |  | 0.80 (30) |", "| h98 |  |  |"]
 
 
-def test_the_motion_read_fits_each_models_gain_and_bias_over_its_sequences(tmp_path):
+def _zero_shot_job(folder: Path, dehazer: str, truths: dict[str, np.ndarray], read) -> None:
+    """One job of a fake zero_shot.sh sweep at severity 1.0: per sequence the true and the read (``read(steps)``) trajectory."""
     from duvio.data.trajectory_files import write_tum
     from duvio.evaluation.metrics_file import write_metrics
 
+    (folder / ".hydra").mkdir(parents=True)
+    (folder / ".hydra" / "overrides.yaml").write_text(f"- dehazer_checkpoint={dehazer}\n- severity=1.0\n")
+    for sequence, steps in truths.items():
+        times = np.arange(len(steps) + 1) / 20.0
+        write_tum(folder / "trajectories" / f"{sequence}_turbid_gt.tum", times, _translating(steps))
+        write_tum(folder / "trajectories" / f"{sequence}_turbid_est.tum", times, _translating(read(steps)))
+    write_metrics(folder / "metrics.json", "pose",
+                  {s: {"turbid": {"model": {"trans_rmse_m": [0.01] * 3, "rot_rmse_deg": [0.1] * 3, "ate_rmse_m": 0.1}}} for s in truths})
+
+
+def test_the_motion_read_fits_each_models_gain_and_bias_over_its_sequences(tmp_path):
     rng = np.random.default_rng(0)
     truths = {"h01": 0.012 + 0.003 * rng.standard_normal((50, 3)), "h09": -0.012 + 0.003 * rng.standard_normal((50, 3))}
     for run, dehazer, bias in (("u", "null", -0.004), ("du", "/d/dehazer_pose_features.pt", 0.003)):
-        folder = tmp_path / run
-        (folder / ".hydra").mkdir(parents=True)
-        (folder / ".hydra" / "overrides.yaml").write_text(f"- dehazer_checkpoint={dehazer}\n- severity=1.0\n")
-        for sequence, steps in truths.items():  # the model reads half of each step, plus its bias
-            times = np.arange(len(steps) + 1) / 20.0
-            write_tum(folder / "trajectories" / f"{sequence}_turbid_gt.tum", times, _translating(steps))
-            write_tum(folder / "trajectories" / f"{sequence}_turbid_est.tum", times, _translating(0.5 * steps + bias))
-        write_metrics(folder / "metrics.json", "pose",
-                      {s: {"turbid": {"model": {"trans_rmse_m": [0.01] * 3, "rot_rmse_deg": [0.1] * 3, "ate_rmse_m": 0.1}}} for s in truths})
+        _zero_shot_job(tmp_path / run, dehazer, truths, lambda steps, bias=bias: 0.5 * steps + bias)  # half of each step, plus a bias
     printed = subprocess.run([str(BIN / "python"), str(REPO / "experiments/dehazing_effect/motion_read.py"), str(tmp_path)],
                              capture_output=True, text=True, check=True).stdout
     rows = [line.split(" | ") for line in printed.splitlines()[2:]]
@@ -282,3 +286,29 @@ def test_the_motion_read_fits_each_models_gain_and_bias_over_its_sequences(tmp_p
                                           ["DU-VIO dehazer_pose_features", "0.50 / 0.50 / 0.50", "+3.0 / +3.0 / +3.0"]]
     h09 = 1e3 * truths["h09"][:, 0].mean()
     assert rows[0][5] == f"{0.5 * h09 - 4.0:+.1f} ({h09:+.1f}) |"
+
+
+def test_the_shrunk_read_scores_u_vios_read_times_each_factor_beside_each_dehazer(tmp_path):
+    from duvio.evaluation.metrics import subsequence_rmse
+
+    rng = np.random.default_rng(1)
+    truths = {"h01": 0.01 + 0.002 * rng.standard_normal((60, 3))}
+    noise = 0.02 * rng.standard_normal((60, 3))
+    _zero_shot_job(tmp_path / "u", "null", truths, lambda steps: steps + noise)  # the truth under a loud noise
+    _zero_shot_job(tmp_path / "du", "/d/dehazer_every_way.pt", truths, lambda steps: 0.5 * steps)
+    printed = subprocess.run([str(BIN / "python"), str(REPO / "experiments/dehazing_effect/shrunk_read.py"), str(tmp_path), "--shrink", "1", "0.5", "0"],
+                             capture_output=True, text=True, check=True).stdout
+    rows = {row[2]: row[3:] for row in (line.split(" | ") for line in printed.splitlines()[2:])}
+    assert list(rows) == ["U-VIO x 1", "U-VIO x 0.5", "U-VIO x 0", "DU-VIO dehazer_every_way"]
+
+    def rmse(read: np.ndarray) -> float:
+        vectors = [np.hstack([x, np.zeros_like(x)]) for x in (read, truths["h01"])]
+        return float(np.mean(subsequence_rmse(*vectors)[0]))
+
+    raw = rmse(truths["h01"] + noise)
+    for model, read in (("U-VIO x 1", truths["h01"] + noise), ("U-VIO x 0.5", 0.5 * (truths["h01"] + noise)),
+                        ("U-VIO x 0", 0 * noise), ("DU-VIO dehazer_every_way", 0.5 * truths["h01"])):
+        assert float(rows[model][0]) == pytest.approx(rmse(read), abs=1e-5)
+        assert float(rows[model][1]) == pytest.approx(rmse(read) / raw, abs=1e-3)
+    assert float(rows["U-VIO x 0.5"][0]) < raw  # under that noise, reading half the motion scores better per frame
+    assert float(rows["U-VIO x 0.5"][2].rstrip(" |")) > float(rows["U-VIO x 1"][2].rstrip(" |")), "and drifts further"

@@ -18,7 +18,7 @@ import numpy as np
 
 from duvio import geometry
 from duvio.data.trajectory_files import read_tum
-from duvio.evaluation.sweep import read_sweep
+from duvio.evaluation.sweep import Run, read_sweep
 
 
 def per_frame(path: Path) -> np.ndarray:
@@ -32,13 +32,18 @@ def gain_and_bias(truth: np.ndarray, read: np.ndarray) -> tuple[float, float]:
     return float(gain), float(bias)
 
 
+def model_name(run: Run) -> str:
+    """``U-VIO``, or ``DU-VIO <dehazer file's stem>``: the model of one job of a zero_shot.sh sweep."""
+    dehazer = str(run.overrides.get("dehazer_checkpoint", "null"))
+    return "U-VIO" if dehazer in ("null", "None") else f"DU-VIO {Path(dehazer).stem}"
+
+
 def main(sweep: Path) -> str:
     pairs = defaultdict(list)  # (severity, model) -> [(sequence, truth, read)]
     for run in read_sweep(sweep)[0]:
         if run.metrics is None:
             continue
-        dehazer = str(run.overrides.get("dehazer_checkpoint", "null"))
-        name = "U-VIO" if dehazer in ("null", "None") else f"DU-VIO {Path(dehazer).stem}"
+        name = model_name(run)
         folder = run.path / "trajectories"
         for sequence in sorted(run.metrics):
             truth, read = per_frame(folder / f"{sequence}_turbid_gt.tum"), per_frame(folder / f"{sequence}_turbid_est.tum")
