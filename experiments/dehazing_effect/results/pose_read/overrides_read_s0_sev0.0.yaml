@@ -1,0 +1,6 @@
+- ckpt_path=/work/main/experiments/motion_from_images/uvio_motion.ckpt
+- dehazer_checkpoint=/work/main/outputs/s21/dehazers/read_s0.pt
+- severity=0.0
+- scenarios=[turbid]
+- data.test_sequences=[1,7,8,9]
+- progress=False
