@@ -238,9 +238,14 @@ class DehazeGAN(L.LightningModule):
         self.pose_features = PoseFeatureLoss(net.visual) if self.hparams.pose_feature_weight > 0 else None
         self.pose_read = PoseReadLoss(net) if self.hparams.pose_read_weight > 0 else None
 
+    def _pose_terms(self) -> list[tuple[str, str, nn.Module | None]]:
+        """(weight key, logged name, term) of the pose terms that are on."""
+        terms = (("pose_feature_weight", "pose_features", self.pose_features), ("pose_read_weight", "pose_read", self.pose_read))
+        return [entry for entry in terms if self.hparams[entry[0]] > 0]
+
     def on_fit_start(self) -> None:
-        for key, term in (("pose_feature_weight", self.pose_features), ("pose_read_weight", self.pose_read)):
-            if self.hparams[key] > 0 and term is None:
+        for key, _, term in self._pose_terms():
+            if term is None:
                 raise ValueError(f"dehazer.{key} > 0 needs the pose network (zero_shot.checkpoint)")
 
     def forward(self, degraded: Tensor) -> Tensor:
@@ -279,10 +284,9 @@ class DehazeGAN(L.LightningModule):
         if temporal is not None and self.hparams.temporal_weight > 0:
             loss_g = loss_g + self.hparams.temporal_weight * temporal
         pose_terms = {}
-        for key, name, term in (("pose_feature_weight", "pose_features", self.pose_features), ("pose_read_weight", "pose_read", self.pose_read)):
-            if pairs and self.hparams[key] > 0:
-                pose_terms[name] = term(*pose_pairs(fake, self.hparams.pose_both_ways), *pose_pairs(clean, self.hparams.pose_both_ways))
-                loss_g = loss_g + self.hparams[key] * pose_terms[name]
+        for key, name, term in self._pose_terms() if pairs else ():
+            pose_terms[name] = term(*pose_pairs(fake, self.hparams.pose_both_ways), *pose_pairs(clean, self.hparams.pose_both_ways))
+            loss_g = loss_g + self.hparams[key] * pose_terms[name]
         opt_g.zero_grad()
         self.manual_backward(loss_g)
         opt_g.step()
