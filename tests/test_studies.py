@@ -90,6 +90,11 @@ def test_the_zero_shot_protocol_sets_the_release_with_and_without_a_dehazer_side
         name = "U-VIO" if "dehazer_checkpoint=null" in overrides else "DU-VIO identity"
         assert rows[name][3] == f"{sum(metrics['model']['trans_rmse_m']) / 3:.5f}", name
     assert "2 of 2 runs have metrics." in (sweep / "report.md").read_text()
+    shrunk = {cells[2]: cells for cells in (line.strip("| ").split(" | ") for line in (sweep / "shrunk_read.md").read_text().splitlines()[2:])}
+    assert list(shrunk) == [f"U-VIO x {s}" for s in ("1", "0.8", "0.6", "0.4", "0")] + ["DU-VIO identity"]
+    assert shrunk["U-VIO x 1"][3:] == shrunk["DU-VIO identity"][3:] and shrunk["U-VIO x 1"][3] == rows["U-VIO"][3]
+    zero_motion = load_metrics(sweep / "0" / "metrics.json")[1]["h07"]["turbid"]["zero_motion"]["trans_rmse_m"]
+    assert shrunk["U-VIO x 0"][3] == f"{sum(zero_motion) / 3:.5f}", "shrunk to nothing, the read is the no-motion answer"
 
 
 def test_table1_trains_and_evaluates_each_backbone(tiny_dataset, tmp_path):
