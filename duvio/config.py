@@ -652,6 +652,8 @@ def check_train_dehazer(cfg: DehazeTrainConfig) -> None:
     for key in POSE_TERMS:
         _require(getattr(cfg.dehazer, key) == 0 or bool(cfg.zero_shot.checkpoint), f"dehazer.{key}",
                  getattr(cfg.dehazer, key), "0 without zero_shot.checkpoint (the pose network the term trains for)")
+    _require(not cfg.dehazer.pose_both_ways or any(getattr(cfg.dehazer, key) > 0 for key in POSE_TERMS), "dehazer.pose_both_ways",
+             cfg.dehazer.pose_both_ways, f"false while {' and '.join(POSE_TERMS)} are 0 (it turns the pose terms' pairs round)")
     monitors = ("val/l1", *ZERO_SHOT_MONITORS) if cfg.zero_shot.checkpoint else ("val/l1",)
     _require(cfg.monitor in monitors, "monitor", cfg.monitor, f"one of {monitors} (the zero-shot ones need zero_shot.checkpoint)")
 
