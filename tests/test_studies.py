@@ -264,6 +264,29 @@ def test_the_scale_by_altitude_is_each_bins_least_squares_ratio_and_skips_slow_a
     assert printed.splitlines()[-3:] == ["| h92 | 1.30 (30) |  |", "| h97 |  | 0.80 (30) |", "| h98 |  |  |"]
 
 
+def test_the_turn_acceleration_is_speed_times_turn_rate_over_the_turning_pairs(tmp_path):
+    from scipy.spatial.transform import Rotation
+
+    from duvio.data.trajectory_files import write_tum
+    from duvio.geometry import make_pose
+
+    rate, speed, turn = 20.0, 0.4, np.radians(20.0)  # 0.4 m/s on a circle at 20 deg/s, then 20 pairs straight
+    heading = np.concatenate([np.arange(41) * turn / rate, np.full(20, 40 * turn / rate)])
+    step = np.where(np.arange(61) < 41, 2 * speed / turn * np.sin(turn / rate / 2), speed / rate)  # each step along the chord
+    position = np.zeros((61, 3))
+    for k in range(1, 61):
+        middle = 0.5 * (heading[k - 1] + heading[k]) if k < 41 else heading[k]
+        position[k] = position[k - 1] + step[k] * np.array([np.cos(middle), np.sin(middle), 0.0])
+    poses = np.stack([make_pose(Rotation.from_euler("z", h).as_matrix(), p) for h, p in zip(heading, position)])
+    write_tum(tmp_path / "run" / "trajectories" / "h92_original_gt.tum", np.arange(61) / rate, poses)
+    printed = subprocess.run([str(BIN / "python"), str(REPO / "experiments/robust_motion/turn_acceleration.py"), str(tmp_path / "run"),
+                              "h92", "--accel-bias", "0.03"], capture_output=True, text=True, check=True).stdout
+    cells = printed.splitlines()[-1].split(" | ")
+    centripetal = speed * turn
+    assert cells[1:] == ["40", f"{speed:.3f}", "20.0", f"{centripetal:.4f}", f"{0.03 / centripetal:.2f}",
+                         f"{9.81 * np.sin(np.radians(1.0)) / centripetal:.2f} |"]
+
+
 def _zero_shot_job(folder: Path, dehazer: str, truths: dict[str, np.ndarray], read) -> None:
     """One job of a fake zero_shot.sh sweep at severity 1.0: per sequence the true and the read (``read(steps)``) trajectory."""
     from duvio.data.trajectory_files import write_tum
