@@ -265,19 +265,35 @@ TINY_DATA = [
     "data.train_sequences=[1]", "data.val_sequences=[7]", "data.test_sequences=[7]", "data.image_size=[64,32]",
     "data.num_workers=1", "trainer.enable_progress_bar=false", "trainer.precision=32-true",
 ]
-RESUMABLE = {
-    "duvio-train": ["experiment=quickstart", "data.seq_len=5", "data.stride=1", "data.batch_size=4", *TINY_DATA],
-    "duvio-train-dehazer": [
+POSE_RUN = ["experiment=quickstart", "data.seq_len=5", "data.stride=1", "data.batch_size=4", *TINY_DATA]
+RESUMABLE = {  # case: (command, its overrides); "end to end" adds a small dehazer file, fine-tuned through the pose loss
+    "duvio-train": ("duvio-train", POSE_RUN),
+    "duvio-train end to end": ("duvio-train", [*POSE_RUN, "dehazer.trainable=true", "scenario.train=turbid"]),
+    "duvio-train-dehazer": ("duvio-train-dehazer", [
         "experiment=dehazer_quickstart", "dehazer/backbone=mobilenet_v2", "dehazer.decoder_channels=[32,16,16,8,8]",
         "dehazer.disc_width=8", "gap_frames=2", "data.batch_size=4", *TINY_DATA,
-    ],
+    ]),
 }
 
 
-@pytest.mark.parametrize("command", sorted(RESUMABLE))
-def test_a_killed_run_resumed_by_the_same_command_ends_bit_identical(command, tiny_dataset, tmp_path):
+def _small_dehazer_file(path: Path) -> Path:
+    """A small generator dehazer at the tiny runs' size."""
+    from duvio.models.dehazer import build_dehazer, save_dehazer
+
+    spec = {"name": "generator", "backbone": "mobilenet_v2", "decoder_channels": [16, 8, 8, 8, 8], "output": "affine",
+            "frames": {"image_size": [64, 32], "cache_size": None}}
+    save_dehazer(path, spec, build_dehazer(spec))
+    return path
+
+
+@pytest.mark.parametrize("case", sorted(RESUMABLE))
+def test_a_killed_run_resumed_by_the_same_command_ends_bit_identical(case, tiny_dataset, tmp_path):
+    command, overrides = RESUMABLE[case]
+    if case.endswith("end to end"):
+        overrides = [*overrides, f"dehazer.checkpoint={_small_dehazer_file(tmp_path / 'dehazer.pt')}"]
+
     def args(run: Path) -> list[str]:  # the same command for both runs: the killer fires once, where its marker is absent
-        return [*RESUMABLE[command], "trainer.max_epochs=3", f"data.root={tiny_dataset[0]}", f"data.cache_dir={tmp_path / 'cache'}",
+        return [*overrides, "trainer.max_epochs=3", f"data.root={tiny_dataset[0]}", f"data.cache_dir={tmp_path / 'cache'}",
                 "+callbacks.kill._target_=tests.training.killer.KillOnce", "+callbacks.kill.epoch=1",
                 f"+callbacks.kill.marker={run}.killed", f"hydra.run.dir={run}"]
 
