@@ -114,6 +114,20 @@ def dataset_copy(tiny_dataset, tmp_path) -> Path:
     return Path(shutil.copytree(root, tmp_path / HARBOR.folder))
 
 
+def small_dehazer_file(path: Path, image_size: list[int], brighten: bool = False) -> Path:
+    """A small generator dehazer file trained at ``image_size``; ``brighten``: its head moved off the identity."""
+    from duvio.models.dehazer import build_dehazer, save_dehazer
+
+    spec = {"name": "generator", "backbone": "mobilenet_v2", "decoder_channels": [16, 8, 8, 8, 8], "output": "affine",
+            "frames": {"image_size": list(image_size), "cache_size": None}}
+    generator = build_dehazer(spec)
+    if brighten:
+        with torch.no_grad():
+            generator.head.bias.copy_(torch.tensor([0.2, 0.05]))
+    save_dehazer(path, spec, generator)
+    return path
+
+
 def compose_config(command: str, overrides: list[str]):
     """The config a console command would see with these overrides (composed by Hydra, not run)."""
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):

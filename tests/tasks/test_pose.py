@@ -206,24 +206,10 @@ def test_a_measured_target_trains_on_the_measured_loss_and_validates_on_the_per_
     assert float(task._step(batch, "val")) == pytest.approx(float(per_frame))
 
 
-def _generator_file(path, trained: bool = True):
-    """A small generator dehazer file; ``trained``: its head moved off the identity (brightens frames)."""
-    from duvio.models.dehazer import build_dehazer
-
-    spec = {"name": "generator", "backbone": "mobilenet_v2", "decoder_channels": [16, 8, 8, 8, 8], "output": "affine",
-            "frames": {"image_size": list(SIZE), "cache_size": None}}
-    generator = build_dehazer(spec)
-    if trained:
-        with torch.no_grad():
-            generator.head.bias.copy_(torch.tensor([0.2, 0.05]))
-    save_dehazer(path, spec, generator)
-    return path
-
-
 def _end_to_end(tmp_path, *overrides: str) -> PoseTask:
-    from tests.conftest import compose_config
+    from tests.conftest import compose_config, small_dehazer_file
 
-    cfg = compose_config("train", ["experiment=quickstart", f"dehazer.checkpoint={_generator_file(tmp_path / 'dehazer.pt')}",
+    cfg = compose_config("train", ["experiment=quickstart", f"dehazer.checkpoint={small_dehazer_file(tmp_path / 'dehazer.pt', SIZE, brighten=True)}",
                                    f"data.image_size=[{SIZE[0]},{SIZE[1]}]", *overrides])
     task = PoseTask.from_config(cfg)
     task.net.set_camera(HARBOR_CAMERA)  # the quickstart derotates; duvio-train sets the camera at fit start

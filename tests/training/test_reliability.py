@@ -20,7 +20,7 @@ from duvio.errors import DataFormatError, read_torch_file
 from duvio.synth import on_demand
 from duvio.synth.generator import TRUTH_FOLDER, generate_dataset
 from duvio.synth.on_demand import ensure_sequences, ensure_splits
-from tests.conftest import BIN, TINY_FRAMES, TINY_TEXELS, compose_config, run_cli
+from tests.conftest import BIN, TINY_FRAMES, TINY_TEXELS, compose_config, run_cli, small_dehazer_file
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -276,21 +276,11 @@ RESUMABLE = {  # case: (command, its overrides); "end to end" adds a small dehaz
 }
 
 
-def _small_dehazer_file(path: Path) -> Path:
-    """A small generator dehazer at the tiny runs' size."""
-    from duvio.models.dehazer import build_dehazer, save_dehazer
-
-    spec = {"name": "generator", "backbone": "mobilenet_v2", "decoder_channels": [16, 8, 8, 8, 8], "output": "affine",
-            "frames": {"image_size": [64, 32], "cache_size": None}}
-    save_dehazer(path, spec, build_dehazer(spec))
-    return path
-
-
 @pytest.mark.parametrize("case", sorted(RESUMABLE))
 def test_a_killed_run_resumed_by_the_same_command_ends_bit_identical(case, tiny_dataset, tmp_path):
     command, overrides = RESUMABLE[case]
     if case.endswith("end to end"):
-        overrides = [*overrides, f"dehazer.checkpoint={_small_dehazer_file(tmp_path / 'dehazer.pt')}"]
+        overrides = [*overrides, f"dehazer.checkpoint={small_dehazer_file(tmp_path / 'dehazer.pt', [64, 32])}"]
 
     def args(run: Path) -> list[str]:  # the same command for both runs: the killer fires once, where its marker is absent
         return [*overrides, "trainer.max_epochs=3", f"data.root={tiny_dataset[0]}", f"data.cache_dir={tmp_path / 'cache'}",
