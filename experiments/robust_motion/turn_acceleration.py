@@ -22,8 +22,6 @@ from duvio import geometry
 from duvio.data.trajectory_files import read_tum
 from duvio.synth.imu import INITIAL_ACCEL_BIAS_STD
 
-GRAVITY_M_S2 = 9.81
-
 
 def turning_pairs(path: Path, slowest_turn_deg_s: float) -> tuple[np.ndarray, np.ndarray]:
     """(K,) speeds (m/s) and turn rates (rad/s) of a TUM trajectory's frame pairs that turn faster than the bound."""
@@ -44,7 +42,7 @@ def main() -> None:
     parser.add_argument("--accel-bias", type=float, default=INITIAL_ACCEL_BIAS_STD, help="accelerometer bias std (m/s^2)")
     parser.add_argument("--slowest-turn", type=float, default=5.0, help="deg/s; slower pairs are left out")
     args = parser.parse_args()
-    tilt = GRAVITY_M_S2 * np.sin(np.radians(1.0))
+    tilt = np.linalg.norm(geometry.GRAVITY_WORLD) * np.sin(np.radians(1.0))
     print("| sequence | turning pairs | speed (m/s) | turn (deg/s) | v * omega (m/s^2) | bias / (v * omega) | 1 deg tilt / (v * omega) |")
     print("|---|---|---|---|---|---|---|")
     for sequence in args.sequences:
