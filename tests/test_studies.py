@@ -189,7 +189,8 @@ def test_the_paper_protocol_pairs_each_arm_with_uvio_of_the_same_seed(tiny_datas
                      EXTRA=_data(tiny_dataset[0], tmp_path / "cache") + " data.train_sequences=[1] data.seq_len=5 "
                            "trainer.limit_train_batches=2 trainer.limit_val_batches=1")
     rows = {cells[3]: cells for cells in (line.strip("| ").split(" | ") for line in printed.splitlines()) if cells[0] == "turbid"}
-    assert set(rows) == {"duvio", "e2e", "control", "aa"} and all(row[2] == "h07" and row[1] == "1.0" for row in rows.values())
+    assert set(rows) == {f"{arm} / U-VIO" for arm in ("duvio", "e2e", "control", "aa")} | {"e2e / control"}
+    assert all(row[2] == "h07" and row[1] == "1.0" for row in rows.values())
 
     def error(arm: str) -> float:
         (job,) = [p for p in (sweep / arm).iterdir() if p.name.isdigit()]
@@ -197,13 +198,41 @@ def test_the_paper_protocol_pairs_each_arm_with_uvio_of_the_same_seed(tiny_datas
 
     for arm in ("duvio", "e2e", "control", "aa"):
         ratio = error(arm) / error("uvio")
-        assert rows[arm][4] == f"{ratio:.3f}" and rows[arm][5] == f"{int(ratio < 1)} of 1", arm
-    assert rows["e2e"][6] == f"{error('e2e') / error('control'):.3f}"
+        assert rows[f"{arm} / U-VIO"][4:6] == [f"{ratio:.3f}", f"{int(ratio < 1)} of 1"], arm
+    assert rows["e2e / control"][4] == f"{error('e2e') / error('control'):.3f}"
     assert (sweep / "paired.md").read_text().strip() in printed
     for arm in ("uvio", "duvio", "e2e", "control", "aa"):
         assert "1 of 1 runs have metrics." in (sweep / arm / "report.md").read_text()
     seeds = {arm: (next((sweep / arm).glob("0/.hydra/overrides.yaml"))).read_text() for arm in ("uvio", "aa")}
     assert "seed=0" in seeds["uvio"] and "seed=100" in seeds["aa"]  # the A/A pair: another seed
+
+
+def _protocol_run(folder: Path, measured: dict[str, dict[int, float]]) -> Path:
+    """A ``paper_protocol.sh`` folder whose arm ``A``'s job with seed ``S`` measured h07's translation RMSE
+    ``measured[A][S]`` in every third (the other numbers: a committed protocol run's)."""
+    template = json.loads((REPO / "experiments/dehazing_effect/results/paper_protocol_e2e_control/metrics_uvio.json").read_text())
+    for arm, by_seed in measured.items():
+        for job, (seed, error) in enumerate(by_seed.items()):
+            run = folder / arm / str(job)
+            (run / ".hydra").mkdir(parents=True)
+            (run / ".hydra" / "overrides.yaml").write_text(f"- scenario.severity=1.0\n- seed={seed}\n")
+            turbid = template["results"]["h07"]["turbid"]
+            model = {**turbid["model"], "trans_rmse_m": [error] * 3}
+            (run / "metrics.json").write_text(json.dumps({**template, "results": {"h07": {"turbid": {**turbid, "model": model}}}}))
+    return folder
+
+
+def test_the_paired_table_pools_protocol_runs_pairing_seeds_only_within_each_run(tmp_path):
+    first = _protocol_run(tmp_path / "first", {"uvio": {0: 1.0, 1: 2.0}, "e2e": {0: 0.9, 1: 2.2}, "control": {0: 0.8}, "aa": {100: 1.1}})
+    second = _protocol_run(tmp_path / "second", {"uvio": {0: 4.0}, "e2e": {0: 2.0}})  # seed 0 again, on another day
+    script = str(REPO / "experiments/dehazing_effect/paired.py")
+    printed = subprocess.run([str(BIN / "python"), script, str(first), str(second)], capture_output=True, text=True, check=True).stdout
+    rows = {cells[3]: cells[4:] for cells in (line.strip("| ").split(" | ") for line in printed.splitlines()) if cells[0] == "turbid"}
+    assert rows == {"e2e / U-VIO": ["0.833", "2 of 3", "0.500 - 1.100"], "control / U-VIO": ["0.800", "1 of 1", "0.800 - 0.800"],
+                    "aa / U-VIO": ["1.100", "0 of 1", "1.100 - 1.100"], "e2e / control": ["1.125", "0 of 1", "1.125 - 1.125"]}
+    assert not (first / "paired.md").exists()  # several folders: written only where --out says
+    subprocess.run([str(BIN / "python"), script, str(first), "--out", str(tmp_path / "one.md")], capture_output=True, check=True)
+    assert "| turbid | 1.0 | h07 | e2e / U-VIO | 1.000 | 1 of 2 | 0.900 - 1.100 |" in (tmp_path / "one.md").read_text()
 
 
 def _translating(steps: np.ndarray, height: float = 0.0) -> np.ndarray:

@@ -1,14 +1,20 @@
-"""Issue 24's paper-protocol table from a ``paper_protocol.sh`` folder: each arm against U-VIO with the
-same seed (the A/A arm: with the seed 100 below), per scenario, severity and test sequence.
+"""Issue 24's paper-protocol table from one or more ``paper_protocol.sh`` folders: each arm against U-VIO
+with the same seed (the A/A arm: with the seed 100 below), per scenario, severity and test sequence.
 
-Usage: python experiments/dehazing_effect/paired.py SWEEP_DIR -> prints the table, writes SWEEP_DIR/paired.md.
-Per row: the mean over paired seeds of the arm's translation RMSE (mean of thirds) over U-VIO's, in how
-many pairs the arm is better, and for ``e2e`` the same against ``control`` (a gain beyond extra parameters).
+Usage: python experiments/dehazing_effect/paired.py SWEEP_DIR [SWEEP_DIR ...] [--out FILE] -> prints the
+table and writes it to FILE (default: SWEEP_DIR/paired.md when one folder is given).
+
+Arms are paired only within one folder (one protocol run, on one machine): a seed repeated on another
+machine is another pair, since the same seed's run differs across machines by more than the A/A spread.
+Per row: the mean over pairs of the arm's translation RMSE (mean of thirds) over U-VIO's, in how many
+pairs the arm is better, the lowest and highest ratio, and for ``e2e`` the same against ``control``
+(a gain beyond extra parameters).
 """
 
 from __future__ import annotations
 
-import sys
+import argparse
+from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +23,7 @@ from duvio.evaluation.sweep import read_sweep
 
 ARMS = ("duvio", "e2e", "control", "aa")
 AA_OFFSET = 100
+Cell = tuple[str, str, str]  # (scenario, severity, sequence)
 
 
 def errors(arm_dir: Path) -> dict[tuple[str, str, str, int], float]:
@@ -32,29 +39,46 @@ def errors(arm_dir: Path) -> dict[tuple[str, str, str, int], float]:
     return found
 
 
-def table(sweep: Path) -> str:
-    arms = {name: errors(sweep / name) for name in ("uvio", *ARMS) if (sweep / name).is_dir()}
-    lines = ["| scenario | severity | sequence | arm | arm / U-VIO (mean over pairs) | better in | e2e / control |",
+def ratios(sweeps: list[Path]) -> dict[tuple[Cell, str], list[float]]:
+    """{(cell, comparison): one ratio per pair}, pairs taken within each folder; the comparisons are
+    ``ARM / U-VIO`` (U-VIO of the same seed) and ``e2e / control``."""
+    found: dict[tuple[Cell, str], list[float]] = defaultdict(list)
+    for sweep in sweeps:
+        arms = {name: errors(sweep / name) for name in ("uvio", *ARMS) if (sweep / name).is_dir()}
+        for (*cell, seed), uvio in sorted(arms["uvio"].items()):
+            cell = tuple(cell)
+            for name in ARMS:
+                key = (*cell, seed + (AA_OFFSET if name == "aa" else 0))
+                if key in arms.get(name, {}):
+                    found[(cell, f"{name} / U-VIO")].append(arms[name][key] / uvio)
+            if (*cell, seed) in arms.get("e2e", {}) and (*cell, seed) in arms.get("control", {}):
+                found[(cell, "e2e / control")].append(arms["e2e"][(*cell, seed)] / arms["control"][(*cell, seed)])
+    return found
+
+
+def table(sweeps: list[Path]) -> str:
+    """The markdown table: one row per (cell, comparison)."""
+    found = ratios(sweeps)
+    lines = ["| scenario | severity | sequence | ratio | mean over pairs | better in | lowest - highest |",
              "|---|---|---|---|---|---|---|"]
-    for scenario, severity, sequence in sorted({k[:3] for k in arms["uvio"]}):
-        for name in ARMS:
-            shift = AA_OFFSET if name == "aa" else 0
-            pairs = [(arms[name][(scenario, severity, sequence, seed + shift)], u) for (sc, sv, sq, seed), u in arms["uvio"].items()
-                     if (sc, sv, sq) == (scenario, severity, sequence) and (scenario, severity, sequence, seed + shift) in arms.get(name, {})]
-            if not pairs:
-                continue
-            ratios = [a / u for a, u in pairs]
-            versus = ""
-            if name == "e2e" and "control" in arms:
-                both = [(a, arms["control"][k]) for k, a in arms["e2e"].items() if k[:3] == (scenario, severity, sequence) and k in arms["control"]]
-                versus = f"{np.mean([a / c for a, c in both]):.3f}" if both else ""
-            lines.append(f"| {scenario} | {severity} | {sequence} | {name} | {np.mean(ratios):.3f} | "
-                         f"{sum(r < 1 for r in ratios)} of {len(ratios)} | {versus} |")
+    order = {name: i for i, name in enumerate((*(f"{arm} / U-VIO" for arm in ARMS), "e2e / control"))}
+    for (cell, name), values in sorted(found.items(), key=lambda item: (item[0][0], order[item[0][1]])):
+        lines.append(f"| {' | '.join(cell)} | {name} | {np.mean(values):.3f} | {sum(v < 1 for v in values)} of {len(values)} | "
+                     f"{min(values):.3f} - {max(values):.3f} |")
     return "\n".join(lines)
 
 
-if __name__ == "__main__":
-    folder = Path(sys.argv[1])
-    text = table(folder)
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("sweeps", nargs="+", type=Path, help="paper_protocol.sh folders (arms uvio/, e2e/, ... in each)")
+    parser.add_argument("--out", type=Path, help="where to write the table (default: SWEEP_DIR/paired.md for one folder)")
+    args = parser.parse_args()
+    text = table(args.sweeps)
     print(text)
-    (folder / "paired.md").write_text(text + "\n")
+    out = args.out or (args.sweeps[0] / "paired.md" if len(args.sweeps) == 1 else None)
+    if out is not None:
+        out.write_text(text + "\n")
+
+
+if __name__ == "__main__":
+    main()
