@@ -25,6 +25,7 @@ from duvio.data.records import (
     PoseTrack,
     Recording,
 )
+from duvio.data.trajectory_files import increasing_rows
 from duvio.errors import DataFormatError, write_text_atomic
 from duvio.geometry import make_pose, poses_from_quaternions
 
@@ -290,10 +291,14 @@ def read_lines(path: Path) -> list[str]:
     return lines
 
 
-def _check_header(path: Path, lines: list[str], expected: str) -> None:
+def _check_header(path: Path, lines: list[str], expected: str) -> int:
+    """The header's number of columns: ``expected``'s columns exactly, then any further named columns
+    (a recorder's extras, read past)."""
     found = lines[0].rstrip() if lines else "<empty file>"
-    if found != expected:
-        raise DataFormatError(f"{path}:1: header is {found!r}, expected exactly {expected!r}")
+    wanted = expected.split(",")
+    if found.split(",")[: len(wanted)] != wanted:
+        raise DataFormatError(f"{path}:1: header is {found!r}, expected exactly {expected!r} (further columns may follow)")
+    return len(found.split(","))
 
 
 def parse_timestamp(path: Path, line_no: int, text: str) -> int:
@@ -324,27 +329,33 @@ def parse_floats(path: Path, line_no: int, fields: Iterable[str], what: str) -> 
     return values
 
 
-def check_increasing(path: Path, timestamps: np.ndarray, line_of_row: np.ndarray) -> None:
-    bad = np.flatnonzero(np.diff(timestamps) <= 0)
-    if bad.size:
-        k = bad[0] + 1
-        raise DataFormatError(
-            f"{path}:{line_of_row[k]}: timestamp {timestamps[k]} does not increase "
-            f"(previous {timestamps[k - 1]})"
-        )
+def unique_frames(path: Path, timestamps: np.ndarray, names: list[str], line_nos: list[int] | np.ndarray) -> np.ndarray:
+    """The rows of an image CSV to keep: a row repeated whole is dropped (with a warning).
+
+    Raises:
+        DataFormatError: a timestamp goes back, or two different frames share one (which is which
+            frame's time cannot be told), naming the lines.
+    """
+    keep = increasing_rows(path, timestamps, line_nos)
+    for dropped in np.setdiff1d(np.arange(len(names)), keep):
+        kept = keep[np.searchsorted(keep, dropped) - 1]
+        if names[dropped] != names[kept]:
+            raise DataFormatError(f"{path}:{line_nos[dropped]}: frame {names[dropped]} has the timestamp {timestamps[dropped]} "
+                                  f"of frame {names[kept]} (line {line_nos[kept]})")
+    return keep
 
 
 def read_image_csv(path: Path, image_dir: Path, check_files: bool = True) -> ImageIndex:
     """Reads and validates the image CSV; with ``check_files`` every listed PNG must exist."""
     lines = read_lines(path)
-    _check_header(path, lines, IMAGE_CSV_HEADER)
+    columns = _check_header(path, lines, IMAGE_CSV_HEADER)
     stamps, names, numbers, line_nos = [], [], [], []
     for line_no, line in enumerate(lines[1:], start=2):
         if not line.strip():
             continue
         fields = line.split(",")
-        if len(fields) != 2:
-            raise DataFormatError(f"{path}:{line_no}: expected 'timestamp,frame_id', got {line!r}")
+        if len(fields) != columns:
+            raise DataFormatError(f"{path}:{line_no}: expected 'timestamp,frame_id' ({columns} columns, as the header), got {line!r}")
         name = fields[1].strip()
         match = FRAME_NAME.match(name)
         if not match:
@@ -356,10 +367,11 @@ def read_image_csv(path: Path, image_dir: Path, check_files: bool = True) -> Ima
     if len(stamps) < 2:
         raise DataFormatError(f"{path}: fewer than two frames listed")
     timestamps = np.array(stamps, dtype=np.int64)
-    check_increasing(path, timestamps, np.array(line_nos))
+    keep = unique_frames(path, timestamps, names, line_nos)
+    names, line_nos = [names[k] for k in keep], [line_nos[k] for k in keep]
     if check_files:
         _check_frames_on_disk(path, image_dir, names, line_nos)
-    return ImageIndex(path, image_dir, timestamps, tuple(names), np.array(numbers, dtype=np.int64))
+    return ImageIndex(path, image_dir, timestamps[keep], tuple(names), np.array(numbers, dtype=np.int64)[keep])
 
 
 def _check_frames_on_disk(csv_path: Path, image_dir: Path, names: list[str], line_nos: list[int]) -> None:
@@ -377,22 +389,21 @@ def _check_frames_on_disk(csv_path: Path, image_dir: Path, names: list[str], lin
 def read_imu_csv(path: Path, max_gap_samples: float = MAX_IMU_GAP_SAMPLES) -> ImuData:
     """Reads and validates an EuRoC-layout IMU CSV (exponent notation accepted)."""
     lines = read_lines(path)
-    _check_header(path, lines, IMU_CSV_HEADER)
+    columns = _check_header(path, lines, IMU_CSV_HEADER)
     stamps, values, line_nos = [], [], []
     for line_no, line in enumerate(lines[1:], start=2):
         if not line.strip():
             continue
         fields = line.split(",")
-        if len(fields) != 7:
-            raise DataFormatError(f"{path}:{line_no}: expected 7 columns, got {len(fields)}")
+        if len(fields) != columns:
+            raise DataFormatError(f"{path}:{line_no}: expected {columns} columns (as the header), got {len(fields)}")
         stamps.append(parse_timestamp(path, line_no, fields[0]))
-        values.append(parse_floats(path, line_no, fields[1:], "IMU"))
+        values.append(parse_floats(path, line_no, fields[1:7], "IMU"))
         line_nos.append(line_no)
     if len(stamps) < 2:
         raise DataFormatError(f"{path}: fewer than two IMU samples")
-    timestamps = np.array(stamps, dtype=np.int64)
-    rows = np.array(line_nos)
-    check_increasing(path, timestamps, rows)
+    keep = increasing_rows(path, np.array(stamps, dtype=np.int64), line_nos)
+    timestamps, rows = np.array(stamps, dtype=np.int64)[keep], np.array(line_nos)[keep]
     steps = np.diff(timestamps)
     nominal = float(np.median(steps))
     gaps = np.flatnonzero(steps > max_gap_samples * nominal)
@@ -402,7 +413,7 @@ def read_imu_csv(path: Path, max_gap_samples: float = MAX_IMU_GAP_SAMPLES) -> Im
             f"{path}:{rows[k]}: IMU gap of {steps[k - 1] / 1e9:.4f} s before this sample "
             f"({steps[k - 1] / nominal:.1f} nominal periods; at most {max_gap_samples:g} allowed)"
         )
-    array = np.array(values, dtype=np.float64)
+    array = np.array(values, dtype=np.float64)[keep]
     return ImuData(path, timestamps, array[:, :3], array[:, 3:])
 
 
@@ -429,13 +440,10 @@ def read_groundtruth(path: Path, last_frame: int | None = None) -> GroundTruth:
         line_nos.append(line_no)
     if len(frames) < 2:
         raise DataFormatError(f"{path}: fewer than two ground-truth poses")
-    frame_numbers = np.array(frames, dtype=np.int64)
-    bad = np.flatnonzero(np.diff(frame_numbers) <= 0)
-    if bad.size:
-        raise DataFormatError(f"{path}:{line_nos[bad[0] + 1]}: frame index does not increase")
-    array = np.array(values)
+    keep = increasing_rows(path, np.array(frames, dtype=np.int64), line_nos, what="frame index")
+    array = np.array(values)[keep]
     quat = array[:, 3:] / np.linalg.norm(array[:, 3:], axis=1, keepdims=True)
-    return GroundTruth(path, frame_numbers, array[:, :3], quat)
+    return GroundTruth(path, np.array(frames, dtype=np.int64)[keep], array[:, :3], quat)
 
 
 def load_yaml(path: Path) -> dict:

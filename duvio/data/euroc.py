@@ -23,16 +23,17 @@ from duvio import geometry
 from duvio.data import aqualoc
 from duvio.data.aqualoc import (
     SequenceFiles,
-    check_increasing,
     load_yaml,
     parse_floats,
     parse_timestamp,
     read_imu_csv,
     read_lines,
     yaml_key,
+    unique_frames,
     yaml_numbers,
 )
 from duvio.data.records import Calibration, ImageIndex, PoseTrack, Recording
+from duvio.data.trajectory_files import increasing_rows
 from duvio.errors import DataFormatError, write_bytes_atomic, write_text_atomic
 
 IMU_HEADER = "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]"
@@ -98,7 +99,7 @@ def write_euroc(target: Path, files: SequenceFiles, images: ImageIndex, pngs: It
 
 
 def _rows(path: Path, min_columns: int, what: str) -> tuple[np.ndarray, np.ndarray, list[list[str]]]:
-    """(stamps, line numbers, fields) of a EuRoC CSV; ``#`` lines are comments, extra columns are kept."""
+    """(stamps, line numbers, fields) of a EuRoC CSV in file order; ``#`` lines are comments, extra columns are kept."""
     stamps, line_nos, fields = [], [], []
     for line_no, line in enumerate(read_lines(path), start=1):
         if not line.strip() or line.lstrip().startswith("#"):
@@ -111,16 +112,16 @@ def _rows(path: Path, min_columns: int, what: str) -> tuple[np.ndarray, np.ndarr
         fields.append(row[1:])
     if len(stamps) < 2:
         raise DataFormatError(f"{path}: fewer than two rows")
-    timestamps, lines = np.array(stamps, dtype=np.int64), np.array(line_nos)
-    check_increasing(path, timestamps, lines)
-    return timestamps, lines, fields
+    return np.array(stamps, dtype=np.int64), np.array(line_nos), fields
 
 
 def read_images(cam0: Path, check_files: bool = True) -> ImageIndex:
     """``cam0/data.csv`` (``timestamp [ns],filename``) and its ``data/`` folder."""
     csv = cam0 / "data.csv"
     stamps, lines, fields = _rows(csv, 2, "timestamp, filename")
-    names = tuple(row[0].strip() for row in fields)
+    names = [row[0].strip() for row in fields]
+    keep = unique_frames(csv, stamps, names, lines)
+    stamps, lines, names = stamps[keep], lines[keep], tuple(names[k] for k in keep)
     if check_files:
         missing = [(line, name) for line, name in zip(lines, names) if not (cam0 / "data" / name).is_file()]
         if missing:
@@ -160,6 +161,8 @@ def read_groundtruth(mav0: Path, calibration: Calibration) -> PoseTrack:
         hint = f"; {position_only} holds positions only, which give no camera orientation" if position_only.is_file() else ""
         raise DataFormatError(f"{path}: file not found{hint}")
     stamps, lines, fields = _rows(path, 8, "timestamp, p_x, p_y, p_z, q_w, q_x, q_y, q_z")
+    keep = increasing_rows(path, stamps, lines)
+    stamps, lines, fields = stamps[keep], lines[keep], [fields[k] for k in keep]
     values = np.array([parse_floats(path, line, row[:7], "ground-truth") for line, row in zip(lines, fields)])
     wxyz = values[:, 3:7] / np.linalg.norm(values[:, 3:7], axis=1, keepdims=True)
     body = geometry.poses_from_quaternions(values[:, :3], wxyz[:, [1, 2, 3, 0]])

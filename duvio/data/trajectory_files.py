@@ -52,23 +52,23 @@ def _rows(
     return np.array(rows), line_nos
 
 
-def increasing_rows(path: Path, times_s: np.ndarray, line_nos: list[int]) -> np.ndarray:
+def increasing_rows(path: Path, times: np.ndarray, line_nos: list[int] | np.ndarray, what: str = "timestamp") -> np.ndarray:
     """The rows to keep: all, less the later rows of a repeated timestamp (real recorders write such rows;
-    one warning gives their count, and the first of each is kept).
+    one warning gives their count, and the first of each is kept). Every reader of timed rows uses it.
 
     Raises:
         DataFormatError: a timestamp goes back, naming its line and the line before.
     """
-    steps = np.diff(times_s)
+    steps = np.diff(times)
     back = np.flatnonzero(steps < 0)
     if back.size:
         k = back[0] + 1
-        raise DataFormatError(f"{path}:{line_nos[k]}: timestamp {float(times_s[k])} goes back (line {line_nos[k - 1]} has {float(times_s[k - 1])})")
+        raise DataFormatError(f"{path}:{line_nos[k]}: {what} {times[k].item()} goes back (line {line_nos[k - 1]} has {times[k - 1].item()})")
     repeated = np.flatnonzero(steps == 0) + 1
     if repeated.size:
-        log.warning(f"{path}: {repeated.size} rows repeat the timestamp of the row before (the first at line {line_nos[repeated[0]]}); "
-                    "the first row of each timestamp is kept")
-    return np.delete(np.arange(len(times_s)), repeated)
+        log.warning(f"{path}: {repeated.size} rows repeat the {what} of the row before (the first at line {line_nos[repeated[0]]}); "
+                    f"the first row of each {what} is kept")
+    return np.delete(np.arange(len(times)), repeated)
 
 
 def read_tum(path: Path, min_poses: int = 2) -> tuple[np.ndarray, np.ndarray]:

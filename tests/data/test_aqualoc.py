@@ -81,6 +81,22 @@ def test_groundtruth_without_comment_lines_and_with_exponents(dataset_copy):
     np.testing.assert_allclose(after.positions, before.positions)
 
 
+def test_groundtruth_with_a_repeated_frame_keeps_its_first_pose_and_refuses_one_that_goes_back(dataset_copy):
+    path = dataset_copy / HARBOR.groundtruth_folder / HARBOR.groundtruth_file(1)
+    before = aqualoc.read_groundtruth(path)
+    lines = path.read_text().splitlines()
+    row = next(i for i, line in enumerate(lines) if not line.startswith("#")) + 2  # the third pose
+    again = lines[row].split()
+    path.write_text("\n".join(lines[: row + 1] + [" ".join([again[0], "9", "9", "9", *again[4:]])] + lines[row + 1 :]) + "\n")
+    after = aqualoc.read_groundtruth(path)
+    np.testing.assert_array_equal(after.frame_numbers, before.frame_numbers)
+    np.testing.assert_array_equal(after.positions, before.positions)
+    lines = path.read_text().splitlines()
+    path.write_text("\n".join(lines[: row + 1] + [lines[row - 1]] + lines[row + 2 :]) + "\n")  # the second pose again, after the third
+    with pytest.raises(DataFormatError, match=rf"new_harbor_colmap_traj_sequence_01\.txt:{row + 2}: frame index \d+ goes back \(line {row + 1} has"):
+        aqualoc.read_groundtruth(path)
+
+
 # ----------------------------------------------------------------------------------------------
 # Bad input: each case stops with an error naming the file and the place.
 
@@ -111,20 +127,64 @@ def test_imu_wrong_header(dataset_copy):
         load_sequence(dataset_copy, 1)
 
 
-def test_non_increasing_imu_timestamps(dataset_copy):
+def test_imu_timestamps_that_go_back_are_refused_naming_the_line(dataset_copy):
     path = _raw(dataset_copy, 1) / HARBOR.imu_csv(1)
     lines = path.read_text().splitlines()
-    _edit_line(path, 11, lines[9])  # line 11 repeats line 10
-    with pytest.raises(DataFormatError, match=r"harbor_imu_sequence_01\.csv:11: timestamp .* does not increase"):
+    _edit_line(path, 11, lines[8])  # line 11 has line 9's stamp
+    with pytest.raises(DataFormatError, match=r"harbor_imu_sequence_01\.csv:11: timestamp \d+ goes back \(line 10 has \d+\)"):
         load_sequence(dataset_copy, 1)
 
 
-def test_non_increasing_frame_timestamps(dataset_copy):
+def test_repeated_rows_and_stamps_keep_the_first_row_of_each_stamp(dataset_copy, caplog):
+    """Real recorders write a row twice, or two samples under one stamp: the first is kept, with a warning."""
+    expected = load_sequence(dataset_copy, 1)
+    raw = _raw(dataset_copy, 1)
+    for name, line_no in ((HARBOR.imu_csv(1), 11), (HARBOR.image_csv(1), 6)):
+        lines = (raw / name).read_text().splitlines()
+        (raw / name).write_text("\n".join(lines[:line_no] + [lines[line_no - 1]] + lines[line_no:]) + "\n")  # the row twice
+    imu = raw / HARBOR.imu_csv(1)
+    lines = imu.read_text().splitlines()
+    stamp = lines[40].split(",")[0]
+    imu.write_text("\n".join(lines[:41] + [stamp + ",9,9,9,9,9,9"] + lines[41:]) + "\n")  # another sample, same stamp
+    again = load_sequence(dataset_copy, 1)
+    np.testing.assert_array_equal(again.timestamps_ns, expected.timestamps_ns)
+    np.testing.assert_array_equal(again.imu, expected.imu)
+    np.testing.assert_array_equal(again.poses, expected.poses)
+    warned = [r.getMessage() for r in caplog.records if "repeat the timestamp" in r.getMessage()]
+    assert any("harbor_imu_sequence_01.csv: 2 rows" in m and "line 12" in m for m in warned), warned
+    assert any("harbor_img_sequence_01.csv: 1 rows" in m and "line 7" in m for m in warned), warned
+
+
+def test_two_frames_under_one_stamp_are_refused_naming_both_lines(dataset_copy):
     path = _raw(dataset_copy, 1) / HARBOR.image_csv(1)
     lines = path.read_text().splitlines()
-    stamp = lines[4].split(",")[0]
+    _edit_line(path, 6, lines[4].split(",")[0] + "," + lines[5].split(",")[1])  # frame 4 under frame 3's stamp
+    with pytest.raises(DataFormatError, match=r"harbor_img_sequence_01\.csv:6: frame frame000004\.png has the timestamp \d+ of frame frame000003\.png \(line 5\)"):
+        load_sequence(dataset_copy, 1)
+
+
+def test_extra_named_columns_are_read_past(dataset_copy):
+    expected = load_sequence(dataset_copy, 1)
+    for name in (HARBOR.imu_csv(1), HARBOR.image_csv(1)):
+        path = _raw(dataset_copy, 1) / name
+        lines = path.read_text().splitlines()
+        path.write_text("\n".join([lines[0] + ",temperature [degC]"] + [line + ",21.5" for line in lines[1:]]) + "\n")
+    again = load_sequence(dataset_copy, 1)
+    np.testing.assert_array_equal(again.timestamps_ns, expected.timestamps_ns)
+    np.testing.assert_array_equal(again.imu, expected.imu)
+    path = _raw(dataset_copy, 1) / HARBOR.imu_csv(1)
+    lines = path.read_text().splitlines()
+    _edit_line(path, 30, lines[29].rsplit(",", 1)[0])  # a row short of the header's columns
+    with pytest.raises(DataFormatError, match=r"harbor_imu_sequence_01\.csv:30: expected 8 columns \(as the header\), got 7"):
+        load_sequence(dataset_copy, 1)
+
+
+def test_frame_timestamps_that_go_back_are_refused_naming_the_line(dataset_copy):
+    path = _raw(dataset_copy, 1) / HARBOR.image_csv(1)
+    lines = path.read_text().splitlines()
+    stamp = lines[3].split(",")[0]
     _edit_line(path, 6, f"{stamp},frame000004.png")
-    with pytest.raises(DataFormatError, match=r"harbor_img_sequence_01\.csv:6: timestamp"):
+    with pytest.raises(DataFormatError, match=r"harbor_img_sequence_01\.csv:6: timestamp \d+ goes back \(line 5 has"):
         load_sequence(dataset_copy, 1)
 
 

@@ -66,6 +66,24 @@ def test_extra_ground_truth_columns_are_read_past(exported, tmp_path):
     np.testing.assert_allclose(read_synchronized(EurocSource(tmp_path), 1).poses, read_synchronized(EurocSource(exported), 1).poses)
 
 
+def test_repeated_rows_keep_the_first_and_two_frames_under_one_stamp_are_refused(exported, tmp_path):
+    shutil.copytree(exported / "mav0", tmp_path / "mav0")
+    for sensor in ("cam0", "imu0", "state_groundtruth_estimate0"):
+        path = tmp_path / "mav0" / sensor / "data.csv"
+        lines = path.read_text().splitlines()
+        path.write_text("\n".join(lines[:5] + [lines[4]] + lines[5:]) + "\n")  # line 5 twice
+    copy, original = read_synchronized(EurocSource(tmp_path), 1), read_synchronized(EurocSource(exported), 1)
+    np.testing.assert_array_equal(copy.timestamps_ns, original.timestamps_ns)
+    np.testing.assert_array_equal(copy.imu, original.imu)
+    np.testing.assert_array_equal(copy.poses, original.poses)
+    cam = tmp_path / "mav0" / "cam0" / "data.csv"
+    lines = cam.read_text().splitlines()
+    lines[5] = lines[3].split(",")[0] + "," + lines[5].split(",")[1]  # line 6's frame under line 4's stamp
+    cam.write_text("\n".join(lines[:4] + lines[5:]) + "\n")
+    with pytest.raises(DataFormatError, match=r"cam0/data.csv:5: frame \S+ has the timestamp \d+ of frame \S+ \(line 4\)"):
+        EurocSource(tmp_path).read(1)
+
+
 def test_the_grid_follows_the_two_rates():
     images, imu, truth, calibration = hand_made_inputs()
     half_rate = replace(imu, timestamps_ns=imu.timestamps_ns[::2], gyro=imu.gyro[::2], accel=imu.accel[::2])  # 100 Hz

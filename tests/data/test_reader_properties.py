@@ -57,7 +57,7 @@ def test_shuffled_frame_timestamps_are_refused_naming_a_line(tiny_dataset, tmp_p
     if list(order) == sorted(order):
         assert len(aqualoc.read_image_csv(path, path.parent, check_files=False).timestamps_ns) == len(lines) - 1
         return
-    with pytest.raises(DataFormatError, match=rf"{re.escape(str(path))}:\d+: timestamp \d+ does not increase"):
+    with pytest.raises(DataFormatError, match=rf"{re.escape(str(path))}:\d+: timestamp \d+ goes back"):
         aqualoc.read_image_csv(path, path.parent, check_files=False)
 
 
