@@ -291,14 +291,12 @@ def read_lines(path: Path) -> list[str]:
     return lines
 
 
-def _check_header(path: Path, lines: list[str], expected: str) -> int:
-    """The header's number of columns: ``expected``'s columns exactly, then any further named columns
-    (a recorder's extras, read past)."""
+def _check_header(path: Path, lines: list[str], expected: str) -> None:
+    """``expected``'s columns exactly, then any further columns (a recorder's extras, read past)."""
     found = lines[0].rstrip() if lines else "<empty file>"
     wanted = expected.split(",")
     if found.split(",")[: len(wanted)] != wanted:
         raise DataFormatError(f"{path}:1: header is {found!r}, expected exactly {expected!r} (further columns may follow)")
-    return len(found.split(","))
 
 
 def parse_timestamp(path: Path, line_no: int, text: str) -> int:
@@ -348,14 +346,14 @@ def unique_frames(path: Path, timestamps: np.ndarray, names: list[str], line_nos
 def read_image_csv(path: Path, image_dir: Path, check_files: bool = True) -> ImageIndex:
     """Reads and validates the image CSV; with ``check_files`` every listed PNG must exist."""
     lines = read_lines(path)
-    columns = _check_header(path, lines, IMAGE_CSV_HEADER)
+    _check_header(path, lines, IMAGE_CSV_HEADER)
     stamps, names, numbers, line_nos = [], [], [], []
     for line_no, line in enumerate(lines[1:], start=2):
         if not line.strip():
             continue
         fields = line.split(",")
-        if len(fields) != columns:
-            raise DataFormatError(f"{path}:{line_no}: expected 'timestamp,frame_id' ({columns} columns, as the header), got {line!r}")
+        if len(fields) < 2:
+            raise DataFormatError(f"{path}:{line_no}: expected 'timestamp,frame_id', got {line!r}")
         name = fields[1].strip()
         match = FRAME_NAME.match(name)
         if not match:
@@ -389,14 +387,14 @@ def _check_frames_on_disk(csv_path: Path, image_dir: Path, names: list[str], lin
 def read_imu_csv(path: Path, max_gap_samples: float = MAX_IMU_GAP_SAMPLES) -> ImuData:
     """Reads and validates an EuRoC-layout IMU CSV (exponent notation accepted)."""
     lines = read_lines(path)
-    columns = _check_header(path, lines, IMU_CSV_HEADER)
+    _check_header(path, lines, IMU_CSV_HEADER)
     stamps, values, line_nos = [], [], []
     for line_no, line in enumerate(lines[1:], start=2):
         if not line.strip():
             continue
         fields = line.split(",")
-        if len(fields) != columns:
-            raise DataFormatError(f"{path}:{line_no}: expected {columns} columns (as the header), got {len(fields)}")
+        if len(fields) < 7:
+            raise DataFormatError(f"{path}:{line_no}: expected at least 7 columns, got {len(fields)}")
         stamps.append(parse_timestamp(path, line_no, fields[0]))
         values.append(parse_floats(path, line_no, fields[1:7], "IMU"))
         line_nos.append(line_no)

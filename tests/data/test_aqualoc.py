@@ -174,8 +174,8 @@ def test_extra_named_columns_are_read_past(dataset_copy):
     np.testing.assert_array_equal(again.imu, expected.imu)
     path = _raw(dataset_copy, 1) / HARBOR.imu_csv(1)
     lines = path.read_text().splitlines()
-    _edit_line(path, 30, lines[29].rsplit(",", 1)[0])  # a row short of the header's columns
-    with pytest.raises(DataFormatError, match=r"harbor_imu_sequence_01\.csv:30: expected 8 columns \(as the header\), got 7"):
+    _edit_line(path, 30, lines[29].split(",", 1)[0] + ",1,2,3,4,5")  # a row short of the IMU's seven columns
+    with pytest.raises(DataFormatError, match=r"harbor_imu_sequence_01\.csv:30: expected at least 7 columns, got 6"):
         load_sequence(dataset_copy, 1)
 
 

@@ -42,8 +42,8 @@ def test_a_malformed_imu_row_is_read_as_written_or_refused_naming_the_file(tiny_
     except DataFormatError as err:
         assert re.match(rf"{re.escape(str(path))}(:\d+)?: ", str(err)), err
         return
-    if row.strip():  # accepted: then the row was a valid one and is read exactly
-        fields = [float(f) for f in row.split(",")]
+    if row.strip():  # accepted: then the row's first seven fields were valid and are read exactly
+        fields = [float(f) for f in row.split(",")[:7]]
         k = int(np.flatnonzero(imu.timestamps_ns == int(round(float(row.split(",")[0]))))[0])
         np.testing.assert_array_equal(np.hstack([imu.gyro[k], imu.accel[k]]), fields[1:])
 
