@@ -24,6 +24,9 @@ from duvio.errors import DataFormatError, write_text_atomic
 log = logging.getLogger(__name__)
 
 FORMATS = ("tum", "kitti", "euroc")
+MAX_REPEATED_FRACTION, MAX_REPEATED_ROWS = 0.1, 10
+"""More rows than both of these repeating a timestamp is not a recorder's slip but a wrong clock unit
+(seconds read as nanoseconds): refused, since dropping them would lose the data."""
 
 
 def _rows(
@@ -57,7 +60,8 @@ def increasing_rows(path: Path, times: np.ndarray, line_nos: list[int] | np.ndar
     one warning gives their count, and the first of each is kept). Every reader of timed rows uses it.
 
     Raises:
-        DataFormatError: a timestamp goes back, naming its line and the line before.
+        DataFormatError: a timestamp goes back, naming its line and the line before; or more than
+            :data:`MAX_REPEATED_FRACTION` of the rows (and :data:`MAX_REPEATED_ROWS`) repeat one.
     """
     steps = np.diff(times)
     back = np.flatnonzero(steps < 0)
@@ -65,6 +69,9 @@ def increasing_rows(path: Path, times: np.ndarray, line_nos: list[int] | np.ndar
         k = back[0] + 1
         raise DataFormatError(f"{path}:{line_nos[k]}: {what} {times[k].item()} goes back (line {line_nos[k - 1]} has {times[k - 1].item()})")
     repeated = np.flatnonzero(steps == 0) + 1
+    if repeated.size > max(MAX_REPEATED_FRACTION * len(times), MAX_REPEATED_ROWS):
+        raise DataFormatError(f"{path}:{line_nos[repeated[0]]}: {repeated.size} of {len(times)} rows repeat the {what} of the row "
+                              f"before (more than {MAX_REPEATED_FRACTION:.0%}); are the stamps in another unit than the file's?")
     if repeated.size:
         log.warning(f"{path}: {repeated.size} rows repeat the {what} of the row before (the first at line {line_nos[repeated[0]]}); "
                     f"the first row of each {what} is kept")

@@ -155,6 +155,15 @@ def test_repeated_rows_and_stamps_keep_the_first_row_of_each_stamp(dataset_copy,
     assert any("harbor_img_sequence_01.csv: 1 rows" in m and "line 7" in m for m in warned), warned
 
 
+def test_stamps_in_seconds_where_nanoseconds_are_expected_are_refused_not_dropped(dataset_copy):
+    path = _raw(dataset_copy, 1) / HARBOR.imu_csv(1)
+    lines = path.read_text().splitlines()
+    rows = [line.split(",", 1) for line in lines[1:]]
+    path.write_text("\n".join([lines[0]] + [f"{int(stamp) / 1e9:.6f},{rest}" for stamp, rest in rows]) + "\n")
+    with pytest.raises(DataFormatError, match=r"harbor_imu_sequence_01\.csv:3: \d+ of \d+ rows repeat the timestamp .* another unit"):
+        load_sequence(dataset_copy, 1)
+
+
 def test_two_frames_under_one_stamp_are_refused_naming_both_lines(dataset_copy):
     path = _raw(dataset_copy, 1) / HARBOR.image_csv(1)
     lines = path.read_text().splitlines()
