@@ -331,8 +331,8 @@ def unique_frames(path: Path, timestamps: np.ndarray, names: list[str], line_nos
     """The rows of an image CSV to keep: a row repeated whole is dropped (with a warning).
 
     Raises:
-        DataFormatError: a timestamp goes back, or two different frames share one (which is which
-            frame's time cannot be told), naming the lines.
+        DataFormatError: a timestamp goes back, or two different frames share one (whose time it
+            is cannot be told), naming the lines.
     """
     keep = increasing_rows(path, timestamps, line_nos)
     for dropped in np.setdiff1d(np.arange(len(names)), keep):

@@ -28,8 +28,8 @@ from duvio.data.aqualoc import (
     parse_timestamp,
     read_imu_csv,
     read_lines,
-    yaml_key,
     unique_frames,
+    yaml_key,
     yaml_numbers,
 )
 from duvio.data.records import Calibration, ImageIndex, PoseTrack, Recording
