@@ -233,6 +233,19 @@ def test_the_paired_table_pools_protocol_runs_pairing_seeds_only_within_each_run
     assert not (first / "paired.md").exists()  # several folders: written only where --out says
     subprocess.run([str(BIN / "python"), script, str(first), "--out", str(tmp_path / "one.md")], capture_output=True, check=True)
     assert "| turbid | 1.0 | h07 | e2e / U-VIO | 1.000 | 1 of 2 | 0.900 - 1.100 |" in (tmp_path / "one.md").read_text()
+    (tmp_path / "no_uvio" / "e2e").mkdir(parents=True)
+    refused = subprocess.run([str(BIN / "python"), script, str(tmp_path / "no_uvio")], capture_output=True, text=True)
+    assert refused.returncode != 0 and "no finished U-VIO job" in refused.stderr
+
+
+def test_the_committed_paired_tables_are_what_paired_py_reads_from_the_committed_metrics():
+    results = REPO / "experiments/dehazing_effect/results"
+    folders = sorted(p.parent for p in results.glob("paper_protocol*/paired.md"))
+    assert folders, "no committed paper-protocol results"
+    for folder in folders:
+        printed = subprocess.run([str(BIN / "python"), str(REPO / "experiments/dehazing_effect/paired.py"), str(folder), "--out", os.devnull],
+                                 capture_output=True, text=True, check=True).stdout
+        assert printed == (folder / "paired.md").read_text(), folder.name
 
 
 def _translating(steps: np.ndarray, height: float = 0.0) -> np.ndarray:

@@ -57,7 +57,8 @@ def varied_keys(runs: list[Run]) -> set[str]:
     return {k for k in keys if len({r.overrides.get(k) for r in runs}) > 1}
 
 
-def _overrides(path: Path) -> dict[str, str]:
+def read_overrides(path: Path) -> dict[str, str]:
+    """{key: value} of a Hydra ``overrides.yaml`` (``+``/``~`` prefixes dropped)."""
     entries = yaml.safe_load(path.read_text()) or []
     return dict(str(e).lstrip("+~").split("=", 1) for e in entries if "=" in str(e))
 
@@ -79,7 +80,7 @@ def _dehazer_metrics(path: Path) -> dict | None:
 
 def read_run(number: int | None, path: Path) -> Run:
     """A run folder: ``.hydra/overrides.yaml`` and ``metrics.json`` (or the last line of its log)."""
-    overrides = _overrides(path / ".hydra" / "overrides.yaml")
+    overrides = read_overrides(path / ".hydra" / "overrides.yaml")
     metrics_file = path / "metrics.json"
     if not metrics_file.is_file():
         return Run(number, path, overrides, None, f"no metrics.json (last log line: {_last_line(sorted(path.glob('*.log')))})")

@@ -2,7 +2,9 @@
 with the same seed (the A/A arm: with the seed 100 below), per scenario, severity and test sequence.
 
 Usage: python experiments/dehazing_effect/paired.py SWEEP_DIR [SWEEP_DIR ...] [--out FILE] -> prints the
-table and writes it to FILE (default: SWEEP_DIR/paired.md when one folder is given).
+table and writes it to FILE (default: SWEEP_DIR/paired.md when one folder is given). A SWEEP_DIR is a
+protocol run (arm sweeps ``uvio/``, ``e2e/``, ...) or its committed copy under ``results/``: per arm
+``metrics_ARM.json`` (or ``metrics_ARM_seedS.json``, one per seed) beside the ``overrides_ARM*.yaml`` it ran with.
 
 Arms are paired only within one folder (one protocol run, on one machine): a seed repeated on another
 machine is another pair, since the same seed's run differs across machines by more than the A/A spread.
@@ -19,21 +21,27 @@ from pathlib import Path
 
 import numpy as np
 
-from duvio.evaluation.sweep import read_sweep
+from duvio.evaluation.report import read_metrics
+from duvio.evaluation.sweep import read_overrides, read_sweep
 
 ARMS = ("duvio", "e2e", "control", "aa")
 AA_OFFSET = 100
 Cell = tuple[str, str, str]  # (scenario, severity, sequence)
 
 
-def errors(arm_dir: Path) -> dict[tuple[str, str, str, int], float]:
+def jobs(folder: Path, arm: str) -> list[tuple[dict[str, str], dict]]:
+    """(overrides, metrics) of each finished job of ``arm`` in a protocol run or its committed copy."""
+    if (folder / arm).is_dir():
+        return [(run.overrides, run.metrics) for run in read_sweep(folder / arm)[0] if run.metrics is not None]
+    files = sorted(folder.glob(f"metrics_{arm}.json")) + sorted(folder.glob(f"metrics_{arm}_seed*.json"))
+    return [(read_overrides(f.with_name(f.name.replace("metrics_", "overrides_", 1)).with_suffix(".yaml")), read_metrics(f)) for f in files]
+
+
+def errors(folder: Path, arm: str) -> dict[tuple[str, str, str, int], float]:
     """{(scenario, severity, sequence, seed): the model's translation RMSE, mean of thirds} of one arm."""
     found = {}
-    for run in read_sweep(arm_dir)[0]:
-        if run.metrics is None:
-            continue
-        o = run.overrides
-        for sequence, by_scenario in run.metrics.items():
+    for o, metrics in jobs(folder, arm):
+        for sequence, by_scenario in metrics.items():
             for scenario, methods in by_scenario.items():
                 found[(scenario, o.get("scenario.severity", "default"), sequence, int(o["seed"]))] = float(np.mean(methods["model"]["trans_rmse_m"]))
     return found
@@ -44,7 +52,9 @@ def ratios(sweeps: list[Path]) -> dict[tuple[Cell, str], list[float]]:
     ``ARM / U-VIO`` (U-VIO of the same seed) and ``e2e / control``."""
     found: dict[tuple[Cell, str], list[float]] = defaultdict(list)
     for sweep in sweeps:
-        arms = {name: errors(sweep / name) for name in ("uvio", *ARMS) if (sweep / name).is_dir()}
+        if not (uvio_errors := errors(sweep, "uvio")):
+            raise SystemExit(f"{sweep}: no finished U-VIO job (uvio/ or metrics_uvio*.json) to pair against")
+        arms = {"uvio": uvio_errors, **{name: errors(sweep, name) for name in ARMS}}
         for (*cell, seed), uvio in sorted(arms["uvio"].items()):
             cell = tuple(cell)
             for name in ARMS:
@@ -70,7 +80,7 @@ def table(sweeps: list[Path]) -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("sweeps", nargs="+", type=Path, help="paper_protocol.sh folders (arms uvio/, e2e/, ... in each)")
+    parser.add_argument("sweeps", nargs="+", type=Path, help="paper_protocol.sh folders (arms uvio/, e2e/, ... in each) or their committed copies")
     parser.add_argument("--out", type=Path, help="where to write the table (default: SWEEP_DIR/paired.md for one folder)")
     args = parser.parse_args()
     text = table(args.sweeps)
