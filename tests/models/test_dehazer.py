@@ -186,7 +186,7 @@ def test_the_perceptual_term_compares_frozen_vgg_features_from_the_local_file(tm
     assert torch.allclose(next(p for p in loss.parameters() if p.ndim == 4), conv1)  # the file's filters, for gray input
     g = torch.Generator().manual_seed(0)
     target, output = torch.rand(2, 1, 64, 96, generator=g), torch.rand(2, 1, 64, 96, generator=g).requires_grad_()
-    assert float(loss(target, target)) == 0.0
+    assert float(loss(target, target)) == pytest.approx(0.0, abs=1e-10)
     value = loss(output, target)
     assert value.item() > 0 and loss(target, output).item() == pytest.approx(value.item())
     assert PerceptualLoss(str(second))(output, target).item() != pytest.approx(value.item())
@@ -332,7 +332,7 @@ def test_the_pose_read_term_is_the_relative_error_of_the_translation_a_frozen_ne
     term = PoseReadLoss(net).train()
     assert not net.training and not any(p.requires_grad for p in net.parameters())
     clean_a, clean_b = torch.rand(3, 1, 32, 64), torch.rand(3, 1, 32, 64)
-    assert float(term(clean_a, clean_b, clean_a, clean_b)) == 0.0
+    assert float(term(clean_a, clean_b, clean_a, clean_b)) == pytest.approx(0.0, abs=1e-10)  # the last bits differ between CPUs' kernels
     seen_a = (0.6 * clean_a + 0.2).requires_grad_(True)
     value = term(seen_a, clean_b, clean_a, clean_b)
     with torch.no_grad():  # the network's own forward over a two-frame window, an IMU of noise: vision masks it out
