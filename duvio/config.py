@@ -289,7 +289,8 @@ class DehazerRef:
     """A trained dehazer in front of the pose network (DU-VIO); ``checkpoint=None``: U-VIO.
 
     Attributes:
-        checkpoint: a ``duvio-train-dehazer`` output (``dehazer.pt``).
+        checkpoint: a ``duvio-train-dehazer`` output (``dehazer.pt``), or a DU-VIO ``duvio-train`` checkpoint
+            whose dehazer is taken (:func:`duvio.models.dehazer.read_dehazer`).
         trainable: fine-tune the dehazer through the pose loss (end to end), in its own learning-rate
             group, anchored to the clean frames by ``fidelity_weight`` * (log-MSE + ``temporal_weight`` *
             the temporal term); ``false``: frozen, as the paper has it.
@@ -364,8 +365,9 @@ class EvalConfig:
         progress: show progress bars.
         carry_state: carry the LSTM state from window to window (VS-VIO, the paper); ``false`` starts
             every window from a zero state, as training does.
-        dehazer_checkpoint: a dehazer file put in front of the encoder instead of the checkpoint's own (or in
-            front of a U-VIO checkpoint): a dehazer's effect on a network that never saw its output.
+        dehazer_checkpoint: a dehazer file (or a DU-VIO checkpoint's dehazer) put in front of the encoder instead
+            of the checkpoint's own (or in front of a U-VIO checkpoint): a dehazer's effect on a network that
+            never saw its output.
         time_symmetric: also play the frames backwards and average each frame pair's two motion
             estimates (twice the compute; cancels a constant bias, :func:`duvio.evaluation.trajectories.predict`):
             ``off``; ``sequence``: the whole sequence backwards (offline); ``window``: each window
@@ -530,7 +532,8 @@ class DehazeEvalConfig:
     """``duvio-eval-dehazer``: a dehazer and the classical baselines on the test sequences' frames.
 
     Attributes:
-        ckpt_path: a dehazer file or a ``duvio-train-dehazer`` checkpoint.
+        ckpt_path: a dehazer file, a ``duvio-train-dehazer`` checkpoint, or a DU-VIO ``duvio-train`` checkpoint
+            (its dehazer, as end-to-end training left it).
         data: the data (its ``image_size`` and ``cache_size`` are taken from the dehazer file).
         image_size: (W, H) to evaluate at instead of the size the dehazer was trained at.
         scenarios: one evaluation per scenario.

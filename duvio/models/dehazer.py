@@ -191,21 +191,35 @@ def save_dehazer(path: str | os.PathLike, spec: dict, module: nn.Module) -> None
         torch.save({"format": DEHAZER_FORMAT, "spec": dict(spec), "state_dict": module.state_dict()}, tmp)
 
 
+def _prefixed(state: dict, prefix: str) -> dict:
+    """The entries of ``state`` under ``prefix``, the prefix taken off."""
+    return {k[len(prefix):]: v for k, v in state.items() if k.startswith(prefix)}
+
+
 def read_dehazer(path: str | os.PathLike) -> tuple[dict, dict]:
-    """Reads a dehazer file or a ``duvio-train-dehazer`` Lightning checkpoint -> (spec, state_dict)."""
+    """Reads a dehazer -> (spec, state_dict).
+
+    Args:
+        path: a dehazer file, a ``duvio-train-dehazer`` Lightning checkpoint, or a ``duvio-train`` checkpoint of
+            DU-VIO (the dehazer in front of its pose network, fine-tuned there when ``dehazer.trainable``).
+    """
     path = Path(path).expanduser()
     content = read_torch_file(path, "dehazer checkpoint")
     if isinstance(content, dict) and content.get("format") == DEHAZER_FORMAT:
         return content["spec"], content["state_dict"]
-    generator = content.get("hyper_parameters", {}).get("generator") if isinstance(content, dict) else None
-    if generator is None:
-        raise ValueError(
-            f"{path}: not a duvio dehazer file (format {DEHAZER_FORMAT!r}) nor a duvio-train-dehazer checkpoint"
-        )
-    prefix = "generator."
-    state = {k[len(prefix):]: v for k, v in content["state_dict"].items() if k.startswith(prefix)}
-    frames = content["hyper_parameters"].get("frames")
-    return {"name": "generator", **generator, **({"frames": frames} if frames else {})}, state
+    hparams = content.get("hyper_parameters", {}) if isinstance(content, dict) else {}
+    if hparams.get("generator") is not None:
+        frames = hparams.get("frames")
+        spec = {"name": "generator", **hparams["generator"], **({"frames": frames} if frames else {})}
+        return spec, _prefixed(content["state_dict"], "generator.")
+    if "dehazer" in hparams and "model" in hparams:  # a duvio-train (pose) checkpoint
+        if not hparams["dehazer"]:
+            raise ValueError(f"{path}: a U-VIO checkpoint, with no dehazer in front of its pose network")
+        return dict(hparams["dehazer"]), _prefixed(content["state_dict"], "dehazer.")
+    raise ValueError(
+        f"{path}: not a duvio dehazer file (format {DEHAZER_FORMAT!r}), nor a duvio-train-dehazer checkpoint, "
+        "nor a DU-VIO duvio-train checkpoint"
+    )
 
 
 def frozen(module: nn.Module) -> nn.Module:

@@ -250,6 +250,28 @@ def test_the_identity_control_has_the_dehazers_architecture_at_its_identity_star
         check_train(compose_config("train", ["dehazer.checkpoint=x.pt", "dehazer.start=identity"]))
 
 
+def _lightning_checkpoint(task: PoseTask, path) -> None:
+    trainer = L.Trainer(logger=False, enable_checkpointing=False, enable_progress_bar=False)
+    trainer.strategy.connect(task)
+    trainer.save_checkpoint(path)
+
+
+def test_the_dehazer_a_du_vio_checkpoint_fine_tuned_is_read_back_from_it(tmp_path):
+    task = _end_to_end(tmp_path, "dehazer.trainable=true")
+    with torch.no_grad():  # as fine-tuning would: off the file's weights
+        task.dehazer.head.bias.add_(torch.tensor([0.1, -0.03]))
+    _lightning_checkpoint(task, tmp_path / "du_vio.ckpt")
+    spec, dehazer = load_dehazer(tmp_path / "du_vio.ckpt")
+    assert spec == task.hparams.dehazer
+    frames = torch.rand(2, 3, 1, SIZE[1], SIZE[0])
+    task.eval()
+    with torch.no_grad():
+        torch.testing.assert_close(dehazer(frames.flatten(0, 1)).view_as(frames), task.dehaze(frames))
+    _lightning_checkpoint(PoseTask(frames=FRAMES, model=SMALL), tmp_path / "u_vio.ckpt")
+    with pytest.raises(ValueError, match="u_vio.ckpt: a U-VIO checkpoint"):
+        read_dehazer(tmp_path / "u_vio.ckpt")
+
+
 def test_the_fidelity_anchor_is_the_log_mse_plus_the_temporal_term():
     from duvio.tasks.dehaze import LOG_MSE_FLOOR
 
