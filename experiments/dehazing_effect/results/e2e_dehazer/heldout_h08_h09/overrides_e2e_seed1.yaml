@@ -1,0 +1,6 @@
+- ckpt_path=outputs/pp24/s1/e2e/0/checkpoints/last.ckpt
+- dehazer_checkpoint=null
+- scenarios=[turbid]
+- severity=1.0
+- data.test_sequences=[8,9]
+- progress=False

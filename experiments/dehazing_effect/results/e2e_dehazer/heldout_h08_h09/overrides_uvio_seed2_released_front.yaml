@@ -1,0 +1,6 @@
+- ckpt_path=outputs/pp26/s2/uvio/0/checkpoints/last.ckpt
+- dehazer_checkpoint=experiments/dehazing_effect/dehazer_pose_features.pt
+- scenarios=[turbid]
+- severity=1.0
+- data.test_sequences=[8,9]
+- progress=False
