@@ -1,0 +1,4 @@
+- ckpt_path=outputs/pp24/s1/uvio/0/checkpoints/last.ckpt
+- scenarios=[original]
+- data.test_sequences=[1,7]
+- progress=False

@@ -1,0 +1,4 @@
+- ckpt_path=outputs/pp26/s2/uvio/0/checkpoints/last.ckpt
+- scenarios=[original]
+- data.test_sequences=[1,7]
+- progress=False
