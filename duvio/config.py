@@ -85,6 +85,10 @@ class DataConfig:
             ``root`` is the default synthetic location (:func:`default_synthetic_root`), ``true`` anywhere
             duvio may write, ``false`` never. Elsewhere a missing sequence is an error naming the path.
         seed: seed of that generation.
+        order_seed: seed of the training order, its time-reversal draws, the loaders' workers and the
+            dehazer's natural training crops; ``None`` (the default) takes the run's ``seed``, so that a
+            seed sweep varies them too. Runs made before it existed used ``data.seed`` (0) at every
+            seed: ``data.order_seed=0`` reproduces them.
         seq_len: frames per training window (paper: 11).
         stride: frames between the starts of training windows.
         time_reversal: probability that a training window is played backwards (frames reversed,
@@ -112,6 +116,7 @@ class DataConfig:
     cache_dir: str = "${oc.env:DUVIO_CACHE_DIR,data/cache}"
     generate: bool | None = None
     seed: int = 0
+    order_seed: int | None = None
     seq_len: int = 11
     stride: int = 1
     time_reversal: float = 0.0

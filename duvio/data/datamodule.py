@@ -90,9 +90,11 @@ class SequenceStore:
 class _DeviceTransformDataModule(L.LightningDataModule):
     """Shared plumbing: the store, the datasets, the loaders and the current split."""
 
-    def __init__(self, data: DataConfig, progress: bool = True) -> None:
+    def __init__(self, data: DataConfig, progress: bool = True, seed: int = 0) -> None:
         super().__init__()
         self.data = data
+        order_seed = getattr(data, "order_seed", None)
+        self.order_seed = int(seed if order_seed is None else order_seed)
         self.store = SequenceStore(data, progress)
         self.image_size = (int(data.image_size[0]), int(data.image_size[1]))
         self.appearance = appearance_jitter(data.appearance) if data.appearance else None
@@ -123,8 +125,8 @@ class _DeviceTransformDataModule(L.LightningDataModule):
         return {"num_replicas": trainer.world_size if trainer else 1, "rank": trainer.global_rank if trainer else 0}
 
     def training_order(self, dataset: Dataset) -> TrainingOrder:
-        """The training split's sampler: shuffled by ``(data.seed, epoch)``, so that resuming is exact."""
-        self.order = TrainingOrder(dataset, self.data.seed, self.time_reversal, self.next_epoch, **self._replicas())
+        """The training split's sampler: shuffled by ``(order_seed, epoch)``, so that resuming is exact."""
+        self.order = TrainingOrder(dataset, self.order_seed, self.time_reversal, self.next_epoch, **self._replicas())
         return self.order
 
     def state_dict(self) -> dict:
@@ -144,7 +146,7 @@ class _DeviceTransformDataModule(L.LightningDataModule):
             num_workers=workers,
             persistent_workers=workers > 0,
             pin_memory=torch.cuda.is_available(),
-            generator=torch.Generator().manual_seed(self.data.seed),  # worker seeds, not drawn from the global generator
+            generator=torch.Generator().manual_seed(self.order_seed),  # worker seeds, not drawn from the global generator
         )
 
     def on_after_batch_transfer(self, batch: dict, dataloader_idx: int) -> dict:
@@ -171,6 +173,7 @@ class PoseDataModule(_DeviceTransformDataModule):
         splits: the splits this module serves (only their sequences are prepared).
         water: the ``turbid`` scenario's ranges (``None``: the defaults).
         keep_clean: keep the training frames before degradation (an end-to-end dehazer's anchor).
+        seed: the run's seed: the training order's unless ``data.order_seed`` is set.
     """
 
     def __init__(
@@ -181,8 +184,9 @@ class PoseDataModule(_DeviceTransformDataModule):
         splits: tuple[str, ...] = SPLITS,
         water: WaterConfig | None = None,
         keep_clean: bool = False,
+        seed: int = 0,
     ) -> None:
-        super().__init__(data, progress)
+        super().__init__(data, progress, seed)
         self.keep_clean = keep_clean
         unknown = set(splits) - set(SPLITS)
         if unknown:
@@ -274,7 +278,8 @@ class DehazeDataModule(_DeviceTransformDataModule):
         data: the data config (``batch_size`` counts frames here).
         scenarios: the disturbances to undo.
         severity: their severity (``None``: paper defaults).
-        seed: seeds the validation and test degradations.
+        seed: seeds the validation and test degradations, and the training order unless ``data.order_seed``
+            is set.
         train_fraction: share of each sequence used for training (paper: 80 % of all images).
         gap_frames: frames left out between the training and validation parts.
         test_every: frame step on the test sequences.
@@ -310,7 +315,7 @@ class DehazeDataModule(_DeviceTransformDataModule):
         test_images: str = "sequences",
         natural_test_frames: int = 64,
     ) -> None:
-        super().__init__(data, progress)
+        super().__init__(data, progress, seed)
         self.stages = tuple(stages)
         if not scenarios:
             raise ValueError("at least one scenario is needed")
@@ -372,7 +377,7 @@ class DehazeDataModule(_DeviceTransformDataModule):
         """The training frames and, after them, as many natural crops as ``natural_share`` asks, at their size."""
         height, width = frames[0]["frame"].shape[-2:]
         count = round(len(frames) * self.natural_share / (1.0 - self.natural_share))
-        natural = NaturalFrames(NATURAL_TRAIN, (width, height), count, self.data.seed, self.next_frame, first_index=len(frames))
+        natural = NaturalFrames(NATURAL_TRAIN, (width, height), count, self.order_seed, self.next_frame, first_index=len(frames))
         return ConcatDataset([frames, natural])
 
     def _positions(self, sequence: SyncedSequence, split: str) -> np.ndarray:

@@ -219,7 +219,7 @@ class TrainingOrder(DistributedSampler):
 
     Args:
         dataset: the training items.
-        seed: the data seed.
+        seed: the order's seed (the run's, or ``data.order_seed``).
         time_reversal: probability that a window is played backwards; above 0 the sampler yields
             ``(index, reverse)`` keys (:class:`PoseWindows`), else plain indices.
         start_epoch: the epoch of the first iteration.

@@ -48,7 +48,7 @@ def train_pose(cfg: TrainConfig, run_dir: Path) -> float:
     L.seed_everything(cfg.seed, workers=True)
     task = PoseTask.from_config(cfg)  # a missing dehazer or init_from file fails before any data is generated
     ensure_splits(cfg.data, ("train", "val", "test"))  # what the data module requires, test included
-    module = PoseDataModule(cfg.data, cfg.scenario, water=cfg.water, keep_clean=cfg.dehazer.trainable)
+    module = PoseDataModule(cfg.data, cfg.scenario, water=cfg.water, keep_clean=cfg.dehazer.trainable, seed=cfg.seed)
     summary = HParamsSummary(pose_run_params(cfg, task.hparams.dehazer), pose_run_metrics(cfg))
     checkpoints = fit(task, module, cfg, run_dir, cfg.monitor, absolute(cfg.ckpt_path) if cfg.ckpt_path else None, (summary,))
     best = best_score(checkpoints)

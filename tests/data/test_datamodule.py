@@ -290,3 +290,39 @@ def test_natural_crops_join_the_dehazers_training_frames_in_their_share_and_can_
         DehazeDataModule(_data(tiny_dataset[0], tmp_path), natural_share=1.0)
     with pytest.raises(ValueError, match="test_images='photos'"):
         DehazeDataModule(_data(tiny_dataset[0], tmp_path), test_images="photos")
+
+
+def _first_epoch(module) -> list:
+    module.prepare_data()
+    module.setup("fit")
+    return list(module.training_order(module.datasets["train"]))
+
+
+def test_the_runs_seed_orders_the_training_items_unless_data_order_seed_pins_it(tiny_dataset, tmp_path):
+    """A seed sweep varies the window order and its time reversal; ``data.order_seed`` pins them."""
+    data = _data(tiny_dataset[0], tmp_path, time_reversal=0.5, stride=1)
+    pinned = OmegaConf.merge(data, {"order_seed": 0})
+    pose = {(seed, pin): _first_epoch(PoseDataModule(d, ScenarioConfig(), progress=False, seed=seed))
+            for seed, pin, d in ((0, False, data), (3, False, data), (3, True, pinned))}
+    assert pose[3, False] != pose[0, False] and pose[3, True] == pose[0, False]
+    assert {reverse for _, reverse in pose[3, False]} == {True, False}
+    dehazer = [_first_epoch(DehazeDataModule(data, ["turbid"], seed=seed, gap_frames=2, progress=False)) for seed in (0, 3, 3)]
+    assert dehazer[0] != dehazer[1] and dehazer[1] == dehazer[2]
+
+
+def test_duvio_train_hands_its_seed_to_the_training_order(tiny_dataset, tmp_path, monkeypatch):
+    from duvio.training import runs
+    from tests.conftest import compose_config, tiny_overrides
+
+    class Stop(Exception):
+        pass
+
+    def stop(task, module, *args, **kwargs):
+        raise Stop(module.order_seed)
+
+    monkeypatch.setattr(runs, "fit", stop)
+    for overrides, expected in ((["seed=5"], 5), (["seed=5", "data.order_seed=2"], 2)):
+        cfg = compose_config("train", ["experiment=quickstart", *tiny_overrides(tiny_dataset[0], tmp_path / "cache"), *overrides])
+        with pytest.raises(Stop) as stopped:
+            runs.train_pose(cfg, tmp_path / "run")
+        assert stopped.value.args == (expected,)
