@@ -6,10 +6,12 @@
 #   duvio    DEHAZER_FILE frozen in front (the paper's DU-VIO)
 #   e2e      DEHAZER_FILE fine-tuned through the pose loss (dehazer.trainable)
 #   control  DEHAZER_FILE's architecture from its identity start, fine-tuned alike (same capacity)
-#   aa       U-VIO again with the seeds offset by 100: the noise floor of a paired comparison (A/A)
+#   aa       U-VIO again with the seeds offset by 100: the noise floor of a paired comparison (A/A); the run's
+#            seed sets the training order, so the A/A also trains on another order than its pair
 # then duvio-report per arm and paired.py's table. Usage: paper_protocol.sh DEHAZER_FILE [SWEEP_DIR]
 # (SEEDS=0,1,2,3,4; SEVERITIES=0.5,1.0; SCENARIOS=original,turbid; ARMS="uvio duvio e2e control aa", uvio
-# always; EXTRA: more duvio-train overrides).
+# always; EXTRA: more duvio-train overrides; EXTRA=data.order_seed=0 puts every arm on seed 0's order, as the
+# committed seeds 0-3 ran before the run's seed set the order).
 set -euo pipefail
 here=$(dirname "$0")
 dehazer=$(realpath "$1"); sweep=${2:-outputs/paper_protocol}
