@@ -1,0 +1,5 @@
+- ckpt_path=outputs/pp28/s4/aa/0/checkpoints/last.ckpt
+- scenarios=[turbid]
+- severity=1.0
+- data.test_sequences=[8,9]
+- progress=False
