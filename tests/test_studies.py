@@ -382,3 +382,22 @@ def test_the_shrunk_read_scores_u_vios_read_times_each_factor_beside_each_dehaze
         assert float(rows[model][1]) == pytest.approx(rmse(read) / raw, abs=1e-3)
     assert float(rows["U-VIO x 0.5"][0]) < raw  # under that noise, reading half the motion scores better per frame
     assert float(rows["U-VIO x 0.5"][2].rstrip(" |")) > float(rows["U-VIO x 1"][2].rstrip(" |")), "and drifts further"
+
+
+def test_the_natural_bounds_undo_a_veil_blind_when_the_frame_holds_a_black_and_any_gain_given_the_clean_frame():
+    import importlib.util
+
+    import torch
+
+    spec = importlib.util.spec_from_file_location("natural_bounds", REPO / "experiments/dehazing_effect/natural_bounds.py")
+    bounds = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bounds)
+    clean = torch.rand(2, 1, 24, 32)
+    clean[:, :, :4] = 0.0  # a sixth of each frame is black
+    mean = clean.mean(dim=(1, 2, 3), keepdim=True)
+    veiled = mean + 0.4 * (clean - mean)  # contrast lost about the mean, as after the auto-gain
+    assert torch.allclose(bounds.black_point(veiled), clean, atol=1e-5)
+    assert torch.allclose(bounds.oracle_affine(0.3 * clean + 0.5, clean), clean, atol=1e-5)
+    lifted = clean.clone()
+    lifted[:, :, :4] = 0.2  # a clean frame without a black: the blind stretch changes it all the same
+    assert not torch.allclose(bounds.black_point(lifted), lifted, atol=1e-2)
