@@ -52,8 +52,10 @@ def main(argv: list[str]) -> None:
         cfg = compose("train_dehazer", ["experiment=dehazer_odometry"])
     cfg = OmegaConf.merge(OmegaConf.structured(DehazeTrainConfig), cfg)
     dehazers = {file: load_dehazer(file)[1].eval() for file in files}
-    print(f"| turbid at {severity} | raw | black point | oracle affine | " + " | ".join(dehazers) + " |")
-    print("|---" * (4 + len(dehazers)) + "|")
+    methods = {"raw": lambda d, c: d, "black point": lambda d, c: black_point(d), "oracle affine": oracle_affine,
+               **{file: (lambda d, c, net=net: net(d)) for file, net in dehazers.items()}}
+    print(f"| turbid at {severity} | " + " | ".join(methods) + " |")
+    print("|---" * (1 + len(methods)) + "|")
     for row in ("natural (held out)", "natural (training photographs)", "seabed (h01, h07)"):
         images = "sequences" if row.startswith("seabed") else "natural"
         data = DehazeDataModule(cfg.data, ["turbid"], severity, 0, test_every=5, progress=False, stages=("test",),
@@ -63,8 +65,6 @@ def main(argv: list[str]) -> None:
         if row == "natural (training photographs)":
             held_out = data.datasets["test"]
             data.datasets["test"] = NaturalFrames(NATURAL_TRAIN, held_out.size, len(held_out), held_out.seed)
-        methods = {"raw": lambda d, c: d, "black point": lambda d, c: black_point(d), "oracle affine": oracle_affine,
-                   **{file: (lambda d, c, net=net: net(d)) for file, net in dehazers.items()}}
         psnr = {name: image_metrics() for name in methods}
         with torch.no_grad():
             for batch in data.test_dataloader():
