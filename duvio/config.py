@@ -304,6 +304,9 @@ class DehazerRef:
         lr: the dehazer's learning rate when trainable.
         fidelity_weight: weight of the image-fidelity anchor.
         temporal_weight: weight of the temporal term inside the anchor.
+        keep_raw: the encoder sees the raw frame beside the dehazed one (two channels a frame; the
+            dehazed channel's first filters start at zero from a one-channel ``init_from``, so the run
+            starts as that U-VIO and learns how much of the dehazer to use); ``false``: the dehazed frame only.
     """
 
     checkpoint: str | None = None
@@ -312,6 +315,7 @@ class DehazerRef:
     lr: float = 1e-5
     fidelity_weight: float = 0.1
     temporal_weight: float = 100.0
+    keep_raw: bool = False
 
 
 @dataclass
@@ -625,8 +629,9 @@ def check_optim(lr: float, betas: list[float], prefix: str, weight_decay: float 
 
 def check_train(cfg: TrainConfig) -> None:
     """Every value of a ``duvio-train`` config that can be checked without data."""
-    if cfg.require_dehazer and not cfg.dehazer.checkpoint:
-        raise ValueError("this preset trains DU-VIO: pass dehazer.checkpoint=FILE (a duvio-train-dehazer output)")
+    if (cfg.require_dehazer or cfg.dehazer.keep_raw) and not cfg.dehazer.checkpoint:
+        key = "dehazer.keep_raw stacks the raw frame beside the dehazed one" if cfg.dehazer.keep_raw else "this preset trains DU-VIO"
+        raise ValueError(f"{key}: pass dehazer.checkpoint=FILE (a duvio-train-dehazer output)")
     _require(cfg.dehazer.start in ("trained", "identity"), "dehazer.start", cfg.dehazer.start, "trained or identity")
     if cfg.dehazer.start == "identity" and not cfg.dehazer.trainable:
         raise ValueError("dehazer.start=identity is the end-to-end arm's control: it needs dehazer.trainable=true")

@@ -1,8 +1,8 @@
 """Exports for a vehicle: the pose network as one streaming step (a frame pair, the LSTM state in and
 out) and the dehazer, as ONNX (run with onnxruntime) and TorchScript; ``duvio-export``.
 
-The step's inputs are fixed in shape (one pair at the checkpoint's image size): ``frames`` (1, 2, 1,
-H, W) in [0, 1], ``imu`` (1, 1, 11, 6), ``gyro_rotation`` (1, 1, 3) (ignored without the gyro
+The step's inputs are fixed in shape (one pair at the checkpoint's image size): ``frames`` (1, 2, C,
+H, W) in [0, 1] (C = 1, or 2 for ``dehazer.keep_raw``: the raw frame, then the dehazed one), ``imu`` (1, 1, 11, 6), ``gyro_rotation`` (1, 1, 3) (ignored without the gyro
 prior), ``h`` and ``c`` (layers, 1, hidden), zeros at the start; outputs ``motion`` (1, 1, 6),
 ``h_out``, ``c_out``. :class:`duvio.streaming.StreamingVIO` prepares the same inputs.
 """
@@ -40,7 +40,7 @@ def pose_example(task: PoseTask) -> tuple[Tensor, ...]:
     width, height = task.frames["image_size"]
     lstm = task.net.lstm
     state = torch.zeros(lstm.num_layers, 1, lstm.hidden_size)
-    return torch.rand(1, 2, 1, height, width), torch.zeros(1, 1, task.net.inertial.window, 6), torch.zeros(1, 1, 3), state, state.clone()
+    return torch.rand(1, 2, task.net.frame_channels, height, width), torch.zeros(1, 1, task.net.inertial.window, 6), torch.zeros(1, 1, 3), state, state.clone()
 
 
 def _export(module: nn.Module, example: tuple[Tensor, ...], path: Path, fmt: str, inputs: tuple[str, ...], outputs: tuple[str, ...]) -> Path:
@@ -66,6 +66,6 @@ def export_task(task: PoseTask, out_dir: Path, formats: tuple[str, ...] = FORMAT
     for fmt in formats:
         written.append(_export(PoseStep(task), pose_example(task), Path(out_dir) / f"pose_step{suffix[fmt]}", fmt, POSE_INPUTS, POSE_OUTPUTS))
         if task.dehazer is not None:
-            frame = pose_example(task)[0][:, 0]
+            frame = pose_example(task)[0][:, 0, :1]
             written.append(_export(task.dehazer, (frame,), Path(out_dir) / f"dehazer{suffix[fmt]}", fmt, ("degraded",), ("dehazed",)))
     return written

@@ -122,13 +122,17 @@ class DUVIONet(nn.Module):
     Args:
         config: widths and dropout.
         image_size: (W, H) of the frames (the data's).
+        frame_channels: channels of each frame (1: grayscale; 2: the raw and the dehazed frame stacked,
+            ``dehazer.keep_raw``).
     """
 
-    def __init__(self, config: ModelConfig, image_size: tuple[int, int] | list[int]) -> None:
+    def __init__(self, config: ModelConfig, image_size: tuple[int, int] | list[int], frame_channels: int = 1) -> None:
         super().__init__()
         self.config = config
+        self.frame_channels = frame_channels
         self.visual = FlowNetSEncoder(
-            tuple(image_size), list(config.encoder_channels), list(config.encoder_dropout), config.visual_dim
+            tuple(image_size), list(config.encoder_channels), list(config.encoder_dropout), config.visual_dim,
+            in_channels=2 * frame_channels,
         )
         self.inertial = InertialEncoder(config.imu_window, list(config.inertial_channels), config.inertial_dim)
         self.fusion = build_fusion(config.fusion, config.visual_dim + config.inertial_dim)
@@ -176,7 +180,7 @@ class DUVIONet(nn.Module):
         """Regresses the relative poses of a window.
 
         Args:
-            frames: (B, T, 1, H, W) frames in [0, 1].
+            frames: (B, T, C, H, W) frames in [0, 1], C = ``frame_channels``.
             imu: (B, T-1, window, 6) raw IMU per frame pair.
             state: LSTM (h, c) carried from the previous window, or ``None``.
             modality: ``both``, or ``vision`` / ``inertial`` to mask the other encoder's features
@@ -242,6 +246,18 @@ def rgb_pair_conv1_to_gray(weight: Tensor, in_channels: int) -> Tensor:
     return weight.view(weight.shape[0], in_channels, 3, *weight.shape[2:]).sum(dim=2)
 
 
+def widen_pair_conv1(weight: Tensor, frame_channels: int) -> Tensor:
+    """Maps a conv1 weight (out, 2, k, k) over two grayscale frames to frames of ``frame_channels`` channels
+    stacked (out, 2 * frame_channels, k, k): each frame's first channel keeps its filter, the added channels
+    start at zero, so the widened encoder reads exactly what the narrow one read until training moves them.
+    """
+    if weight.shape[1] != 2:
+        raise ValueError(f"cannot widen a conv1 with {weight.shape[1]} input channels (expected 2 grayscale frames)")
+    wide = weight.new_zeros(weight.shape[0], 2, frame_channels, *weight.shape[2:])
+    wide[:, :, 0] = weight
+    return wide.flatten(1, 2)
+
+
 def load_flownets_checkpoint(encoder: FlowNetSEncoder, path: str | os.PathLike) -> list[str]:
     """Loads a FlowNetS checkpoint (``{"state_dict": ...}`` in a ``.pth.tar``) into the encoder.
 
@@ -268,7 +284,9 @@ def load_flownets_checkpoint(encoder: FlowNetSEncoder, path: str | os.PathLike) 
         if key.split(".")[0] not in layer_names or key not in target:
             continue
         if key == "conv1.0.weight":
-            value = rgb_pair_conv1_to_gray(value, target[key].shape[1])
+            value = rgb_pair_conv1_to_gray(value, 2)
+            if target[key].shape[1] != 2:  # frames of several channels: the raw one takes the filters
+                value = widen_pair_conv1(value, target[key].shape[1] // 2)
         if value.shape != target[key].shape:
             raise ValueError(f"{path}: {key} has shape {tuple(value.shape)}, the encoder expects {tuple(target[key].shape)}")
         loaded[key] = value

@@ -1,4 +1,5 @@
-"""PoseTask: trains the DU-VIO network (U-VIO without a dehazer, DU-VIO with a frozen one)."""
+"""PoseTask: trains the DU-VIO network (U-VIO without a dehazer, DU-VIO with a frozen one, or the raw and
+the dehazed frame together)."""
 
 from __future__ import annotations
 
@@ -18,13 +19,14 @@ from duvio.errors import DataFormatError, read_torch_file
 from duvio.geometry import ROTATION, TRANSLATION
 from duvio.models.dehazer import build_dehazer, frozen, load_dehazer
 from duvio.models.derotation import euler_xyz_to_matrix, training_camera
-from duvio.models.vio import DUVIONet
+from duvio.models.vio import DUVIONet, widen_pair_conv1
 from duvio.tasks.dehaze import log_mse, temporal_l1
 from duvio.tasks.schedule import check_schedule, cosine_schedules
 
 log = logging.getLogger(__name__)
 
 DEFAULT_ROTATION_WEIGHT = 100.0
+CONV1 = "net.visual.conv1.0.weight"
 TARGETS = ("per_frame", "measured")
 """What the loss compares with: the per-frame reference (interpolated between AQUALOC's measured
 poses), or the measured motions between consecutive ground-truth frames."""
@@ -120,6 +122,10 @@ class PoseTask(L.LightningModule):
             so that evaluation prepares frames alike.
         target: one of :data:`TARGETS` for training (validation always uses ``per_frame``, so that
             runs with either target are compared on one loss).
+        keep_raw: the encoder sees the raw frame and the dehazed one stacked (two channels a frame),
+            not the dehazed one alone; :meth:`load_network_weights` from a one-channel network starts the
+            dehazed channel's filters at zero, so the run starts as that network and learns how much of
+            the dehazed frame to read.
     """
 
     def __init__(
@@ -135,15 +141,18 @@ class PoseTask(L.LightningModule):
         frames: dict | None = None,
         target: str = "per_frame",
         dehazer_training: dict | None = None,
+        keep_raw: bool = False,
     ) -> None:
         super().__init__()
         check_schedule(schedule)
         if target not in TARGETS:
             raise ValueError(f"unknown optim.target {target!r}; known: {TARGETS}")
+        if keep_raw and not dehazer:
+            raise ValueError("dehazer.keep_raw stacks the raw frame beside the dehazed one: it needs dehazer.checkpoint")
         self.save_hyperparameters()
         widths = {k: v for k, v in model.items() if k != "image_size"}  # files before 0.2 kept the size here too
         self.frames = dict(frames) if frames else {"image_size": list(model["image_size"]), "cache_size": None}
-        self.net = DUVIONet(ModelConfig(**widths), self.frames["image_size"])
+        self.net = DUVIONet(ModelConfig(**widths), self.frames["image_size"], frame_channels=2 if keep_raw else 1)
         self.dehazer = build_dehazer(dehazer) if dehazer else None
         if self.dehazer is not None and dehazer_training is None:
             frozen(self.dehazer)
@@ -157,7 +166,7 @@ class PoseTask(L.LightningModule):
         optim = OmegaConf.to_container(cfg.optim, resolve=True)
         training = {k: cfg.dehazer[k] for k in ("lr", "fidelity_weight", "temporal_weight")} if cfg.dehazer.trainable else None
         task = cls(model=OmegaConf.to_container(cfg.model, resolve=True), dehazer=spec, dehazer_training=training,
-                   frames=frame_sizes(cfg.data), **{**optim, "betas": tuple(optim["betas"])})
+                   frames=frame_sizes(cfg.data), keep_raw=cfg.dehazer.keep_raw, **{**optim, "betas": tuple(optim["betas"])})
         if dehazer is not None and cfg.dehazer.start == "trained":  # identity: the architecture's own start
             task.dehazer.load_state_dict(dehazer.state_dict())
         if cfg.init_from:
@@ -177,12 +186,16 @@ class PoseTask(L.LightningModule):
         return cls.load_from_checkpoint(path, map_location="cpu", weights_only=True), checkpoint
 
     def load_network_weights(self, path: Path) -> None:
-        """Starts from the network weights of another run's checkpoint (nothing else of it)."""
+        """Starts from the network weights of another run's checkpoint (nothing else of it); a one-channel
+        network's first filters are widened for ``keep_raw`` (:func:`~duvio.models.vio.widen_pair_conv1`)."""
         checkpoint = read_torch_file(path, "init_from checkpoint")
         if not isinstance(checkpoint, dict) or not isinstance(checkpoint.get("state_dict"), dict):
             raise DataFormatError(f"{path}: not a Lightning checkpoint (no state_dict)")
         weights = {k: v for k, v in checkpoint["state_dict"].items() if k.startswith("net.")}
         own = self.state_dict()
+        first = weights.get(CONV1)
+        if first is not None and own[CONV1].shape[1] != first.shape[1] and first.shape[1] == 2:
+            weights[CONV1] = widen_pair_conv1(first, self.net.frame_channels)
         mismatched = [k for k, v in weights.items() if k not in own or own[k].shape != v.shape]
         if mismatched or not weights:
             raise ValueError(f"{path}: its network does not match this config's model (first mismatch: {(mismatched or ['no net.* weights'])[0]})")
@@ -210,11 +223,13 @@ class PoseTask(L.LightningModule):
         return self
 
     def dehaze(self, frames: Tensor) -> Tensor:
-        """(B, T, 1, H, W) -> the frames the encoder sees (through the dehazer, if any)."""
+        """(B, T, 1, H, W) -> the frames the encoder sees (B, T, C, H, W): through the dehazer, if any,
+        and with ``keep_raw`` the raw frame first and the dehazed one second (C = 2)."""
         if self.dehazer is None:
             return frames
         with nullcontext() if self.trains_dehazer else torch.no_grad():
-            return self.dehazer(frames.flatten(0, 1)).view_as(frames)
+            dehazed = self.dehazer(frames.flatten(0, 1)).view_as(frames)
+        return torch.cat([frames, dehazed], dim=2) if self.hparams.get("keep_raw") else dehazed
 
     def forward(self, frames: Tensor, imu: Tensor, state=None, modality: str = "both", gyro_rotation: Tensor | None = None):
         """See :meth:`duvio.models.vio.DUVIONet.forward`."""
@@ -241,7 +256,7 @@ class PoseTask(L.LightningModule):
             loss, translation, rotation = pose_loss(prediction.float(), batch["target"], self.hparams.alpha)
         size = batch["frames"].shape[0]
         if self.trains_dehazer and "clean_frames" in batch:
-            fidelity = self.fidelity(seen, batch["clean_frames"])
+            fidelity = self.fidelity(seen[:, :, -1:], batch["clean_frames"])  # the dehazed channel
             self.log(f"{split}/fidelity", fidelity, batch_size=size, sync_dist=split != "train")
             loss = loss + self.hparams.dehazer_training["fidelity_weight"] * fidelity
         self.log(f"{split}/loss", loss, prog_bar=True, batch_size=size, sync_dist=split != "train")

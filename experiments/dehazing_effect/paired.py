@@ -24,7 +24,8 @@ import numpy as np
 from duvio.evaluation.report import read_metrics
 from duvio.evaluation.sweep import read_overrides, read_sweep
 
-ARMS = ("duvio", "e2e", "control", "aa")
+ARMS = ("duvio", "both", "e2e", "control", "aa")
+"""Arms against U-VIO; ``both``: the frozen dehazer with the raw frame kept beside it (``dehazer.keep_raw``)."""
 AA_OFFSET = 100
 Cell = tuple[str, str, str]  # (scenario, severity, sequence)
 

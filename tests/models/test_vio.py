@@ -142,6 +142,10 @@ def test_flownets_checkpoint_is_mapped_with_a_grayscale_conv1(tmp_path):
     expected = state["conv1.0.weight"].view(8, 2, 3, 7, 7).sum(2)
     torch.testing.assert_close(net.visual.conv1[0].weight, expected)
     torch.testing.assert_close(net.visual.conv5_1[1].running_mean, state["conv5_1.1.running_mean"])
+    stacked = DUVIONet(ModelConfig(**SMALL), SIZE, frame_channels=2)  # raw and dehazed: the raw channel takes the filters
+    load_flownets_checkpoint(stacked.visual, path)
+    torch.testing.assert_close(stacked.visual.conv1[0].weight[:, 0::2], expected)
+    assert not stacked.visual.conv1[0].weight[:, 1::2].any()
     with pytest.raises(FileNotFoundError, match="model.flownets_checkpoint"):
         load_flownets_checkpoint(net.visual, tmp_path / "missing.pth.tar")
 

@@ -303,3 +303,45 @@ def test_a_cosine_schedule_saved_before_resumes_where_it_was():
     resumed.step()
     assert resumed.last_epoch == 5
     assert resumed.get_last_lr()[0] == pytest.approx(1e-4 + 0.9e-3 * (1 + math.cos(math.pi * 5 / 10)) / 2, rel=1e-9)
+
+
+def test_keep_raw_starts_as_the_one_channel_network_and_learns_to_read_the_dehazed_frame(tmp_path):
+    from duvio.config import check_train
+    from duvio.deploy import PoseStep, export_task, pose_example
+    from duvio.models.vio import widen_pair_conv1
+    from tests.conftest import compose_config
+
+    torch.manual_seed(0)
+    source = PoseTask.from_config(compose_config("train", ["experiment=quickstart", f"data.image_size=[{SIZE[0]},{SIZE[1]}]"]))
+    source.net.set_camera(HARBOR_CAMERA)
+    _lightning_checkpoint(source, tmp_path / "uvio.ckpt")
+    task = _end_to_end(tmp_path, "dehazer.keep_raw=true", f"init_from={tmp_path / 'uvio.ckpt'}", "optim.schedule=constant")
+    frames = torch.rand(2, 3, 1, SIZE[1], SIZE[0])
+    imu, gyro = 0.1 * torch.randn(2, 2, source.net.inertial.window, 6), 0.01 * torch.randn(2, 2, 3)
+    source.eval(), task.eval()
+    with torch.no_grad():
+        seen = task.dehaze(frames)
+        assert seen.shape == (2, 3, 2, SIZE[1], SIZE[0])
+        torch.testing.assert_close(seen[:, :, 0], frames[:, :, 0])  # the raw frame first, then the dehazed one
+        torch.testing.assert_close(seen[:, :, 1:], task.dehazer(frames.flatten(0, 1)).view_as(frames))
+        assert (seen[:, :, 1] - seen[:, :, 0]).abs().max() > 0.05
+        torch.testing.assert_close(task(frames, imu, gyro_rotation=gyro)[0], source(frames, imu, gyro_rotation=gyro)[0])  # starts as U-VIO
+    task.train()
+    batch = {"frames": frames, "imu": imu, "gyro_rotation": gyro, "target": 0.01 * torch.randn(2, 2, 6)}
+    task.training_step(batch, 0).backward()
+    conv1 = task.net.visual.conv1[0].weight
+    assert conv1.shape[1] == 4 and conv1.grad[:, 1::2].abs().sum() > 0  # the dehazed channels' filters learn
+    _lightning_checkpoint(task, tmp_path / "both.ckpt")
+    loaded = PoseTask.load_from_checkpoint(tmp_path / "both.ckpt", map_location="cpu", weights_only=True).eval()
+    task.eval()
+    with torch.no_grad():
+        torch.testing.assert_close(loaded(frames, imu, gyro_rotation=gyro)[0], task(frames, imu, gyro_rotation=gyro)[0])
+    step, example = PoseStep(loaded), pose_example(loaded)
+    assert example[0].shape[2] == 2  # the exported step takes the raw and the dehazed frame
+    export_task(loaded, tmp_path / "export", ("torchscript",))
+    with torch.no_grad():
+        torch.testing.assert_close(torch.jit.load(str(tmp_path / "export" / "pose_step.pt"))(*example), step(*example))
+    with pytest.raises(ValueError, match="dehazer.keep_raw"):
+        check_train(compose_config("train", ["dehazer.keep_raw=true"]))
+    with pytest.raises(ValueError, match="cannot widen a conv1 with 4 input channels"):
+        widen_pair_conv1(conv1.detach(), 2)
