@@ -331,6 +331,10 @@ def test_keep_raw_starts_as_the_one_channel_network_and_learns_to_read_the_dehaz
     task.training_step(batch, 0).backward()
     conv1 = task.net.visual.conv1[0].weight
     assert conv1.shape[1] == 4 and conv1.grad[:, 1::2].abs().sum() > 0  # the dehazed channels' filters learn
+    end_to_end = _end_to_end(tmp_path, "dehazer.keep_raw=true", "dehazer.trainable=true", f"init_from={tmp_path / 'uvio.ckpt'}")
+    end_to_end.train()
+    end_to_end.training_step({**batch, "clean_frames": frames.clamp(0.1, 0.9)}, 0).backward()  # the anchor: the dehazed channel
+    assert end_to_end.dehazer.head.weight.grad.abs().sum() > 0
     _lightning_checkpoint(task, tmp_path / "both.ckpt")
     loaded = PoseTask.load_from_checkpoint(tmp_path / "both.ckpt", map_location="cpu", weights_only=True).eval()
     task.eval()
