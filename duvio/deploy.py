@@ -2,8 +2,9 @@
 out) and the dehazer, as ONNX (run with onnxruntime) and TorchScript; ``duvio-export``.
 
 The step's inputs are fixed in shape (one pair at the checkpoint's image size): ``frames`` (1, 2, C,
-H, W) in [0, 1] (C = 1, or 2 for ``dehazer.keep_raw``: the raw frame, then the dehazed one), ``imu`` (1, 1, 11, 6), ``gyro_rotation`` (1, 1, 3) (ignored without the gyro
-prior), ``h`` and ``c`` (layers, 1, hidden), zeros at the start; outputs ``motion`` (1, 1, 6),
+H, W) in [0, 1] (C = 1, or 2 for ``dehazer.keep_raw``: the raw frame, then the dehazed one), ``imu``
+(1, 1, 11, 6), ``gyro_rotation`` (1, 1, 3) (ignored without the gyro prior), ``h`` and ``c`` (layers,
+1, hidden), zeros at the start; outputs ``motion`` (1, 1, 6),
 ``h_out``, ``c_out``. :class:`duvio.streaming.StreamingVIO` prepares the same inputs.
 """
 
