@@ -629,9 +629,9 @@ def check_optim(lr: float, betas: list[float], prefix: str, weight_decay: float 
 
 def check_train(cfg: TrainConfig) -> None:
     """Every value of a ``duvio-train`` config that can be checked without data."""
-    if (cfg.require_dehazer or cfg.dehazer.keep_raw) and not cfg.dehazer.checkpoint:
-        key = "dehazer.keep_raw stacks the raw frame beside the dehazed one" if cfg.dehazer.keep_raw else "this preset trains DU-VIO"
-        raise ValueError(f"{key}: pass dehazer.checkpoint=FILE (a duvio-train-dehazer output)")
+    if not cfg.dehazer.checkpoint and (cfg.dehazer.keep_raw or cfg.require_dehazer):
+        why = "dehazer.keep_raw stacks the raw frame beside the dehazed one" if cfg.dehazer.keep_raw else "this preset trains DU-VIO"
+        raise ValueError(f"{why}: pass dehazer.checkpoint=FILE (a duvio-train-dehazer output)")
     _require(cfg.dehazer.start in ("trained", "identity"), "dehazer.start", cfg.dehazer.start, "trained or identity")
     if cfg.dehazer.start == "identity" and not cfg.dehazer.trainable:
         raise ValueError("dehazer.start=identity is the end-to-end arm's control: it needs dehazer.trainable=true")
