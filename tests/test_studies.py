@@ -224,14 +224,14 @@ def _protocol_run(folder: Path, measured: dict[str, dict[int, float]]) -> Path:
 
 def test_the_paired_table_pools_protocol_runs_pairing_seeds_only_within_each_run(tmp_path):
     first = _protocol_run(tmp_path / "first", {"uvio": {0: 1.0, 1: 2.0}, "e2e": {0: 0.9, 1: 2.2}, "control": {0: 0.8}, "aa": {100: 1.1},
-                                                   "both": {1: 1.5}})
+                                                   "both": {1: 1.5}, "both_e2e": {0: 0.7}})
     second = _protocol_run(tmp_path / "second", {"uvio": {0: 4.0}, "e2e": {0: 2.0}})  # seed 0 again, on another day
     script = str(REPO / "experiments/dehazing_effect/paired.py")
     printed = subprocess.run([str(BIN / "python"), script, str(first), str(second)], capture_output=True, text=True, check=True).stdout
     rows = {cells[3]: cells[4:] for cells in (line.strip("| ").split(" | ") for line in printed.splitlines()) if cells[0] == "turbid"}
     assert rows == {"e2e / U-VIO": ["0.833", "2 of 3", "0.500 - 1.100"], "control / U-VIO": ["0.800", "1 of 1", "0.800 - 0.800"],
                     "aa / U-VIO": ["1.100", "0 of 1", "1.100 - 1.100"], "e2e / control": ["1.125", "0 of 1", "1.125 - 1.125"],
-                    "both / U-VIO": ["0.750", "1 of 1", "0.750 - 0.750"]}
+                    "both / U-VIO": ["0.750", "1 of 1", "0.750 - 0.750"], "both_e2e / U-VIO": ["0.700", "1 of 1", "0.700 - 0.700"]}
     assert not (first / "paired.md").exists()  # several folders: written only where --out says
     subprocess.run([str(BIN / "python"), script, str(first), "--out", str(tmp_path / "one.md")], capture_output=True, check=True)
     assert "| turbid | 1.0 | h07 | e2e / U-VIO | 1.000 | 1 of 2 | 0.900 - 1.100 |" in (tmp_path / "one.md").read_text()

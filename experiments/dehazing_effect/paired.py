@@ -24,8 +24,9 @@ import numpy as np
 from duvio.evaluation.report import read_metrics
 from duvio.evaluation.sweep import read_overrides, read_sweep
 
-ARMS = ("duvio", "both", "e2e", "control", "aa")
-"""Arms against U-VIO; ``both``: the frozen dehazer with the raw frame kept beside it (``dehazer.keep_raw``)."""
+ARMS = ("duvio", "both", "e2e", "both_e2e", "control", "aa")
+"""Arms against U-VIO; ``both``: the frozen dehazer with the raw frame kept beside it (``dehazer.keep_raw``);
+``both_e2e``: the raw frame beside a dehazer fine-tuned through the pose loss (``keep_raw`` and ``trainable``)."""
 AA_OFFSET = 100
 Cell = tuple[str, str, str]  # (scenario, severity, sequence)
 

@@ -7,11 +7,12 @@
 #   both     DEHAZER_FILE frozen, the encoder seeing the raw frame beside the dehazed one (dehazer.keep_raw;
 #            it starts as the release and learns how much of the dehazer to read)
 #   e2e      DEHAZER_FILE fine-tuned through the pose loss (dehazer.trainable)
+#   both_e2e the two together: the raw frame kept beside a dehazer fine-tuned through the pose loss
 #   control  DEHAZER_FILE's architecture from its identity start, fine-tuned alike (same capacity)
 #   aa       U-VIO again with the seeds offset by 100: the noise floor of a paired comparison (A/A); the run's
 #            seed sets the training order, so the A/A also trains on another order than its pair
 # then duvio-report per arm and paired.py's table. Usage: paper_protocol.sh DEHAZER_FILE [SWEEP_DIR]
-# (SEEDS=0,1,2,3,4; SEVERITIES=0.5,1.0; SCENARIOS=original,turbid; ARMS="uvio duvio both e2e control aa", uvio
+# (SEEDS=0,1,2,3,4; SEVERITIES=0.5,1.0; SCENARIOS=original,turbid; ARMS="uvio duvio both e2e both_e2e control aa", uvio
 # always; EXTRA: more duvio-train overrides; EXTRA=data.order_seed=0 puts every arm on seed 0's order, as the
 # committed seeds 0-3 ran before the run's seed set the order).
 set -euo pipefail
@@ -28,12 +29,13 @@ arm() {  # NAME SEEDS [OVERRIDE ...]
       scenario.severity="${SEVERITIES:-0.5,1.0}" seed="$arm_seeds" "$@" ${EXTRA:-} hydra.sweep.dir="$sweep/$name"
   duvio-report "$sweep/$name"
 }
-arms=" ${ARMS:-uvio duvio both e2e control aa} "
+arms=" ${ARMS:-uvio duvio both e2e both_e2e control aa} "
 wanted() { [[ $arms == *" $1 "* ]]; }
 arm uvio "$seeds"
 if wanted duvio; then arm duvio "$seeds" dehazer.checkpoint="$dehazer"; fi
 if wanted both; then arm both "$seeds" dehazer.checkpoint="$dehazer" dehazer.keep_raw=true; fi
 if wanted e2e; then arm e2e "$seeds" dehazer.checkpoint="$dehazer" dehazer.trainable=true; fi
+if wanted both_e2e; then arm both_e2e "$seeds" dehazer.checkpoint="$dehazer" dehazer.keep_raw=true dehazer.trainable=true; fi
 if wanted control; then arm control "$seeds" dehazer.checkpoint="$dehazer" dehazer.trainable=true dehazer.start=identity; fi
 if wanted aa; then arm aa "$offset"; fi
 python "$here/paired.py" "$sweep"
