@@ -479,15 +479,19 @@ class ZeroShotConfig:
         checkpoint: a clean-trained PoseTask checkpoint (the release:
             ``experiments/motion_from_images/uvio_motion.ckpt``); after each validation it runs over the
             whole ``data.val_sequences`` under ``scenario`` with the dehazer being trained in front and
-            logs ``val/zero_shot_ate_m`` and ``val/zero_shot_trans_rmse_m`` (``None``: off).
-        scenario: the scenario it meets, at the run's ``severity`` and ``seed``.
+            logs :data:`ZERO_SHOT_MONITORS` (``None``: off).
+        scenario: the scenario it meets, at the run's ``seed``.
+        severities: the severities it meets it at, one pass each (``None``: the run's ``severity``); the
+            logged errors are means over them, and ``val/zero_shot_trans_ratio`` (each sequence's error
+            over the raw frames', the mean) weighs each alike.
     """
 
     checkpoint: str | None = None
     scenario: str = "turbid"
+    severities: list[float] | None = None
 
 
-ZERO_SHOT_MONITORS = ("val/zero_shot_ate_m", "val/zero_shot_trans_rmse_m")
+ZERO_SHOT_MONITORS = ("val/zero_shot_ate_m", "val/zero_shot_trans_rmse_m", "val/zero_shot_trans_ratio")
 POSE_TERMS = ("pose_feature_weight", "pose_read_weight")
 """The dehazer's loss weights whose terms read through the pose network of ``zero_shot.checkpoint``."""
 
@@ -667,6 +671,10 @@ def check_train_dehazer(cfg: DehazeTrainConfig) -> None:
                  getattr(cfg.dehazer, key), "0 without zero_shot.checkpoint (the pose network the term trains for)")
     _require(not cfg.dehazer.pose_both_ways or any(getattr(cfg.dehazer, key) > 0 for key in POSE_TERMS), "dehazer.pose_both_ways",
              cfg.dehazer.pose_both_ways, f"false while {' and '.join(POSE_TERMS)} are 0 (it turns the pose terms' pairs round)")
+    if cfg.zero_shot.severities is not None:
+        severities = list(cfg.zero_shot.severities)
+        _require(bool(severities) and all(0.0 <= s <= 1.0 for s in severities), "zero_shot.severities", severities,
+                 "null (the run's severity) or a list of severities, each in [0, 1]")
     monitors = ("val/l1", *ZERO_SHOT_MONITORS) if cfg.zero_shot.checkpoint else ("val/l1",)
     _require(cfg.monitor in monitors, "monitor", cfg.monitor, f"one of {monitors} (the zero-shot ones need zero_shot.checkpoint)")
 

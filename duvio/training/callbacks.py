@@ -190,41 +190,69 @@ class SequenceValidation(L.Callback):
         log_sequence_errors(pl_module, pl_module, self._sequences(trainer), "bf16" in str(trainer.precision), self.KEYS)
 
 
-def log_sequence_errors(logging: L.LightningModule, task, module: PoseDataModule, bf16: bool, keys: tuple[str, str]) -> None:
-    """Runs ``task`` over ``module``'s test sequences as ``duvio-eval`` does and logs on ``logging`` their
-    mean ATE and translation RMSE (mean of the thirds) under ``keys``."""
+def sequence_errors(task, module: PoseDataModule, device: torch.device, bf16: bool) -> np.ndarray:
+    """Runs ``task`` over ``module``'s test sequences as ``duvio-eval`` does.
+
+    Returns:
+        Per sequence its ATE and translation RMSE (mean of the thirds), in metres. Shape: ``(S, 2)``.
+    """
     scores = []
     for index, sequence in enumerate(module.store.load(list(module.data.test_sequences))):
-        relative = predict(task, module, index, logging.device, bf16, runs={"model": "both"})["model"]
+        relative = predict(task, module, index, device, bf16, runs={"model": "both"})["model"]
         metrics = trajectory_metrics(relative, sequence.poses, np.flatnonzero(sequence.has_groundtruth))
         scores.append((metrics["ate_rmse_m"], float(np.mean(metrics["trans_rmse_m"]))))
-    ate, trans = np.mean(scores, axis=0)
+    return np.asarray(scores)
+
+
+def log_sequence_errors(logging: L.LightningModule, task, module: PoseDataModule, bf16: bool, keys: tuple[str, str]) -> None:
+    """Logs on ``logging`` under ``keys`` the mean ATE and translation RMSE of :func:`sequence_errors`."""
+    ate, trans = sequence_errors(task, module, logging.device, bf16).mean(axis=0)
     logging.log(keys[0], float(ate), sync_dist=True)
     logging.log(keys[1], float(trans), sync_dist=True)
 
 
 class ZeroShotPoseValidation(L.Callback):
     """After each validation of a dehazer, a clean-trained pose network runs over whole sequences with
-    that dehazer in front, as ``duvio-eval dehazer_checkpoint=...`` runs it, and the mean
-    :data:`~duvio.config.ZERO_SHOT_MONITORS` are logged: ``monitor`` may then keep the dehazer that
-    helps odometry most, with PSNR and L1 logged beside.
+    that dehazer in front, as ``duvio-eval dehazer_checkpoint=...`` runs it, once per water, and logs
+    :data:`~duvio.config.ZERO_SHOT_MONITORS`: the mean ATE and translation RMSE over waters and
+    sequences, and the mean ratio of that RMSE to the raw frames' (the same network without a dehazer,
+    measured once), which weighs every water alike. Per water it also logs
+    ``val/zero_shot_trans_ratio/severity_S``. ``monitor`` may then keep the dehazer that helps odometry
+    most, with PSNR and L1 logged beside.
 
     Args:
         task: the pose network (its own dehazer, if any, is replaced).
         data: the data config whose ``test_sequences`` it runs (frames as ``task`` was trained).
-        scenario: the scenario, severity and degradation seed (``ScenarioConfig.test``).
+        scenarios: the waters it meets: scenario, severity and degradation seed (``ScenarioConfig.test``).
         water: the ``turbid`` ranges.
     """
 
-    def __init__(self, task, data, scenario: ScenarioConfig, water) -> None:
-        self.task, self.data, self.scenario, self.water = task.eval(), data, scenario, water
-        self.module: PoseDataModule | None = None
+    def __init__(self, task, data, scenarios: list[ScenarioConfig], water) -> None:
+        if not scenarios:
+            raise ValueError("ZeroShotPoseValidation needs at least one scenario to meet")
+        self.task, self.data, self.scenarios, self.water = task.eval(), data, scenarios, water
+        self.modules: list[PoseDataModule] | None = None
+        self.raw: list[np.ndarray] | None = None
+
+    def _errors(self, dehazer, device: torch.device, bf16: bool) -> list[np.ndarray]:
+        self.task.dehazer = dehazer
+        return [sequence_errors(self.task, module, device, bf16) for module in self.modules]
 
     def on_validation_epoch_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
         if trainer.sanity_checking:
             return
-        if self.module is None:
-            self.module = PoseDataModule.test_split(self.data, OmegaConf.structured(self.scenario), progress=False, water=self.water)
+        if self.modules is None:
+            self.modules = [PoseDataModule.test_split(self.data, OmegaConf.structured(scenario), progress=False, water=self.water)
+                            for scenario in self.scenarios]
         self.task.to(pl_module.device)
-        self.task.dehazer = pl_module.generator  # the dehazer as this validation found it (eval mode)
-        log_sequence_errors(pl_module, self.task, self.module, "bf16" in str(trainer.precision), ZERO_SHOT_MONITORS)
+        bf16 = "bf16" in str(trainer.precision)
+        if self.raw is None:
+            self.raw = self._errors(None, pl_module.device, bf16)
+        errors = self._errors(pl_module.generator, pl_module.device, bf16)  # the dehazer as this validation found it (eval mode)
+        ratios = [float(np.mean(dehazed[:, 1] / raw[:, 1])) for dehazed, raw in zip(errors, self.raw)]
+        ate, trans = np.concatenate(errors).mean(axis=0)
+        for key, value in zip(ZERO_SHOT_MONITORS, (ate, trans, np.mean(ratios))):
+            pl_module.log(key, float(value), sync_dist=True)
+        for scenario, ratio in zip(self.scenarios, ratios):
+            severity = "default" if scenario.severity is None else f"{scenario.severity:g}"
+            pl_module.log(f"val/zero_shot_trans_ratio/severity_{severity}", ratio, sync_dist=True)

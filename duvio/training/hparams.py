@@ -12,7 +12,7 @@ import lightning as L
 from lightning.pytorch.loggers import TensorBoardLogger
 from torch.utils.tensorboard.summary import hparams
 
-from duvio.config import DataConfig, DehazeTrainConfig, TrainConfig
+from duvio.config import ZERO_SHOT_MONITORS, DataConfig, DehazeTrainConfig, TrainConfig
 from duvio.data.records import open_source
 from duvio.evaluation.trajectories import metric_tag
 
@@ -85,8 +85,10 @@ def dehazer_run_params(cfg: DehazeTrainConfig) -> dict:
 
 
 def dehazer_run_metrics(cfg: DehazeTrainConfig) -> list[str]:
-    """Validation L1, the worst scenario's harm, and the PSNR and SSIM per scenario."""
-    return ["val/l1", "val/harm_db", *(f"val/{name}/{key}" for name in cfg.scenarios for key in ("psnr", "ssim"))]
+    """Validation L1, the worst scenario's harm, the PSNR and SSIM per scenario, and with ``zero_shot.checkpoint``
+    the pose errors behind the dehazer."""
+    zero_shot = ZERO_SHOT_MONITORS if cfg.zero_shot.checkpoint else ()
+    return ["val/l1", "val/harm_db", *(f"val/{name}/{key}" for name in cfg.scenarios for key in ("psnr", "ssim")), *zero_shot]
 
 
 class HParamsSummary(L.Callback):

@@ -94,9 +94,12 @@ def train_dehazer(cfg: DehazeTrainConfig, run_dir: Path) -> float:
 
 
 def zero_shot_validation(cfg: DehazeTrainConfig) -> ZeroShotPoseValidation:
-    """The pose network of ``cfg.zero_shot`` over ``data.val_sequences`` behind the dehazer; refuses one
-    that sees frames of another size than the dehazer makes, before any data is read."""
-    build_scenario(cfg.zero_shot.scenario, cfg.severity, cfg.water)
+    """The pose network of ``cfg.zero_shot`` over ``data.val_sequences`` behind the dehazer, at each of
+    ``zero_shot.severities``; refuses one that sees frames of another size than the dehazer makes, before
+    any data is read."""
+    severities = [cfg.severity] if cfg.zero_shot.severities is None else list(cfg.zero_shot.severities)
+    for severity in severities:
+        build_scenario(cfg.zero_shot.scenario, severity, cfg.water)
     path = absolute(cfg.zero_shot.checkpoint)
     task, _ = PoseTask.from_checkpoint(path)
     frames = recorded_frames(task.frames, None, str(path))
@@ -104,4 +107,5 @@ def zero_shot_validation(cfg: DehazeTrainConfig) -> ZeroShotPoseValidation:
         raise ValueError(f"zero_shot.checkpoint={path} sees {list(frames['image_size'])} frames; the dehazer makes "
                          f"data.image_size={list(cfg.data.image_size)}")
     data = OmegaConf.merge(cfg.data, frames, {"test_sequences": list(cfg.data.val_sequences)})
-    return ZeroShotPoseValidation(task, data, ScenarioConfig(test=cfg.zero_shot.scenario, severity=cfg.severity, seed=cfg.seed), cfg.water)
+    scenarios = [ScenarioConfig(test=cfg.zero_shot.scenario, severity=severity, seed=cfg.seed) for severity in severities]
+    return ZeroShotPoseValidation(task, data, scenarios, cfg.water)

@@ -141,36 +141,50 @@ def test_the_identitys_scores_are_those_of_the_degraded_frames_and_another_size_
 
 
 def test_the_dehazer_kept_is_the_one_a_clean_trained_pose_network_does_best_behind(tiny_dataset, tmp_path):
-    """``monitor=val/zero_shot_trans_rmse_m``: logged after each validation, it is what duvio-eval measures
-    with the kept dehazer.pt in front of the same pose network, under the same water and seed."""
+    """``monitor=val/zero_shot_trans_ratio`` over ``zero_shot.severities``: logged after each validation, it is
+    what duvio-eval measures with the kept dehazer.pt in front of the same pose network and without it,
+    under the same waters and seed: per severity the error over the raw frames', then the mean."""
     from omegaconf import OmegaConf
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
     from duvio.evaluation.runs import evaluate_checkpoint
-    from duvio.training.runs import train_dehazer, train_pose
-    from tests.conftest import compose_config, tiny_overrides
+    from duvio.training.runs import train_dehazer
+    from tests.conftest import compose_config
+    from tests.test_presets import RELEASE as pose  # a network that reads the frames, so the severities differ
 
     root = tiny_dataset[0]
-    train_pose(compose_config("train", ["experiment=quickstart", "trainer.max_epochs=1", *tiny_overrides(root, tmp_path / "cache")]),
-               tmp_path / "uvio")
-    pose = tmp_path / "uvio" / "checkpoints" / "last.ckpt"
     dehazer = ["experiment=dehazer_quickstart", "dehazer/backbone=mobilenet_v2", "dehazer.decoder_channels=[32,16,16,8,8]",
                "dehazer.disc_width=8", "gap_frames=2", "trainer.max_epochs=1", "trainer.limit_train_batches=2",
                "trainer.enable_progress_bar=false", "trainer.precision=32-true", "severity=1.0", "seed=3",  # duvio-eval's fp32
-               *_data(root, tmp_path / "cache")]
-    cfg = compose_config("train_dehazer", [*dehazer, f"zero_shot.checkpoint={pose}", "monitor=val/zero_shot_trans_rmse_m"])
+               *_data(root, tmp_path / "cache"), "data.image_size=[128,96]", "data.cache_size=[128,96]"]
+    cfg = compose_config("train_dehazer", [*dehazer, f"zero_shot.checkpoint={pose}", "zero_shot.severities=[1.0,0.4]",
+                                           "monitor=val/zero_shot_trans_ratio"])
     logged = train_dehazer(cfg, tmp_path / "dehazer")
-    (kept,) = (tmp_path / "dehazer" / "checkpoints").glob("epoch*-val_zero_shot_trans_rmse_m*.ckpt")
+    (kept,) = (tmp_path / "dehazer" / "checkpoints").glob("epoch*-val_zero_shot_trans_ratio*.ckpt")
     assert f"{logged:.5f}" in kept.name
-    evaluation = compose_config("eval", [f"ckpt_path={pose}", f"dehazer_checkpoint={tmp_path / 'dehazer' / 'dehazer.pt'}",
-                                         f"data.root={root}", f"data.cache_dir={tmp_path / 'cache'}", "data.test_sequences=[7]",
-                                         "scenarios=[turbid]", "severity=1.0", "seed=3", "progress=false"])
-    measured = evaluate_checkpoint(evaluation, tmp_path / "eval")["h07"]["turbid"]["model"]
-    assert logged == pytest.approx(np.mean(measured["trans_rmse_m"]), rel=1e-4)
+
+    def measured(severity: float, *dehazed: str) -> float:
+        evaluation = compose_config("eval", [f"ckpt_path={pose}", *dehazed, f"data.root={root}", f"data.cache_dir={tmp_path / 'cache'}",
+                                             "data.test_sequences=[7]", "scenarios=[turbid]", f"severity={severity}", "seed=3",
+                                             "progress=false"])
+        return float(np.mean(evaluate_checkpoint(evaluation, tmp_path / "eval")["h07"]["turbid"]["model"]["trans_rmse_m"]))
+
+    behind = f"dehazer_checkpoint={tmp_path / 'dehazer' / 'dehazer.pt'}"
+    dehazed, raw = {s: measured(s, behind) for s in (1.0, 0.4)}, {s: measured(s) for s in (1.0, 0.4)}
+    assert dehazed[1.0] != pytest.approx(dehazed[0.4], rel=1e-3)
+    assert logged == pytest.approx(np.mean([dehazed[s] / raw[s] for s in (1.0, 0.4)]), rel=1e-4)
+    events = EventAccumulator(str(tmp_path / "dehazer" / "tensorboard"))
+    events.Reload()
+    scalars = {tag: events.Scalars(tag)[-1].value for tag in events.Tags()["scalars"] if tag.startswith("val/zero_shot")}
+    assert scalars["val/zero_shot_trans_ratio/severity_0.4"] == pytest.approx(dehazed[0.4] / raw[0.4], rel=1e-4)
+    assert scalars["val/zero_shot_trans_rmse_m"] == pytest.approx(np.mean(list(dehazed.values())), rel=1e-4)
     with pytest.raises(ValueError, match="monitor"):
         train_dehazer(compose_config("train_dehazer", [*dehazer, "monitor=val/zero_shot_ate_m"]), tmp_path / "refused")
-    bigger = OmegaConf.merge(cfg, {"data": {"image_size": [96, 64], "cache_size": [96, 64]}})
-    with pytest.raises(ValueError, match=r"zero_shot.checkpoint=.*\[64, 32\] frames"):
-        train_dehazer(bigger, tmp_path / "refused")
+    with pytest.raises(ValueError, match=r"zero_shot.severities=\[1.5\] is out of range"):
+        train_dehazer(OmegaConf.merge(cfg, {"zero_shot": {"severities": [1.5]}}), tmp_path / "refused")
+    smaller = OmegaConf.merge(cfg, {"data": {"image_size": [64, 32], "cache_size": [64, 32]}})
+    with pytest.raises(ValueError, match=r"zero_shot.checkpoint=.*\[128, 96\] frames"):
+        train_dehazer(smaller, tmp_path / "refused")
     assert not (tmp_path / "refused").exists()
 
 
