@@ -135,6 +135,8 @@ def compose_config(command: str, overrides: list[str]):
 
 
 BIN = Path(sys.executable).parent
+RELEASE = Path(__file__).resolve().parents[1] / "experiments" / "motion_from_images" / "uvio_motion.ckpt"
+"""The released U-VIO weights, which `make demo` evaluates."""
 """Where the console scripts of this environment are."""
 
 

@@ -18,11 +18,10 @@ from duvio.models.derotation import HARBOR_CAMERA
 from duvio.tasks.pose import PoseTask
 from duvio.training.runs import train_dehazer
 from duvio.training.runs import train_pose as train
-from tests.conftest import compose_config, run_cli
+from tests.conftest import RELEASE, compose_config, run_cli
 
 POSE_PRESETS = ["quickstart", "motion", "robust_motion", "paper_uvio", "paper_duvio"]
 DEHAZER_PRESETS = ["dehazer_quickstart", "dehazer_paper", "dehazer_odometry", "dehazer_pose_features"]
-RELEASE = Path(__file__).resolve().parents[1] / "experiments" / "motion_from_images" / "uvio_motion.ckpt"
 
 
 def _experiments() -> set[str]:

@@ -149,8 +149,8 @@ def test_the_dehazer_kept_is_the_one_a_clean_trained_pose_network_does_best_behi
 
     from duvio.evaluation.runs import evaluate_checkpoint
     from duvio.training.runs import train_dehazer
+    from tests.conftest import RELEASE as pose  # a network that reads the frames, so the severities differ
     from tests.conftest import compose_config
-    from tests.test_presets import RELEASE as pose  # a network that reads the frames, so the severities differ
 
     root = tiny_dataset[0]
     dehazer = ["experiment=dehazer_quickstart", "dehazer/backbone=mobilenet_v2", "dehazer.decoder_channels=[32,16,16,8,8]",
