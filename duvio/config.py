@@ -437,6 +437,11 @@ class DehazerConfig:
             formation model), ``affine_residual`` (the same after removing a bounded noise estimate,
             so that it can denoise), ``residual`` (an offset only), all starting at the identity so the
             dehazer leaves what it cannot improve alone, or ``sigmoid`` (the pix2pix way).
+        previous_frame: the generator also reads the frame before each frame (one body of water: the
+            veil stays, the noise is new, the scene and the snow move); training pairs then come with
+            their next frame, the first frame standing for its own predecessor and the second reading
+            the first. In front of a pose network each window's first frame stands for its own, and
+            :class:`~duvio.streaming.StreamingVIO` gives the stream's previous frame.
         temporal_weight: weight of the temporal term: the L1 between the dehazed change from a frame to the
             next and the clean change (frames degraded in one window: one medium, fresh noise); what
             odometry needs from a dehazer. Above 0, training pairs come with their next frame (0: off).
@@ -454,6 +459,7 @@ class DehazerConfig:
     backbone: BackboneConfig = field(default_factory=BackboneConfig)
     decoder_channels: list[int] = field(default_factory=lambda: [256, 128, 64, 32, 16])
     output: str = "affine"
+    previous_frame: bool = False
     conditional: bool = True
     disc_width: int = 64
     adversarial_weight: float = 1.0

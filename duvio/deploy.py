@@ -17,6 +17,7 @@ import torch
 from torch import Tensor, nn
 
 from duvio.errors import atomic_path, require_extra
+from duvio.models.dehazer import reads_previous_frame
 from duvio.tasks.pose import PoseTask
 
 FORMATS = ("onnx", "torchscript")
@@ -57,7 +58,9 @@ def _export(module: nn.Module, example: tuple[Tensor, ...], path: Path, fmt: str
 
 
 def export_task(task: PoseTask, out_dir: Path, formats: tuple[str, ...] = FORMATS) -> list[Path]:
-    """Writes ``pose_step.onnx`` / ``pose_step.pt`` and, with a dehazer, ``dehazer.onnx`` / ``dehazer.pt`` (1, 1, H, W)."""
+    """Writes ``pose_step.onnx`` / ``pose_step.pt`` and, with a dehazer, ``dehazer.onnx`` / ``dehazer.pt``:
+    ``degraded`` (1, 1, H, W) in, ``dehazed`` out, and a second input ``previous``, the raw frame before it,
+    for a dehazer that reads the previous frame."""
     unknown = sorted(set(formats) - set(FORMATS))
     if unknown:
         raise ValueError(f"unknown export formats {unknown}; known: {FORMATS}")
@@ -68,5 +71,7 @@ def export_task(task: PoseTask, out_dir: Path, formats: tuple[str, ...] = FORMAT
         written.append(_export(PoseStep(task), pose_example(task), Path(out_dir) / f"pose_step{suffix[fmt]}", fmt, POSE_INPUTS, POSE_OUTPUTS))
         if task.dehazer is not None:
             frame = pose_example(task)[0][:, 0, :1]
-            written.append(_export(task.dehazer, (frame,), Path(out_dir) / f"dehazer{suffix[fmt]}", fmt, ("degraded",), ("dehazed",)))
+            inputs = ("degraded", "previous") if reads_previous_frame(task.dehazer) else ("degraded",)
+            example = (frame, frame.clone())[: len(inputs)]  # two tensors: an exporter would merge one passed twice
+            written.append(_export(task.dehazer, example, Path(out_dir) / f"dehazer{suffix[fmt]}", fmt, inputs, ("dehazed",)))
     return written

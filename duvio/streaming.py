@@ -2,7 +2,9 @@
 
 A plain object (no Hydra, no datamodule) for a vehicle or a replay: it keeps the LSTM state from
 frame to frame, resamples the IMU between frames as :mod:`duvio.data.sync` does, runs the dehazer
-of the checkpoint if it has one, and chains the motions into the current pose. With
+of the checkpoint if it has one (one that reads the previous frame gets the stream's last frame;
+``duvio-eval``, whose windows each meet their own water, gives a window's first frame its own), and
+chains the motions into the current pose. With
 ``symmetric_window`` it also plays each window backwards on its own (causal time symmetry, as
 ``duvio-eval time_symmetric=window``) and gives the window's poses once its last frame is in.
 """
@@ -74,6 +76,7 @@ class StreamingVIO:
         self.pose = np.eye(4) if initial_pose is None else np.asarray(initial_pose, dtype=np.float64)
         self.state = None
         self.previous: tuple[int, torch.Tensor] | None = None
+        self.previous_raw: torch.Tensor | None = None  # the last frame before the dehazer (one that reads the previous frame gets it)
         self.pending: list[tuple[int, torch.Tensor]] = []
         self.last_frame_ns: int | None = None
         self.imu_ns: list[int] = []
@@ -112,12 +115,12 @@ class StreamingVIO:
             stamp, frame = self.pending.pop(0)
             started = time.perf_counter()
             with torch.no_grad(), torch.autocast(self.device.type, dtype=torch.bfloat16, enabled=self.bf16):
-                seen = self.task.dehaze(frame[:, None])[:, 0]  # each frame goes through the dehazer once
+                seen = self.task.dehaze(frame[:, None], self.previous_raw)[:, 0]  # each frame goes through the dehazer once
                 if self.previous is None:
                     steps.append(Step(stamp, self.pose.copy(), np.zeros(6), 0.0))
                 else:
                     steps += self._step(stamp, seen, started)
-            self.previous = (stamp, seen)
+            self.previous, self.previous_raw = (stamp, seen), frame
             self._forget_old_imu()
         return steps
 

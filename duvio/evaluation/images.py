@@ -16,6 +16,7 @@ from duvio.data.datamodule import DehazeDataModule
 from duvio.evaluation.classical_dehazers import BASELINES
 from duvio.evaluation.metrics_file import write_metrics
 from duvio.image_metrics import PIXEL_RANGE, change_correlation, image_metrics
+from duvio.models.dehazer import reads_previous_frame
 from duvio.visualization import restoration_grid
 
 
@@ -52,7 +53,9 @@ def evaluate_dehazer(
     Returns:
         ``{scenario: {method: {"psnr", "psnr_pooled", "ssim", "mse", "rmse", "pair_corr", "latency_ms"}}}``, also
         in ``metrics.json``; ``pair_corr`` is :func:`duvio.image_metrics.change_correlation` between each
-        frame and the next, degraded in one window (one medium, fresh noise), restored one by one.
+        frame and the next, degraded in one window (one medium, fresh noise), restored one by one (by a
+        dehazer that reads the previous frame: the first frame standing for its own predecessor, the next
+        with the first before it).
     """
     generator = generator.to(device).eval()
     methods = {"model": generator, **BASELINES}
@@ -78,7 +81,7 @@ def evaluate_dehazer(
                     seconds[name] += time.perf_counter() - started
                     frames[name] += len(restored)
                 metrics[name].update(restored.clamp(0, 1) * PIXEL_RANGE, batch["clean"] * PIXEL_RANGE)
-                following = method(batch["degraded_next"]).clamp(0, 1)
+                following = (method(batch["degraded_next"], batch["degraded"]) if reads_previous_frame(method) else method(batch["degraded_next"])).clamp(0, 1)
                 pair_corr[name].update(change_correlation(restored.clamp(0, 1), following, batch["clean"], batch["clean_next"]))
                 shown[name] = restored
             if k == 0 and grid_frames:

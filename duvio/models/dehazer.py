@@ -31,11 +31,11 @@ class IdentityDehazer(nn.Module):
 PAD_MULTIPLE = 32
 GENERATOR_OUTPUTS = ("affine", "affine_residual", "residual", "sigmoid")
 MAP_OUTPUTS = ("affine", "affine_residual", "residual")
+"""Outputs whose maps act on the input: they start at the identity and are computed at the training size."""
 MAP_COUNTS = {"affine": 2, "affine_residual": 3, "residual": 1, "sigmoid": 1}
 """Maps per image channel the head gives for each output."""
 NOISE_BOUND = 0.2
 """The largest noise ``affine_residual`` removes before its gain, in [0, 1] units of the input."""
-"""Outputs whose maps act on the input: they start at the identity and are computed at the training size."""
 
 
 def _block(in_channels: int, out_channels: int) -> nn.Sequential:
@@ -64,6 +64,11 @@ class DehazeGenerator(nn.Module):
     The affine and residual heads start at zero, so an untrained generator is the identity and
     training only moves it where that pays.
 
+    With ``previous_frame`` the encoder also reads the frame before each frame (stacked as channels,
+    the previous one first; the maps still act on the frame itself): within one body of water the
+    veil and the density map stay while the noise is drawn anew and the scene and marine snow move,
+    which one frame cannot tell apart. A frame with no predecessor stands for its own.
+
     Args:
         backbone: a name of :data:`duvio.models.backbones.BACKBONES`.
         in_channels: image channels.
@@ -74,6 +79,7 @@ class DehazeGenerator(nn.Module):
         work_size: (W, H) at which an affine or residual generator computes its maps (the size it
             was trained at); frames of another size are resized to it and the maps resized back and
             applied at full size, so fine detail is kept. ``None``: at the frames' own size.
+        previous_frame: also read the frame before each frame (:func:`dehaze_frames` gives it).
     """
 
     def __init__(
@@ -85,14 +91,17 @@ class DehazeGenerator(nn.Module):
         decoder_channels: list[int] | tuple[int, ...] = (256, 128, 64, 32, 16),
         output: str = "sigmoid",
         work_size: list[int] | tuple[int, int] | None = None,
+        previous_frame: bool = False,
     ) -> None:
         super().__init__()
+        self.previous_frame = previous_frame
+        read_channels = in_channels * (2 if previous_frame else 1)
         if output not in GENERATOR_OUTPUTS:
             raise ValueError(f"unknown generator output {output!r}; known: {GENERATOR_OUTPUTS}")
         self.output = output
         self.work_size = (int(work_size[0]), int(work_size[1])) if work_size and output in MAP_OUTPUTS else None
-        self.encoder = create_backbone(backbone, in_channels, pretrained, weights_path)
-        skips = list(self.encoder.channels[:-1])[::-1] + [in_channels]  # strides 16, 8, 4, 2, then the image
+        self.encoder = create_backbone(backbone, read_channels, pretrained, weights_path)
+        skips = list(self.encoder.channels[:-1])[::-1] + [read_channels]  # strides 16, 8, 4, 2, then the image(s)
         previous = self.encoder.channels[-1]
         self.up = nn.ModuleList()
         self.fuse = nn.ModuleList()
@@ -106,16 +115,29 @@ class DehazeGenerator(nn.Module):
             nn.init.zeros_(self.head.bias)
         self.to(memory_format=torch.channels_last)  # oneDNN's bf16 convolutions: 59 -> 43 ms a 512 x 256 frame (MobileNet-v2)
 
-    def forward(self, images: Tensor) -> Tensor:
-        """(B, C, H, W) degraded images in [0, 1] -> (B, C, H, W) restored images in [0, 1]."""
+    def forward(self, images: Tensor, previous: Tensor | None = None) -> Tensor:
+        """Restores degraded frames.
+
+        Args:
+            images: (B, C, H, W) degraded frames in [0, 1].
+            previous: (B, C, H, W) the frame before each, with ``previous_frame`` only (``None``: each
+                frame stands for its own predecessor).
+
+        Returns:
+            (B, C, H, W) restored frames in [0, 1].
+        """
+        if previous is not None and not self.previous_frame:
+            raise ValueError("this dehazer reads one frame at a time (previous_frame=False): pass no previous frame")
+        read = torch.cat([images if previous is None else previous, images], 1) if self.previous_frame else images
         size = tuple(images.shape[-2:])
         if self.work_size is not None and size != (self.work_size[1], self.work_size[0]):
-            small = F.interpolate(images, size=(self.work_size[1], self.work_size[0]), mode="bilinear", antialias=True, align_corners=False)
+            small = F.interpolate(read, size=(self.work_size[1], self.work_size[0]), mode="bilinear", antialias=True, align_corners=False)
             return self._restore(images, F.interpolate(self._maps(small), size=size, mode="bilinear", align_corners=False))
-        return self._restore(images, self._maps(images))
+        return self._restore(images, self._maps(read))
 
     def _maps(self, images: Tensor) -> Tensor:
-        """The head's (B, C or 2C, H, W) output for images of any size (padded to a multiple of 32 and cropped back)."""
+        """The head's (B, C times the maps per channel, H, W) output for the frames it reads (C, or 2C with
+        ``previous_frame``), of any size (padded to a multiple of 32 and cropped back)."""
         h, w = images.shape[-2:]
         pad_h, pad_w = (-h) % PAD_MULTIPLE, (-w) % PAD_MULTIPLE
         mode = "reflect" if pad_h < h and pad_w < w else "replicate"
@@ -137,6 +159,29 @@ class DehazeGenerator(nn.Module):
             log_gain, offset, noise = maps.chunk(3, dim=1)
             return ((images - NOISE_BOUND * torch.tanh(noise)) * log_gain.exp() + offset).clamp(0.0, 1.0)
         return (images + maps).clamp(0.0, 1.0)
+
+
+def reads_previous_frame(dehazer: nn.Module | Callable) -> bool:
+    """Whether a dehazer also reads the frame before each frame (``DehazeGenerator(previous_frame=True)``)."""
+    return bool(getattr(dehazer, "previous_frame", False))
+
+
+def dehaze_frames(dehazer: nn.Module | Callable, frames: Tensor, previous: Tensor | None = None) -> Tensor:
+    """Runs a dehazer over consecutive frames; one that reads the previous frame gets each frame's predecessor.
+
+    Args:
+        dehazer: a module or function of (N, C, H, W) frames (and, with ``previous_frame``, their predecessors).
+        frames: (B, T, C, H, W) consecutive frames of one body of water.
+        previous: (B, C, H, W) the frame before the first (``None``: the first stands for its own).
+
+    Returns:
+        (B, T, C, H, W) dehazed frames.
+    """
+    if not reads_previous_frame(dehazer):
+        return dehazer(frames.flatten(0, 1)).view_as(frames)
+    first = frames[:, :1] if previous is None else previous[:, None]
+    before = torch.cat([first, frames[:, :-1]], 1)
+    return dehazer(frames.flatten(0, 1), before.flatten(0, 1)).view_as(frames)
 
 
 class PatchDiscriminator(nn.Module):

@@ -230,7 +230,8 @@ class DehazeGAN(L.LightningModule):
         d = OmegaConf.to_container(cfg.dehazer, resolve=True)
         backbone = d.pop("backbone")
         generator = {"backbone": backbone["name"], "in_channels": 1, "pretrained": backbone["pretrained"],
-                     "weights_path": backbone["weights_path"], "decoder_channels": d.pop("decoder_channels"), "output": d.pop("output")}
+                     "weights_path": backbone["weights_path"], "decoder_channels": d.pop("decoder_channels"), "output": d.pop("output"),
+                     "previous_frame": d.pop("previous_frame")}
         return cls(generator=generator, frames=frame_sizes(cfg.data), scenarios=tuple(cfg.scenarios), **{**d, "betas": tuple(d["betas"])})
 
     def set_pose_network(self, net: nn.Module) -> None:
@@ -251,16 +252,24 @@ class DehazeGAN(L.LightningModule):
     def forward(self, degraded: Tensor) -> Tensor:
         return self.generator(degraded)
 
+    def _restore_pairs(self, batch: dict) -> tuple[Tensor, Tensor, Tensor]:
+        """(degraded, clean, restored) of a batch: its frames, then with ``degraded_next`` its next
+        frames, concatenated (each half (B, 1, H, W)). A generator that reads the previous frame restores
+        a first frame as its own predecessor and a next frame with the first before it."""
+        degraded, clean = batch["degraded"], batch["clean"]
+        if "degraded_next" not in batch:
+            return degraded, clean, self.generator(degraded)
+        degraded, clean = torch.cat([degraded, batch["degraded_next"]]), torch.cat([clean, batch["clean_next"]])
+        previous = torch.cat([batch["degraded"], batch["degraded"]]) if self.generator.previous_frame else None
+        return degraded, clean, self.generator(degraded, previous)
+
     def _adversarial(self, logits: Tensor, real: bool) -> Tensor:
         return F.binary_cross_entropy_with_logits(logits, torch.full_like(logits, 1.0 if real else 0.0))
 
     def training_step(self, batch: dict, batch_idx: int) -> None:
-        pairs = "degraded_next" in batch
-        degraded, clean = batch["degraded"], batch["clean"]
-        if pairs:  # the next frames are training pairs too
-            degraded, clean = torch.cat([degraded, batch["degraded_next"]]), torch.cat([clean, batch["clean_next"]])
+        pairs = "degraded_next" in batch  # the next frames are training pairs too
+        degraded, clean, fake = self._restore_pairs(batch)
         opt_g, opt_d = self.optimizers()
-        fake = self.generator(degraded)
 
         self.toggle_optimizer(opt_d)
         loss_d = 0.5 * (

@@ -17,7 +17,7 @@ from duvio.data.transforms import frame_sizes
 from duvio.data.windows import mean_translation
 from duvio.errors import DataFormatError, read_torch_file
 from duvio.geometry import ROTATION, TRANSLATION
-from duvio.models.dehazer import build_dehazer, frozen, load_dehazer
+from duvio.models.dehazer import build_dehazer, dehaze_frames, frozen, load_dehazer
 from duvio.models.derotation import euler_xyz_to_matrix, training_camera
 from duvio.models.vio import DUVIONet, widen_pair_conv1
 from duvio.tasks.dehaze import log_mse, temporal_l1
@@ -222,13 +222,15 @@ class PoseTask(L.LightningModule):
             self.dehazer.eval()
         return self
 
-    def dehaze(self, frames: Tensor) -> Tensor:
+    def dehaze(self, frames: Tensor, previous: Tensor | None = None) -> Tensor:
         """(B, T, 1, H, W) -> the frames the encoder sees (B, T, C, H, W): through the dehazer, if any,
-        and with ``keep_raw`` the raw frame first and the dehazed one second (C = 2)."""
+        and with ``keep_raw`` the raw frame first and the dehazed one second (C = 2). A dehazer that reads
+        the previous frame gets ``previous`` (B, 1, H, W), the raw frame before the first (``None``: a
+        window of its own water, whose first frame stands for its own predecessor)."""
         if self.dehazer is None:
             return frames
         with nullcontext() if self.trains_dehazer else torch.no_grad():
-            dehazed = self.dehazer(frames.flatten(0, 1)).view_as(frames)
+            dehazed = dehaze_frames(self.dehazer, frames, previous)
         return torch.cat([frames, dehazed], dim=2) if self.hparams.get("keep_raw") else dehazed
 
     def forward(self, frames: Tensor, imu: Tensor, state=None, modality: str = "both", gyro_rotation: Tensor | None = None):

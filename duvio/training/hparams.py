@@ -66,6 +66,7 @@ def dehazer_run_params(cfg: DehazeTrainConfig) -> dict:
     return {
         "backbone": d.backbone.name,
         "output": d.output,
+        "previous_frame": d.previous_frame,
         "scenarios": ",".join(cfg.scenarios),
         "severity": "default" if cfg.severity is None else cfg.severity,
         "seed": cfg.seed,

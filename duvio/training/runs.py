@@ -76,7 +76,7 @@ def train_dehazer(cfg: DehazeTrainConfig, run_dir: Path) -> float:
         if any(getattr(cfg.dehazer, key) > 0 for key in POSE_TERMS):
             gan.set_pose_network(copy.deepcopy(pose.task.net))
     ensure_splits(cfg.data, ("train", "val", "test"))
-    pairs = any(getattr(cfg.dehazer, key) > 0 for key in ("temporal_weight", *POSE_TERMS))
+    pairs = cfg.dehazer.previous_frame or any(getattr(cfg.dehazer, key) > 0 for key in ("temporal_weight", *POSE_TERMS))
     module = DehazeDataModule(cfg.data, list(cfg.scenarios), cfg.severity, cfg.seed, cfg.train_fraction, cfg.gap_frames,
                               water=cfg.water, next_frame=pairs, severity_range=cfg.severity_range,
                               natural_share=cfg.natural_share)

@@ -424,6 +424,47 @@ class _Darken(torch.nn.Module):
         return 0.6 * frames
 
 
+class _MeanWithPrevious(torch.nn.Module):
+    """A stand-in dehazer that reads the previous frame (the mean of each frame and the one before it) and
+    records what it was given."""
+
+    previous_frame = True
+
+    def __init__(self):
+        super().__init__()
+        self.read: list[tuple[torch.Tensor, torch.Tensor | None]] = []
+
+    def forward(self, frames, previous=None):
+        self.read.append((frames.clone(), None if previous is None else previous.clone()))
+        return 0.5 * (frames + (frames if previous is None else previous))
+
+
+def test_a_dehazer_that_reads_the_previous_frame_gets_the_streams_last_frame_and_in_evaluation_the_windows(trained, tiny_dataset, tmp_path):
+    from duvio.evaluation.trajectories import predict
+    from duvio.streaming import StreamingVIO
+
+    task = PoseTask.load_from_checkpoint(trained / "checkpoints" / "last.ckpt", map_location="cpu").eval()
+    task.dehazer = _MeanWithPrevious()
+    module = _h07_test_module(tiny_dataset, tmp_path)
+    predict(task, module, 0, torch.device("cpu"), bf16=False, runs={"model": "both"})
+    assert len(task.dehazer.read) == len(module.datasets["test"])  # once per window
+    for frames, previous in task.dehazer.read:  # one window of its own water at a time: the first frame stands for its own
+        torch.testing.assert_close(previous, torch.cat([frames[:1], frames[:-1]]))
+    sequence = load_sequence(tiny_dataset[0], 7)
+    raw = aqualoc.read_imu_csv(aqualoc.locate_sequence(tiny_dataset[0], 7).imu_csv)
+    cached = module.datasets["test"].frames[0]
+    task.dehazer = _MeanWithPrevious()
+    stream = StreamingVIO(task, sequence.calibration)
+    for stamp, row in list(zip(sequence.timestamps_ns, sequence.frame_rows))[:4]:
+        stream.add_frame(int(stamp), np.asarray(cached[row]))
+    for k in range(len(raw.timestamps_ns)):
+        stream.add_imu(int(raw.timestamps_ns[k]), raw.gyro[k], raw.accel[k])
+    read = task.dehazer.read
+    assert len(read) == 4 and torch.equal(read[0][1], read[0][0])  # the stream's first frame stands for its own
+    for (frame, previous), (before, _) in zip(read[1:], read[:-1]):
+        torch.testing.assert_close(previous, before)  # one body of water: the frame that came before, raw
+
+
 class _Brightness(torch.nn.Module):
     """A pose network that reads its translation off the frames' brightness (and its rotation off the gyro)."""
 
@@ -555,6 +596,16 @@ def test_the_exported_step_and_dehazer_agree_with_pytorch_over_carried_states(tr
     with torch.no_grad():
         np.testing.assert_allclose(dehazer.run(None, {"degraded": image.numpy()})[0], task.dehazer(image).numpy(), atol=1e-5)
         torch.testing.assert_close(torch.jit.load(str(tmp_path / "out" / "dehazer.pt"))(image), task.dehazer(image), atol=1e-5, rtol=1e-4)
+    task.dehazer = DehazeGenerator(backbone="mobilenet_v2", decoder_channels=[16, 8, 8, 8, 8], output="affine", previous_frame=True).eval()
+    torch.nn.init.normal_(task.dehazer.head.weight, std=0.05)  # off the identity, so that what it reads shows
+    export_task(task, tmp_path / "previous", ("onnx",))
+    before = torch.rand(image.shape, generator=g)
+    dehazer = onnxruntime.InferenceSession(str(tmp_path / "previous" / "dehazer.onnx"))
+    assert [i.name for i in dehazer.get_inputs()] == ["degraded", "previous"]
+    with torch.no_grad():
+        got = dehazer.run(None, {"degraded": image.numpy(), "previous": before.numpy()})[0]
+        np.testing.assert_allclose(got, task.dehazer(image, before).numpy(), atol=1e-5)
+        assert np.abs(got - task.dehazer(image).numpy()).max() > 1e-4
 
 
 def test_duvio_stream_replays_a_sequence_to_duvio_evals_trajectory(trained, evaluated, tiny_dataset, tmp_path):

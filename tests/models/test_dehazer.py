@@ -17,6 +17,7 @@ from duvio.models.dehazer import (
     DehazeGenerator,
     PatchDiscriminator,
     build_dehazer,
+    dehaze_frames,
     load_dehazer,
     save_dehazer,
 )
@@ -151,6 +152,73 @@ def test_generator_dehazer_file_round_trip(tmp_path):
     images = torch.rand(1, 1, 32, 64)
     assert loaded_spec == spec and not module.training
     torch.testing.assert_close(module(images), generator.eval()(images))
+
+
+def _reading_previous_frame() -> DehazeGenerator:
+    """A generator that reads the previous frame, its head moved off the identity so that what it reads shows."""
+    torch.manual_seed(0)
+    generator = DehazeGenerator("mobilenet_v2", decoder_channels=[16, 8, 8, 8, 8], output="affine", previous_frame=True).eval()
+    with torch.no_grad():
+        torch.nn.init.normal_(generator.head.weight, std=0.05)
+    return generator
+
+
+def test_a_dehazer_that_reads_the_previous_frame_sees_it_and_a_first_frame_stands_for_its_own():
+    untrained = DehazeGenerator("mobilenet_v2", decoder_channels=[16, 8, 8, 8, 8], output="affine", previous_frame=True).eval()
+    assert untrained.encoder.stages[0][0][0].in_channels == 2  # the previous frame, then the frame
+    g = torch.Generator().manual_seed(3)
+    frames = torch.rand(2, 4, 1, 32, 64, generator=g)  # (B, T, 1, H, W): two windows of four frames
+    before = torch.rand(2, 1, 32, 64, generator=g)
+    with torch.no_grad():
+        assert torch.equal(untrained(frames[:, 1], frames[:, 0]), frames[:, 1])  # untrained: the identity, whatever came before
+        generator = _reading_previous_frame()
+        one, two = frames[:, 1], frames[:, 0]
+        assert (generator(one, two) - generator(one, before)).abs().max() > 1e-3  # what came before changes the frame
+        torch.testing.assert_close(generator(one), generator(one, one))  # no predecessor: the frame stands for its own
+        dehazed = dehaze_frames(generator, frames)
+        for t in range(1, 4):
+            torch.testing.assert_close(dehazed[:, t], generator(frames[:, t], frames[:, t - 1]))
+        torch.testing.assert_close(dehazed[:, 0], generator(frames[:, 0]))
+        torch.testing.assert_close(dehaze_frames(generator, frames, before)[:, 0], generator(frames[:, 0], before))
+        one_frame = DehazeGenerator("mobilenet_v2", decoder_channels=[16, 8, 8, 8, 8], output="affine").eval()
+        torch.nn.init.normal_(one_frame.head.weight, std=0.05)
+        torch.testing.assert_close(dehaze_frames(one_frame, frames, before), one_frame(frames.flatten(0, 1)).view_as(frames))
+    with pytest.raises(ValueError, match="reads one frame at a time"):
+        one_frame(frames[:, 1], frames[:, 0])
+
+
+def test_a_dehazer_file_keeps_that_it_reads_the_previous_frame(tmp_path):
+    generator = _reading_previous_frame()
+    spec = {"name": "generator", "backbone": "mobilenet_v2", "decoder_channels": [16, 8, 8, 8, 8], "output": "affine", "previous_frame": True}
+    save_dehazer(tmp_path / "dehazer.pt", spec, generator)
+    _, module = load_dehazer(tmp_path / "dehazer.pt")
+    frames, before = torch.rand(1, 1, 32, 64), torch.rand(1, 1, 32, 64)
+    assert module.previous_frame
+    torch.testing.assert_close(module(frames, before), generator(frames, before))
+
+
+def test_a_gan_that_reads_the_previous_frame_restores_a_first_frame_alone_and_the_next_after_it():
+    torch.manual_seed(0)
+    gan = DehazeGAN(generator={"backbone": "mobilenet_v2", "decoder_channels": [16, 8, 8, 8, 8], "output": "affine",
+                               "previous_frame": True}, disc_width=8, scenarios=("turbid",), temporal_weight=1.0).eval()
+    torch.nn.init.normal_(gan.generator.head.weight, std=0.05)
+    first, following = torch.rand(2, 1, 32, 32), torch.rand(2, 1, 32, 32)
+    batch = {"clean": first, "degraded": 0.5 * first, "clean_next": following, "degraded_next": 0.5 * following}
+    with torch.no_grad():
+        degraded, clean, restored = gan._restore_pairs(batch)
+        torch.testing.assert_close(degraded, torch.cat([0.5 * first, 0.5 * following]))
+        torch.testing.assert_close(clean, torch.cat([first, following]))
+        torch.testing.assert_close(restored[:2], gan.generator(0.5 * first))
+        torch.testing.assert_close(restored[2:], gan.generator(0.5 * following, 0.5 * first))
+        torch.testing.assert_close(gan._restore_pairs({"clean": first, "degraded": 0.5 * first})[2], gan.generator(0.5 * first))
+
+
+def test_the_dehazer_config_builds_a_generator_that_reads_the_previous_frame_when_asked():
+    from tests.conftest import compose_config
+
+    overrides = ["dehazer/backbone=mobilenet_v2", "data.root=unused", "dehazer.previous_frame=true"]
+    gan = DehazeGAN.from_config(compose_config("train_dehazer", overrides))
+    assert gan.generator.previous_frame and gan.hparams.generator["previous_frame"] is True
 
 
 def test_a_perceptual_term_without_local_vgg_weights_is_refused():
