@@ -97,6 +97,26 @@ def test_the_zero_shot_protocol_sets_the_release_with_and_without_a_dehazer_side
     assert shrunk["U-VIO x 0"][3] == f"{sum(zero_motion) / 3:.5f}", "shrunk to nothing, the read is the no-motion answer"
 
 
+def test_the_water_terms_take_one_term_out_per_water_and_set_each_dehazer_beside_u_vio(dehazing_effect, tiny_dataset, tmp_path):
+    out = tmp_path / "water"
+    printed = _study("dehazing_effect/water_terms.sh", str(out), str(dehazing_effect.parent / "identity.pt"), cwd=tmp_path,
+                     SEQUENCES="7", WATERS="all_terms medium_only",
+                     EXTRA=f"data.root={tiny_dataset[0]} data.cache_dir={tmp_path / 'cache'} data.num_workers=0")
+    table = (out / "water_terms.md").read_text()
+    assert table.strip() in printed
+    rows = {(cells[0], cells[1]): cells for cells in (line.strip("| ").split(" | ") for line in table.splitlines()[2:])}
+    assert set(rows) == {(w, m) for w in ("all_terms", "medium_only") for m in ("U-VIO", "DU-VIO identity")}
+    for water in ("all_terms", "medium_only"):
+        assert rows[(water, "DU-VIO identity")][6] == "1.000", "the identity in front changes nothing"
+        for job in ("0", "1"):  # each cell is what its job measured, under its water
+            overrides = (out / water / job / ".hydra" / "overrides.yaml").read_text()
+            assert ("water.snow_particles=0" in overrides) == (water == "medium_only")
+            name = "U-VIO" if "dehazer_checkpoint=null" in overrides else "DU-VIO identity"
+            errors = load_metrics(out / water / job / "metrics.json")[1]["h07"]["turbid"]["model"]["trans_rmse_m"]
+            assert rows[(water, name)][3] == f"{sum(errors) / 3:.4f}"
+    assert rows[("all_terms", "U-VIO")][3] != rows[("medium_only", "U-VIO")][3], "taking the terms out changes the frames"
+
+
 def test_table1_trains_and_evaluates_each_backbone(tiny_dataset, tmp_path):
     out = tmp_path / "table1"
     _study("table1_backbones/run.sh", str(out), cwd=tmp_path, BACKBONES="mobilenet_v2",

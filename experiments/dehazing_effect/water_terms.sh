@@ -3,7 +3,9 @@
 # severity (1.0 unless SEVERITY says) with one term of the formation model taken out at a time, and with
 # only the medium left (attenuation and veil), with nothing in front (U-VIO) and with each dehazer in
 # front (DU-VIO), on h01, h07, h08 and h09. One duvio-eval multirun per water, then the table.
-# Usage: water_terms.sh OUT_DIR [DEHAZER_FILE ...]   (SEVERITY=1.0; SEQUENCES=1,7,8,9; POSE: another pose checkpoint)
+# Usage: water_terms.sh OUT_DIR [DEHAZER_FILE ...]
+#   (SEVERITY=1.0; SEQUENCES=1,7,8,9; WATERS: some of the six waters below; POSE: another pose checkpoint;
+#   EXTRA: more duvio-eval overrides, e.g. data.root=...)
 set -euo pipefail
 here=$(dirname "$0")
 out=$1; shift
@@ -18,9 +20,9 @@ declare -A waters=(
     [all_terms]="" [no_noise]="$no_noise" [no_snow]="$no_snow" [no_low_light]="$no_low_light" [no_scatter]="$no_scatter"
     [medium_only]="$no_noise $no_snow $no_low_light $no_scatter"
 )
-for water in all_terms no_noise no_snow no_low_light no_scatter medium_only; do
+for water in ${WATERS:-all_terms no_noise no_snow no_low_light no_scatter medium_only}; do
     # shellcheck disable=SC2086
     duvio-eval -m ckpt_path="$pose" "dehazer_checkpoint=null$dehazers" severity="${SEVERITY:-1.0}" "scenarios=[turbid]" \
-        "data.test_sequences=[${SEQUENCES:-1,7,8,9}]" progress=false ${waters[$water]} hydra.sweep.dir="$out/$water"
+        "data.test_sequences=[${SEQUENCES:-1,7,8,9}]" progress=false ${waters[$water]} ${EXTRA:-} hydra.sweep.dir="$out/$water"
 done
 python "$here/water_terms.py" "$out"

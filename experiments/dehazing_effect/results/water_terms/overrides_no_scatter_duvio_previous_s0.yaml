@@ -1,0 +1,7 @@
+- ckpt_path=experiments/motion_from_images/uvio_motion.ckpt
+- dehazer_checkpoint=outputs/s34/prev_s0/dehazer.pt
+- severity=1.0
+- scenarios=[turbid]
+- data.test_sequences=[1,7,8,9]
+- progress=False
+- water.forward_scatter=[0.0,0.0]
