@@ -1,0 +1,11 @@
+- ckpt_path=experiments/motion_from_images/uvio_motion.ckpt
+- dehazer_checkpoint=outputs/s34/medium_s0/dehazer.pt
+- severity=1.0
+- scenarios=[turbid]
+- data.test_sequences=[1,7,8,9]
+- progress=false
+- water.read_std=0
+- water.shot_std=0
+- water.snow_particles=0
+- water.light=[1.0,1.0]
+- water.forward_scatter=[0.0,0.0]
