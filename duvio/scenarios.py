@@ -216,7 +216,7 @@ class RandomTurbidWater(nn.Module):
             return torch.stack([torch.cos(angle), torch.sin(angle)], dim=-1)
 
         beta = s * uniform(w.beta)
-        count = max(1, round(s * w.snow_particles * height * width / (512 * 256)))
+        count = max(1, round(s * w.snow_particles * height * width / (512 * 256))) if w.snow_particles > 0 else 0
         current = heading(1) * uniform(w.snow_speed, 1, 1) * torch.tensor([height / width, 1.0])  # (B, 1, 2)
         return {
             "altitude_m": uniform(w.altitude_m),
@@ -234,33 +234,64 @@ class RandomTurbidWater(nn.Module):
             "snow_large": torch.rand(n, count) < 0.2,
         }
 
-    def forward(self, video: Tensor) -> Tensor:
-        """(B, T, C, H, W) float in [0, 1] -> the same."""
+    def draw(self, video: Tensor) -> dict[str, Tensor]:
+        """:meth:`generate_parameters` for (B, T, C, H, W) ``video``, on its device and in its dtype."""
+        b, t, _, h, w = video.shape
+        return {k: v.to(video.device, video.dtype if v.is_floating_point() else v.dtype)
+                for k, v in self.generate_parameters(b, t, h, w).items()}
+
+    def medium(self, video: Tensor, p: dict[str, Tensor]) -> tuple[Tensor, Tensor]:
+        """The drawn medium (``p`` from :meth:`draw`) on each frame of ``video``.
+
+        Shape:
+            (B, T, C, H, W) -> (B * T, 1, H, W) transmission and (B * T, 1, H, W) backscatter.
+        """
+        b, t, _, h, w = video.shape
+        steps = torch.arange(t, device=video.device, dtype=video.dtype)[None, :, None]  # (1, T, 1)
+        density = drifting_density(p["medium"], steps * p["drift"][:, None], h, w)
+        density = 1.0 + self.water.density_contrast * (2.0 * density - 1.0)
+        return medium_maps(*(p[k].repeat_interleave(t, dim=0) for k in ("altitude_m", "beta_direct", "beta_backscatter", "veil")),
+                           density)
+
+    def radiance(self, video: Tensor, p: dict[str, Tensor]) -> Tensor:
+        """What reaches the sensor under full light: the medium, then the marine snow.
+
+        Shape:
+            (B, T, C, H, W) -> (B * T, C, H, W).
+        """
         b, t, c, h, w = video.shape
-        p = {k: v.to(video.device, video.dtype if v.is_floating_point() else v.dtype)
-             for k, v in self.generate_parameters(b, t, h, w).items()}
 
         def per_frame(x: Tensor) -> Tensor:
             return x.repeat_interleave(t, dim=0)
 
         steps = torch.arange(t, device=video.device, dtype=video.dtype)[None, :, None]  # (1, T, 1)
-        density = drifting_density(p["medium"], steps * p["drift"][:, None], h, w)
-        density = 1.0 + self.water.density_contrast * (2.0 * density - 1.0)
-        transmission, backscatter = medium_maps(
-            per_frame(p["altitude_m"]), per_frame(p["beta_direct"]), per_frame(p["beta_backscatter"]),
-            per_frame(p["veil"]), density,
-        )
-        clean = video.flatten(0, 1)
-        x = turbid_medium(clean, transmission, backscatter, per_frame(p["forward_scatter"]), per_frame(p["psf_width"]) * w)
+        transmission, backscatter = self.medium(video, p)
+        x = turbid_medium(video.flatten(0, 1), transmission, backscatter, per_frame(p["forward_scatter"]),
+                          per_frame(p["psf_width"]) * w)
+        if p["snow_start"].shape[1] == 0:  # water.snow_particles=0
+            return x
         moved = p["snow_start"][:, None] + steps[..., None] * p["snow_velocity"][:, None]  # (B, T, P, 2)
         centre = torch.remainder(moved, 1.0).flatten(0, 1) * video.new_tensor([w - 1, h - 1])
         sigma = torch.where(p["snow_large"], 3.0, 0.7).to(video.dtype) * h / 256.0
         snow = splat_gaussians(b * t, h, w, centre, per_frame(sigma), per_frame(p["snow_brightness"]))
-        x = 1.0 - (1.0 - x) * (1.0 - snow.clamp(0.0, 1.0))
+        return 1.0 - (1.0 - x) * (1.0 - snow.clamp(0.0, 1.0))
+
+    def sense(self, video: Tensor, radiance: Tensor, p: dict[str, Tensor]) -> Tensor:
+        """The low-light camera (:func:`duvio.formation.auto_gain_sensor`) on :meth:`radiance`, fresh noise per frame.
+
+        Shape:
+            (B, T, C, H, W) clean video and (B * T, C, H, W) radiance -> (B, T, C, H, W).
+        """
         s, water = self.severity, self.water
-        x = auto_gain_sensor(x, per_frame(p["light"]), clean.mean(dim=(1, 2, 3)), s * water.read_std, s * water.shot_std,
-                             water.max_gain, torch.randn_like(x))
-        return x.view(video.shape)
+        light = p["light"].repeat_interleave(video.shape[1], dim=0)
+        frames = auto_gain_sensor(radiance, light, video.flatten(0, 1).mean(dim=(1, 2, 3)), s * water.read_std,
+                                  s * water.shot_std, water.max_gain, torch.randn_like(radiance))
+        return frames.view(video.shape)
+
+    def forward(self, video: Tensor) -> Tensor:
+        """(B, T, C, H, W) float in [0, 1] -> the same."""
+        p = self.draw(video)
+        return self.sense(video, self.radiance(video, p), p)
 
     def extra_repr(self) -> str:
         return f"severity={self.severity}"

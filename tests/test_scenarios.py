@@ -154,6 +154,16 @@ def test_marine_snow_persists_and_drifts_with_one_current():
     assert float(snow[0].max()) > 0.2, "the snow must be visible"
 
 
+def test_no_marine_snow_particles_means_no_snow_at_all():
+    """With the medium, light and noise off, ``snow_particles=0`` leaves the frames as they were (not one particle)."""
+    grey = torch.full((2, 3, 1, 64, 128), 0.3)
+    calm = {"beta": [0.0, 0.0], "light": [1.0, 1.0], "read_std": 0.0, "shot_std": 0.0, "max_gain": 1.0}
+    torch.manual_seed(0)
+    assert torch.equal(build_scenario("turbid", 1.0, _water(**calm, snow_particles=0))(grey), grey)
+    torch.manual_seed(0)
+    assert not torch.equal(build_scenario("turbid", 1.0, _water(**calm, snow_particles=1))(grey), grey)
+
+
 def test_forward_scatter_mixes_the_frame_with_its_wide_blur_by_the_closed_form_share():
     h, w = 12, 20
     image = torch.rand(1, 1, h, w, dtype=torch.float64, generator=torch.Generator().manual_seed(5))

@@ -423,3 +423,72 @@ def test_the_natural_bounds_undo_a_veil_blind_when_the_frame_holds_a_black_and_a
     lifted = clean.clone()
     lifted[:, :, :4] = 0.2  # a clean frame without a black: the blind stretch changes it all the same
     assert not torch.allclose(bounds.black_point(lifted), lifted, atol=1e-2)
+
+
+def _oracle_inversion():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("oracle_inversion", REPO / "experiments/dehazing_effect/oracle_inversion.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_oracle_inversion_gives_back_the_clean_frames_where_only_the_medium_stands_in_the_way():
+    import torch
+    from omegaconf import OmegaConf
+
+    from duvio.config import WaterConfig
+    from duvio.scenarios import RandomTurbidWater
+
+    oracle = _oracle_inversion()
+    clean = 0.1 + 0.8 * torch.rand(2, 3, 1, 48, 64)
+    medium_only = OmegaConf.merge(OmegaConf.structured(WaterConfig()), {"read_std": 0.0, "shot_std": 0.0, "snow_particles": 0,
+                                                                        "forward_scatter": [0.0, 0.0]})
+    torch.manual_seed(0)
+    turbid = RandomTurbidWater(0.75, medium_only)
+    degraded = turbid(clean)
+    torch.manual_seed(0)
+    inverter = oracle.OracleInversion(0.75, medium_only, floor=0.0)
+    restored = inverter(clean)
+    torch.manual_seed(0)
+    transmission = inverter.medium(clean, inverter.draw(clean))[0].view(2, 3, 1, 48, 64)
+    clear = transmission > 0.05
+    assert (degraded - clean).abs()[clear].mean() > 0.05, "the water changed the frames"
+    assert torch.allclose(restored[clear], clean[clear], atol=1e-4), "and the inversion with its own draws undoes it"
+    noisy_medium = OmegaConf.merge(medium_only, {"read_std": 0.02, "shot_std": 0.04})
+    torch.manual_seed(0)
+    denoised = oracle.OracleInversion(0.75, noisy_medium, floor=0.0, noise=False)(clean)
+    assert torch.allclose(denoised[clear], clean[clear], atol=1e-4), "without the noise, the same windows come back"
+    snowy = OmegaConf.merge(medium_only, {"snow_particles": 250})
+    torch.manual_seed(0)
+    assert not torch.allclose(oracle.OracleInversion(0.75, snowy, floor=0.0)(clean)[clear], clean[clear], atol=1e-2), "the snow stays"
+    torch.manual_seed(0)
+    snow_removed = oracle.OracleInversion(0.75, snowy, floor=0.0, snow=False)(clean)
+    assert torch.allclose(snow_removed[clear], clean[clear], atol=1e-4), "unless the oracle takes it out"
+    every_term = OmegaConf.structured(WaterConfig())
+    torch.manual_seed(1)
+    floored = oracle.OracleInversion(1.0, every_term, floor=0.1)(clean)
+    torch.manual_seed(1)
+    exact = oracle.OracleInversion(1.0, every_term, floor=0.0)(clean)
+    assert not torch.allclose(floored, exact), "the floor bounds the noise's amplification where the water took most"
+
+
+def test_the_oracle_inversion_study_sets_each_oracle_beside_u_vio_on_the_same_windows(tiny_dataset, tmp_path):
+    out = tmp_path / "oracle"
+    environment = {**os.environ, "PATH": f"{BIN}{os.pathsep}{os.environ['PATH']}"}
+    result = subprocess.run([str(BIN / "python"), str(REPO / "experiments/dehazing_effect/oracle_inversion.py"), str(out),
+                             f"data.root={tiny_dataset[0]}", f"data.cache_dir={tmp_path / 'cache'}", "data.test_sequences=[7]",
+                             "data.num_workers=0", "severity=1.0"],
+                            cwd=tmp_path, env=environment, capture_output=True, text=True, timeout=900)
+    assert result.returncode == 0, result.stderr[-3000:]
+    table = (out / "oracle_inversion.md").read_text()
+    assert table.strip() in result.stdout
+    rows = [line.strip("| ").split(" | ") for line in table.splitlines()[2:]]
+    assert [row[:2] for row in rows] == [["1", "h07"]]
+    errors = {name: sum(m["model"]["trans_rmse_m"]) / 3 for name, m in load_metrics(out / "0" / "metrics.json")[1]["h07"].items()}
+    cells = [f"{errors['turbid']:.4f}"]
+    for name in _oracle_inversion().ORACLES:
+        cells += [f"{errors[name]:.4f}", f"{errors[name] / errors['turbid']:.3f}"]
+    assert rows[0][2:] == cells
+    assert len(set(errors.values())) == 1 + len(_oracle_inversion().ORACLES), "the inversions change what the release reads"
