@@ -369,13 +369,14 @@ def _zero_shot_job(folder: Path, dehazer: str, truths: dict[str, np.ndarray], re
 def test_the_motion_read_fits_each_models_gain_and_bias_over_its_sequences(tmp_path):
     rng = np.random.default_rng(0)
     truths = {"h01": 0.012 + 0.003 * rng.standard_normal((50, 3)), "h09": -0.012 + 0.003 * rng.standard_normal((50, 3))}
-    for run, dehazer, bias in (("u", "null", -0.004), ("du", "/d/dehazer_pose_features.pt", 0.003)):
+    for run, dehazer, bias in (("u", "null", -0.004), ("du", "/d/dehazer_pose_features.pt", 0.003), ("own", "/runs/prev_s0/dehazer.pt", 0.001)):
         _zero_shot_job(tmp_path / run, dehazer, truths, lambda steps, bias=bias: 0.5 * steps + bias)  # half of each step, plus a bias
     printed = subprocess.run([str(BIN / "python"), str(REPO / "experiments/dehazing_effect/motion_read.py"), str(tmp_path)],
                              capture_output=True, text=True, check=True).stdout
     rows = [line.split(" | ") for line in printed.splitlines()[2:]]
     assert [row[1:4] for row in rows] == [["U-VIO", "0.50 / 0.50 / 0.50", "-4.0 / -4.0 / -4.0"],
-                                          ["DU-VIO dehazer_pose_features", "0.50 / 0.50 / 0.50", "+3.0 / +3.0 / +3.0"]]
+                                          ["DU-VIO dehazer_pose_features", "0.50 / 0.50 / 0.50", "+3.0 / +3.0 / +3.0"],
+                                          ["DU-VIO prev_s0", "0.50 / 0.50 / 0.50", "+1.0 / +1.0 / +1.0"]]  # a training's own file: its folder
     h09 = 1e3 * truths["h09"][:, 0].mean()
     assert rows[0][5] == f"{0.5 * h09 - 4.0:+.1f} ({h09:+.1f}) |"
 

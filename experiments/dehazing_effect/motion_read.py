@@ -33,9 +33,13 @@ def gain_and_bias(truth: np.ndarray, read: np.ndarray) -> tuple[float, float]:
 
 
 def model_name(run: Run) -> str:
-    """``U-VIO``, or ``DU-VIO <dehazer file's stem>``: the model of one job of a zero_shot.sh sweep."""
+    """``U-VIO``, or ``DU-VIO <name>``: the model of one job of a sweep over dehazers.
+
+    The name is the dehazer file's stem, or its folder's name for a training's own ``dehazer.pt``.
+    """
     dehazer = str(run.overrides.get("dehazer_checkpoint", "null"))
-    return "U-VIO" if dehazer in ("null", "None") else f"DU-VIO {Path(dehazer).stem}"
+    file = Path(dehazer)
+    return "U-VIO" if dehazer in ("null", "None") else f"DU-VIO {file.parent.name if file.stem == 'dehazer' else file.stem}"
 
 
 def main(sweep: Path) -> str:

@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 from duvio.evaluation.sweep import read_sweep
+from motion_read import model_name
 
 WATERS = ("all_terms", "no_noise", "no_snow", "no_low_light", "no_scatter", "medium_only")
 
@@ -21,9 +22,7 @@ for water in WATERS:
     for run in read_sweep(out / water)[0]:
         if run.metrics is None:
             continue
-        dehazer = run.overrides.get("dehazer_checkpoint", "null")
-        file = Path(str(dehazer))
-        name = "U-VIO" if dehazer in ("null", None) else f"DU-VIO {file.parent.name if file.stem == 'dehazer' else file.stem}"
+        name = model_name(run)
         errors[name] = {seq: statistics.mean(by["turbid"]["model"]["trans_rmse_m"]) for seq, by in run.metrics.items()}
     reference = errors.get("U-VIO", {})
     for name in sorted(errors, key=lambda n: (n != "U-VIO", n)):

@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 from duvio.evaluation.sweep import read_sweep
+from motion_read import model_name
 
 BESIDE = ("zero_motion", "mean_motion", "survey_prior")
 
@@ -18,9 +19,7 @@ cells: dict = {}
 for run in read_sweep(sweep)[0]:
     if run.metrics is None:
         continue
-    dehazer = run.overrides.get("dehazer_checkpoint", "null")
-    file = Path(str(dehazer))
-    name = "U-VIO" if dehazer in ("null", None) else f"DU-VIO {file.parent.name if file.stem == 'dehazer' else file.stem}"
+    name = model_name(run)
     severity = float(run.overrides["severity"])
     for sequence, by_scenario in run.metrics.items():
         by_method = by_scenario["turbid"]
