@@ -1,0 +1,5 @@
+- ckpt_path=experiments/motion_from_images/uvio_motion.ckpt
+- severity=1.0
+- scenarios=[turbid,turbid_oracle,turbid_oracle_floor,turbid_oracle_noiseless,turbid_oracle_snowless,turbid_oracle_scatter_only]
+- data.test_sequences=[1,7,8,9]
+- progress=False
