@@ -493,3 +493,30 @@ def test_the_oracle_inversion_study_sets_each_oracle_beside_u_vio_on_the_same_wi
         cells += [f"{errors[name]:.4f}", f"{errors[name] / errors['turbid']:.3f}"]
     assert rows[0][2:] == cells
     assert len(set(errors.values())) == 1 + len(_oracle_inversion().ORACLES), "the inversions change what the release reads"
+
+
+def test_the_snow_opening_removes_flakes_smaller_than_its_footprint_and_keeps_larger_bright_shapes(monkeypatch):
+    import importlib.util
+
+    import torch
+
+    import duvio.scenarios
+
+    monkeypatch.syspath_prepend(str(REPO / "experiments/dehazing_effect"))  # the study imports its sibling, as when run as a script
+    monkeypatch.setattr(duvio.scenarios, "SCENARIOS", dict(duvio.scenarios.SCENARIOS))  # what it registers goes with the test
+    spec = importlib.util.spec_from_file_location("snow_opening", REPO / "experiments/dehazing_effect/snow_opening.py")
+    study = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(study)
+    video = torch.full((1, 2, 1, 24, 32), 0.3)
+    video[..., 5, 7] = 0.9  # a one-pixel flake
+    video[..., 12:20, 16:26] = 0.8  # a bright stone, wider than the footprint
+    opened = study.Opening(3)(video)
+    assert opened[..., 5, 7].eq(0.3).all(), "the flake is gone"
+    assert torch.equal(opened[..., 12:20, 16:26], video[..., 12:20, 16:26]) and opened[..., 0, 0].eq(0.3).all()
+    study.register()
+    from duvio.scenarios import build_scenario
+
+    torch.manual_seed(0)
+    raw = build_scenario("turbid", 1.0)(video)
+    torch.manual_seed(0)
+    assert torch.equal(build_scenario("turbid_opened3", 1.0)(video), study.Opening(3)(raw)), "the turbid frames, then the opening"

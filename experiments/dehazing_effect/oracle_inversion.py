@@ -20,6 +20,7 @@ Usage: python experiments/dehazing_effect/oracle_inversion.py OUT_DIR [duvio-eva
 
 import statistics
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 
 from omegaconf import OmegaConf
@@ -77,10 +78,10 @@ def register() -> None:
         duvio.scenarios.SCENARIOS[name] = lambda s, w, n=name, t=terms: Scenario(n, s, [OracleInversion(s, w, *t)])
 
 
-def table(out: Path) -> str:
-    """Per severity and sequence: U-VIO's translation RMSE (mean of thirds) and each oracle's over it."""
-    lines = ["| severity | sequence | U-VIO (m) | " + " | ".join(f"{n} (m) | / U-VIO" for n in ORACLES) + " |",
-             "|---|---|---|" + "---|---|" * len(ORACLES)]
+def table(out: Path, names: Sequence[str] = tuple(ORACLES)) -> str:
+    """Per severity and sequence: U-VIO's translation RMSE (mean of thirds) and each scenario of ``names`` over it."""
+    lines = ["| severity | sequence | U-VIO (m) | " + " | ".join(f"{n} (m) | / U-VIO" for n in names) + " |",
+             "|---|---|---|" + "---|---|" * len(names)]
     for run in sorted(read_sweep(out)[0], key=lambda r: float(r.overrides["severity"])):
         if run.metrics is None:
             continue
@@ -88,18 +89,22 @@ def table(out: Path) -> str:
             if sequence not in run.metrics:
                 continue
             error = {n: statistics.mean(m["model"]["trans_rmse_m"]) for n, m in run.metrics[sequence].items()}
-            cells = " | ".join(f"{error[n]:.4f} | {error[n] / error['turbid']:.3f}" for n in ORACLES)
+            cells = " | ".join(f"{error[n]:.4f} | {error[n] / error['turbid']:.3f}" for n in names)
             lines.append(f"| {float(run.overrides['severity']):g} | {sequence} | {error['turbid']:.4f} | {cells} |")
     return "\n".join(lines) + "\n"
 
 
-if __name__ == "__main__":
-    out, overrides = Path(sys.argv[1]), sys.argv[2:]
-    register()
+def beside_turbid(out: Path, names: Sequence[str], overrides: list[str], table_name: str) -> None:
+    """``duvio-eval`` of the release, one job per severity with the scenarios ``names`` beside ``turbid``; then the table."""
     from duvio.cli.eval import main
 
-    sys.argv = ["duvio-eval", "-m", f"ckpt_path={RELEASE}", "severity=0.75,1.0", f"scenarios=[turbid,{','.join(ORACLES)}]",
+    sys.argv = ["duvio-eval", "-m", f"ckpt_path={RELEASE}", "severity=0.75,1.0", f"scenarios=[turbid,{','.join(names)}]",
                 "data.test_sequences=[1,7,8,9]", "progress=false", *overrides, f"hydra.sweep.dir={out}"]
     main()
-    (out / "oracle_inversion.md").write_text(text := table(out))
+    (out / table_name).write_text(text := table(out, names))
     print(text)
+
+
+if __name__ == "__main__":
+    register()
+    beside_turbid(Path(sys.argv[1]), list(ORACLES), sys.argv[2:], "oracle_inversion.md")
