@@ -11,7 +11,7 @@ sensor's noise, or without the marine snow, before inverting them: what a perfec
 perfect snow remover, in front of the inversion would leave; ``turbid_oracle_scatter_only`` takes out
 both, so only the forward scatter's blur and the clipping stay.
 
-One ``duvio-eval`` run per severity with the three scenarios side by side, so the ratios pair the
+One ``duvio-eval`` run per severity with every rung beside raw ``turbid``, so the ratios pair the
 same windows; then the table.
 
 Usage: python experiments/dehazing_effect/oracle_inversion.py OUT_DIR [duvio-eval OVERRIDE ...]
