@@ -1,0 +1,5 @@
+- ckpt_path=experiments/motion_from_images/uvio_motion.ckpt
+- severity=1.0
+- scenarios=[turbid,turbid_opened3,turbid_opened5]
+- data.test_sequences=[1,7,8,9]
+- progress=False
