@@ -81,7 +81,8 @@ def evaluate_dehazer(
                     seconds[name] += time.perf_counter() - started
                     frames[name] += len(restored)
                 metrics[name].update(restored.clamp(0, 1) * PIXEL_RANGE, batch["clean"] * PIXEL_RANGE)
-                following = (method(batch["degraded_next"], batch["degraded"]) if reads_previous_frame(method) else method(batch["degraded_next"])).clamp(0, 1)
+                previous = (batch["degraded"],) if reads_previous_frame(method) else ()
+                following = method(batch["degraded_next"], *previous).clamp(0, 1)
                 pair_corr[name].update(change_correlation(restored.clamp(0, 1), following, batch["clean"], batch["clean_next"]))
                 shown[name] = restored
             if k == 0 and grid_frames:
