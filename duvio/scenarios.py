@@ -276,8 +276,14 @@ class RandomTurbidWater(nn.Module):
         snow = splat_gaussians(b * t, h, w, centre, per_frame(sigma), per_frame(p["snow_brightness"]))
         return 1.0 - (1.0 - x) * (1.0 - snow.clamp(0.0, 1.0))
 
-    def sense(self, video: Tensor, radiance: Tensor, p: dict[str, Tensor]) -> Tensor:
+    def sense(self, video: Tensor, radiance: Tensor, p: dict[str, Tensor], noise: Tensor | None = None) -> Tensor:
         """The low-light camera (:func:`duvio.formation.auto_gain_sensor`) on :meth:`radiance`, fresh noise per frame.
+
+        Args:
+            video: the clean frames (their brightness is what the auto-gain restores).
+            radiance: :meth:`radiance` of them.
+            p: :meth:`draw` of them.
+            noise: the sensor's standard normal draws, shaped like ``radiance`` (``None``: drawn here).
 
         Shape:
             (B, T, C, H, W) clean video and (B * T, C, H, W) radiance -> (B, T, C, H, W).
@@ -285,8 +291,22 @@ class RandomTurbidWater(nn.Module):
         s, water = self.severity, self.water
         light = p["light"].repeat_interleave(video.shape[1], dim=0)
         frames = auto_gain_sensor(radiance, light, video.flatten(0, 1).mean(dim=(1, 2, 3)), s * water.read_std,
-                                  s * water.shot_std, water.max_gain, torch.randn_like(radiance))
+                                  s * water.shot_std, water.max_gain, torch.randn_like(radiance) if noise is None else noise)
         return frames.view(video.shape)
+
+    def with_snow_share(self, video: Tensor) -> tuple[Tensor, Tensor]:
+        """The frames :meth:`forward` makes (the same draws) and the marine snow's share of them: the frames
+        less the same windows rendered without their snow (the same medium, light and noise).
+
+        Shape:
+            (B, T, C, H, W) -> two (B, T, C, H, W).
+        """
+        p = self.draw(video)
+        radiance = self.radiance(video, p)
+        noise = torch.randn_like(radiance)
+        frames = self.sense(video, radiance, p, noise)
+        snowless = self.sense(video, self.radiance(video, {**p, "snow_start": p["snow_start"][:, :0]}), p, noise)
+        return frames, frames - snowless
 
     def forward(self, video: Tensor) -> Tensor:
         """(B, T, C, H, W) float in [0, 1] -> the same."""
@@ -378,6 +398,26 @@ def build_scenario(name: str, severity: float | None = None, water: WaterConfig 
     check_water(water)
     modules = [SCENARIOS[p](DEFAULT_SEVERITY[p] if severity is None else float(severity), water) for p in parts]
     return modules[0] if len(modules) == 1 else nn.Sequential(*modules)
+
+
+def degrade_with_snow_share(scenario: nn.Module, video: Tensor) -> tuple[Tensor, Tensor]:
+    """A built scenario's frames and the marine snow's share of them (:meth:`RandomTurbidWater.with_snow_share`;
+    zero where the scenario draws no turbid water).
+
+    Raises:
+        ValueError: for a composition that holds turbid water (the snow's share after its other parts is not defined).
+
+    Shape:
+        (B, T, C, H, W) float in [0, 1] -> two (B, T, C, H, W), in ``video``'s dtype.
+    """
+    waters = [m for m in scenario.modules() if isinstance(m, RandomTurbidWater)]
+    if not waters or not changes_frames(scenario):
+        return scenario(video), torch.zeros_like(video)
+    if not (isinstance(scenario, Scenario) and len(scenario.stages) == 1):
+        raise ValueError("the marine snow's share is known for the turbid scenario alone, not inside a composition")
+    _check_video(video)
+    frames, share = waters[0].with_snow_share(video.float())
+    return frames.to(video.dtype), share.to(video.dtype)
 
 
 def changes_frames(scenario: nn.Module) -> bool:

@@ -21,7 +21,7 @@ from duvio.training.runs import train_pose as train
 from tests.conftest import RELEASE, compose_config, run_cli
 
 POSE_PRESETS = ["quickstart", "motion", "robust_motion", "paper_uvio", "paper_duvio"]
-DEHAZER_PRESETS = ["dehazer_quickstart", "dehazer_paper", "dehazer_odometry", "dehazer_pose_features"]
+DEHAZER_PRESETS = ["dehazer_quickstart", "dehazer_paper", "dehazer_odometry", "dehazer_pose_features", "dehazer_snow"]
 
 
 def _experiments() -> set[str]:
@@ -92,7 +92,7 @@ def test_dehazer_preset_trains_both_networks_for_one_step(preset, tiny_dataset, 
     from duvio.tasks.dehaze import DehazeGAN
 
     overrides = [f"experiment={preset}", *_tiny(tiny_dataset[0], tmp_path), "gap_frames=2", WITNESS]
-    if preset == "dehazer_pose_features":  # trained for the release's encoder
+    if preset in ("dehazer_pose_features", "dehazer_snow"):  # trained for the release's encoder
         overrides.append(f"zero_shot.checkpoint={RELEASE}")
     cfg = compose_config("train_dehazer", overrides)
     StepWitness.fits.clear()
@@ -126,6 +126,10 @@ def test_paper_presets_hold_the_papers_values():
     check_train_dehazer(for_pose)
     assert for_pose.dehazer.pose_feature_weight > 0 and for_pose.monitor == "val/zero_shot_trans_rmse_m"
     assert for_pose.dehazer.temporal_weight == odometry.dehazer.temporal_weight and list(for_pose.data.image_size) == frames["image_size"]
+    snow = compose_config("train_dehazer", ["experiment=dehazer_snow", f"zero_shot.checkpoint={RELEASE}"])
+    check_train_dehazer(snow)
+    assert snow.dehazer.output == "affine_snow" and snow.dehazer.snow_weight > 0
+    assert snow.dehazer.pose_feature_weight == for_pose.dehazer.pose_feature_weight and snow.monitor == for_pose.monitor
 
 
 def test_the_robust_recipe_tests_each_smooth_family_on_a_sequence_it_never_trained_on():

@@ -20,7 +20,7 @@ from duvio.formation import (
     off_axis_angle,
     turbid_medium,
 )
-from duvio.scenarios import DEFAULT_SEVERITY, SCENARIOS, build_scenario, changes_frames
+from duvio.scenarios import DEFAULT_SEVERITY, SCENARIOS, build_scenario, changes_frames, degrade_with_snow_share
 
 
 def _window(batch: int = 2, frames: int = 4, seed: int = 0) -> torch.Tensor:
@@ -162,6 +162,29 @@ def test_no_marine_snow_particles_means_no_snow_at_all():
     assert torch.equal(build_scenario("turbid", 1.0, _water(**calm, snow_particles=0))(grey), grey)
     torch.manual_seed(0)
     assert not torch.equal(build_scenario("turbid", 1.0, _water(**calm, snow_particles=1))(grey), grey)
+
+
+def test_the_snow_share_is_what_the_same_windows_without_their_snow_lack():
+    """The frames are the scenario's own under the seed; less the share, they are the water drawn without snow
+    (noise off: the snow's draws come before the noise's, so with noise the two waters' noise differs)."""
+    video = 0.2 + 0.6 * torch.rand(2, 2, 1, 96, 128)
+    turbid = build_scenario("turbid", 1.0)
+    torch.manual_seed(3)
+    expected = turbid(video)
+    torch.manual_seed(3)
+    frames, share = degrade_with_snow_share(turbid, video)
+    assert torch.equal(frames, expected)
+    assert float(share.max()) > 0.2 and float((share > 0.05).float().mean()) < 0.1, "bright and sparse, as flakes are"
+    quiet = {"read_std": 0.0, "shot_std": 0.0}
+    torch.manual_seed(3)
+    frames, share = degrade_with_snow_share(build_scenario("turbid", 1.0, _water(**quiet)), video)
+    torch.manual_seed(3)
+    snowless = build_scenario("turbid", 1.0, _water(**quiet, snow_particles=0))(video)
+    torch.testing.assert_close(frames - share, snowless)
+    for name, water in (("turbid", _water(snow_particles=0)), ("distortion", None), ("original", None)):
+        assert torch.equal(degrade_with_snow_share(build_scenario(name, 1.0, water), video)[1], torch.zeros_like(video))
+    with pytest.raises(ValueError, match="composition"):
+        degrade_with_snow_share(build_scenario("distortion+turbid", 1.0), video)
 
 
 def test_forward_scatter_mixes_the_frame_with_its_wide_blur_by_the_closed_form_share():

@@ -15,7 +15,7 @@ import lightning as L
 import numpy as np
 import torch
 from lightning.pytorch.trainer.states import RunningStage
-from torch import Tensor
+from torch import Tensor, nn
 from torch.utils.data import ConcatDataset, DataLoader, Dataset
 
 from duvio.config import DEHAZER_TEST_IMAGES, DataConfig, ScenarioConfig, WaterConfig, absolute
@@ -34,7 +34,7 @@ from duvio.data.transforms import (
 )
 from duvio.data.windows import Frames, PoseWindows, TrainingOrder
 from duvio.errors import DataFormatError
-from duvio.scenarios import build_scenario, changes_frames
+from duvio.scenarios import build_scenario, changes_frames, degrade_with_snow_share
 
 log = logging.getLogger(__name__)
 
@@ -295,6 +295,8 @@ class DehazeDataModule(_DeviceTransformDataModule):
         test_images: ``sequences`` (the test sequences' frames) or ``natural``
             (``natural_test_frames`` crops of the held-out :data:`duvio.data.natural.NATURAL_TEST`).
         natural_test_frames: size of the natural test split.
+        snow_share: training batches also carry ``snow`` (and ``snow_next``), (B, 1, H, W): the marine snow's
+            share of each degraded frame (:func:`~duvio.scenarios.degrade_with_snow_share`; zero without turbid water).
     """
 
     def __init__(
@@ -314,6 +316,7 @@ class DehazeDataModule(_DeviceTransformDataModule):
         natural_share: float = 0.0,
         test_images: str = "sequences",
         natural_test_frames: int = 64,
+        snow_share: bool = False,
     ) -> None:
         super().__init__(data, progress, seed)
         self.stages = tuple(stages)
@@ -338,6 +341,7 @@ class DehazeDataModule(_DeviceTransformDataModule):
         self.natural_share = natural_share
         self.test_images = test_images
         self.natural_test_frames = natural_test_frames
+        self.snow_share = snow_share
 
     def _numbers(self, split: str) -> list[int]:
         if split == "test":
@@ -415,6 +419,15 @@ class DehazeDataModule(_DeviceTransformDataModule):
             clean = to_network_input(raw, self.image_size)
         choice = batch["index"] % len(self.pair_scenarios)
         degraded = clean.clone()
+        snow = torch.zeros_like(clean) if split == "train" and self.snow_share else None
+
+        def train_frames(scenario: nn.Module, members: Tensor | slice) -> None:
+            if snow is None:
+                degraded[members] = resize_frames(scenario(sensor[members]), self.image_size)
+                return
+            frames, share = degrade_with_snow_share(scenario, sensor[members])
+            degraded[members], snow[members] = resize_frames(frames, self.image_size), resize_frames(share, self.image_size)
+
         for k, scenario in enumerate(self.pair_scenarios):
             members = (choice == k).nonzero().flatten()
             if not len(members) or not changes_frames(scenario):
@@ -424,9 +437,9 @@ class DehazeDataModule(_DeviceTransformDataModule):
                 for m, severity in zip(members.tolist(), (low + (high - low) * torch.rand(len(members))).tolist()):
                     drawn = build_scenario(self.scenario_names[k], severity, self.water)
                     if changes_frames(drawn):  # severity 0: the clean frame itself
-                        degraded[m] = resize_frames(drawn(sensor[m : m + 1]), self.image_size)[0]
+                        train_frames(drawn, slice(m, m + 1))
             elif split == "train":
-                degraded[members] = resize_frames(scenario(sensor[members]), self.image_size)
+                train_frames(scenario, members)
             else:
                 names = self.datasets[split].names
                 for m in members.tolist():
@@ -436,4 +449,6 @@ class DehazeDataModule(_DeviceTransformDataModule):
         pairs = {"clean": clean[:, 0], "degraded": degraded[:, 0], "scenario": choice}
         if raw.shape[1] == 2:
             pairs.update(clean_next=clean[:, 1], degraded_next=degraded[:, 1])
+        if snow is not None:
+            pairs.update(snow=snow[:, 0], **({"snow_next": snow[:, 1]} if raw.shape[1] == 2 else {}))
         return {**batch, **pairs}

@@ -29,10 +29,10 @@ class IdentityDehazer(nn.Module):
 
 
 PAD_MULTIPLE = 32
-GENERATOR_OUTPUTS = ("affine", "affine_residual", "residual", "sigmoid")
-MAP_OUTPUTS = ("affine", "affine_residual", "residual")
+GENERATOR_OUTPUTS = ("affine", "affine_residual", "affine_snow", "residual", "sigmoid")
+MAP_OUTPUTS = ("affine", "affine_residual", "affine_snow", "residual")
 """Outputs whose maps act on the input: they start at the identity and are computed at the training size."""
-MAP_COUNTS = {"affine": 2, "affine_residual": 3, "residual": 1, "sigmoid": 1}
+MAP_COUNTS = {"affine": 2, "affine_residual": 3, "affine_snow": 4, "residual": 1, "sigmoid": 1}
 """Maps per image channel the head gives for each output."""
 NOISE_BOUND = 0.2
 """The largest noise ``affine_residual`` removes before its gain, in [0, 1] units of the input."""
@@ -58,6 +58,9 @@ class DehazeGenerator(nn.Module):
     - ``"affine_residual"``: the same, with the noise it predicts removed before the gain,
       ``exp(g) * (x - n) + b`` with ``n = NOISE_BOUND * tanh(r)``: a gain alone amplifies the noise
       on the pixels it lifts, so this head can denoise where ``affine`` cannot;
+    - ``"affine_snow"``: ``affine_residual`` with a flake layer ``f`` (unbounded) also removed before the gain,
+      ``exp(g) * (x - n - f) + b``: a map that training can hold to the marine snow's share of each frame
+      (``dehazer.snow_weight``), which neither a gain nor a bounded noise estimate can take out;
     - ``"residual"``: an offset only, ``x + b``;
     - ``"sigmoid"``: the output painted from scratch (pix2pix; files written before the option have no key and mean it).
 
@@ -126,14 +129,32 @@ class DehazeGenerator(nn.Module):
         Returns:
             (B, C, H, W) restored frames in [0, 1].
         """
+        return self.restore(images, self.maps(images, previous))
+
+    def maps(self, images: Tensor, previous: Tensor | None = None) -> Tensor:
+        """The head's maps for ``images`` (arguments as :meth:`forward`), at their size (computed at ``work_size``).
+
+        Shape:
+            (B, C, H, W) -> (B, C times the maps per channel of the output (:data:`MAP_COUNTS`), H, W).
+        """
         if previous is not None and not self.previous_frame:
             raise ValueError("this dehazer reads one frame at a time (previous_frame=False): pass no previous frame")
         read = torch.cat([images if previous is None else previous, images], 1) if self.previous_frame else images
         size = tuple(images.shape[-2:])
         if self.work_size is not None and size != (self.work_size[1], self.work_size[0]):
             small = F.interpolate(read, size=(self.work_size[1], self.work_size[0]), mode="bilinear", antialias=True, align_corners=False)
-            return self._restore(images, F.interpolate(self._maps(small), size=size, mode="bilinear", align_corners=False))
-        return self._restore(images, self._maps(read))
+            return F.interpolate(self._maps(small), size=size, mode="bilinear", align_corners=False)
+        return self._maps(read)
+
+    def flakes(self, maps: Tensor) -> Tensor:
+        """The flake layer of :meth:`maps` (``affine_snow`` only): what the generator takes for marine snow.
+
+        Shape:
+            (B, 4C, H, W) -> (B, C, H, W).
+        """
+        if self.output != "affine_snow":
+            raise ValueError(f"a {self.output!r} generator has no flake layer (output=affine_snow has)")
+        return maps.chunk(4, dim=1)[3]
 
     def _maps(self, images: Tensor) -> Tensor:
         """The head's (B, C times the maps per channel, H, W) output for the frames it reads (C, or 2C with
@@ -149,7 +170,8 @@ class DehazeGenerator(nn.Module):
             x = fuse(torch.cat([up(x), skip], dim=1))
         return self.head(x)[..., :h, :w]
 
-    def _restore(self, images: Tensor, maps: Tensor) -> Tensor:
+    def restore(self, images: Tensor, maps: Tensor) -> Tensor:
+        """Applies :meth:`maps` to ``images`` (B, C, H, W) -> (B, C, H, W) in [0, 1]."""
         if self.output == "sigmoid":
             return torch.sigmoid(maps)
         if self.output == "affine":
@@ -158,6 +180,9 @@ class DehazeGenerator(nn.Module):
         if self.output == "affine_residual":
             log_gain, offset, noise = maps.chunk(3, dim=1)
             return ((images - NOISE_BOUND * torch.tanh(noise)) * log_gain.exp() + offset).clamp(0.0, 1.0)
+        if self.output == "affine_snow":
+            log_gain, offset, noise, flakes = maps.chunk(4, dim=1)
+            return ((images - NOISE_BOUND * torch.tanh(noise) - flakes) * log_gain.exp() + offset).clamp(0.0, 1.0)
         return (images + maps).clamp(0.0, 1.0)
 
 

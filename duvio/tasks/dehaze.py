@@ -5,7 +5,8 @@ log(MSE) (+ optional perceptual term) + ``temporal_weight`` * the L1 between the
 clean change from each frame to the next (batches with ``degraded_next``) + ``pose_feature_weight`` *
 the error of a frozen pose network's visual features on the dehazed pair against the clean pair's
 (:class:`PoseFeatureLoss`) + ``pose_read_weight`` * the error of the translation that network reads
-from the dehazed pair against the clean pair's (:class:`PoseReadLoss`); discriminator loss:
+from the dehazed pair against the clean pair's (:class:`PoseReadLoss`) + ``snow_weight`` * the squared error of an ``affine_snow`` generator's flake layer
+against the marine snow's share of each frame, relative to that share (batches with ``snow``); discriminator loss:
 BCE-with-logits on real and generated pairs. With two optimisers stepped per batch, Lightning's
 ``global_step`` counts both (it advances by two per batch).
 """
@@ -32,6 +33,10 @@ from duvio.visualization import restoration_grid
 LOG_MSE_FLOOR = 1e-4
 """Added to each image's MSE before the log (40 dB): past it a frame is left alone enough (the
 no-harm floor is 35 dB), so the loss turns to the murky frames."""
+
+
+SNOW_FLOOR = 0.01
+"""The snow term counts a batch as holding at least this share of snow on every pixel (in [0, 1] units)."""
 
 
 def log_mse(output: Tensor, target: Tensor) -> Tensor:
@@ -177,6 +182,8 @@ class DehazeGAN(L.LightningModule):
             before training and batches with the next frames).
         pose_read_weight: weight of the pose-read term (the same needs).
         pose_both_ways: the pose terms also read each pair reversed (:func:`pose_pairs`).
+        snow_weight: weight of the snow term (0: off; it needs an ``affine_snow`` generator and batches with ``snow``;
+            the pose terms' scale: 1 is a layer that finds no flake).
         lr: Adam learning rate of both networks.
         betas: Adam betas.
         schedule: ``constant`` or ``cosine`` (both learning rates, per batch, down to ``lr * final_lr_ratio``).
@@ -199,6 +206,7 @@ class DehazeGAN(L.LightningModule):
         pose_feature_weight: float = 0.0,
         pose_read_weight: float = 0.0,
         pose_both_ways: bool = False,
+        snow_weight: float = 0.0,
         lr: float = 2e-4,
         betas: tuple[float, float] = (0.5, 0.999),
         schedule: str = "constant",
@@ -211,6 +219,8 @@ class DehazeGAN(L.LightningModule):
         self.save_hyperparameters()
         self.automatic_optimization = False
         self.generator = DehazeGenerator(**generator)
+        if snow_weight > 0 and self.generator.output != "affine_snow":
+            raise ValueError(f"dehazer.snow_weight > 0 needs dehazer.output=affine_snow (a flake layer), not {self.generator.output!r}")
         self.discriminator = PatchDiscriminator(generator.get("in_channels", 1), conditional, disc_width)
         if perceptual_weight > 0 and not perceptual_weights_path:
             raise ValueError(
@@ -252,23 +262,35 @@ class DehazeGAN(L.LightningModule):
     def forward(self, degraded: Tensor) -> Tensor:
         return self.generator(degraded)
 
-    def _restore_pairs(self, batch: dict) -> tuple[Tensor, Tensor, Tensor]:
-        """(degraded, clean, restored) of a batch: its frames, then with ``degraded_next`` its next
-        frames, concatenated (each half (B, 1, H, W)). A generator that reads the previous frame restores
-        a first frame as its own predecessor and a next frame with the first before it."""
-        degraded, clean = batch["degraded"], batch["clean"]
-        if "degraded_next" not in batch:
-            return degraded, clean, self.generator(degraded)
-        degraded, clean = torch.cat([degraded, batch["degraded_next"]]), torch.cat([clean, batch["clean_next"]])
-        previous = torch.cat([batch["degraded"], batch["degraded"]]) if self.generator.previous_frame else None
-        return degraded, clean, self.generator(degraded, previous)
+    def _restore_pairs(self, batch: dict) -> tuple[Tensor, Tensor, Tensor, Tensor]:
+        """(degraded, clean, restored, maps) of a batch: its frames, then with ``degraded_next`` its next
+        frames, concatenated (each half (B, 1, H, W); the generator's maps likewise). A generator that reads
+        the previous frame restores a first frame as its own predecessor and a next frame with the first before it."""
+        degraded, clean, previous = batch["degraded"], batch["clean"], None
+        if "degraded_next" in batch:
+            degraded, clean = torch.cat([degraded, batch["degraded_next"]]), torch.cat([clean, batch["clean_next"]])
+            previous = torch.cat([batch["degraded"], batch["degraded"]]) if self.generator.previous_frame else None
+        maps = self.generator.maps(degraded, previous)
+        return degraded, clean, self.generator.restore(degraded, maps), maps
+
+    def _snow_term(self, batch: dict, maps: Tensor) -> Tensor:
+        """The flake layer's squared error against the snow's share of the batch's frames (then its next frames),
+        over the share's own square plus :data:`SNOW_FLOOR` squared per pixel: about 1 for a layer that finds no
+        flake in a snowy batch.
+
+        The snow covers a few pixels, so a per-pixel L1 is paid best by a layer that finds none; over the
+        batch's snow, finding the flakes is what pays. The floor keeps a batch of faint snow (or none) from
+        dividing by nearly nothing, whose spikes would stall Adam."""
+        share = (torch.cat([batch["snow"], batch["snow_next"]]) if "snow_next" in batch else batch["snow"]).float()
+        error = (self.generator.flakes(maps).float() - share).square().sum()
+        return error / (share.square().sum() + SNOW_FLOOR**2 * share.numel())
 
     def _adversarial(self, logits: Tensor, real: bool) -> Tensor:
         return F.binary_cross_entropy_with_logits(logits, torch.full_like(logits, 1.0 if real else 0.0))
 
     def training_step(self, batch: dict, batch_idx: int) -> None:
         pairs = "degraded_next" in batch  # the next frames are training pairs too
-        degraded, clean, fake = self._restore_pairs(batch)
+        degraded, clean, fake, maps = self._restore_pairs(batch)
         opt_g, opt_d = self.optimizers()
 
         self.toggle_optimizer(opt_d)
@@ -292,6 +314,9 @@ class DehazeGAN(L.LightningModule):
         temporal = temporal_l1(*fake.chunk(2), *clean.chunk(2)) if pairs else None
         if temporal is not None and self.hparams.temporal_weight > 0:
             loss_g = loss_g + self.hparams.temporal_weight * temporal
+        snow = self._snow_term(batch, maps) if self.hparams.snow_weight > 0 else None
+        if snow is not None:
+            loss_g = loss_g + self.hparams.snow_weight * snow
         pose_terms = {}
         for key, name, term in self._pose_terms() if pairs else ():
             pose_terms[name] = term(*pose_pairs(fake, self.hparams.pose_both_ways), *pose_pairs(clean, self.hparams.pose_both_ways))
@@ -308,6 +333,8 @@ class DehazeGAN(L.LightningModule):
         logged = {"train/loss_g": loss_g, "train/loss_d": loss_d, "train/l1": l1, "train/adversarial": adversarial}
         if temporal is not None:
             logged["train/temporal"] = temporal
+        if snow is not None:
+            logged["train/snow"] = snow
         logged.update({f"train/{name}": value for name, value in pose_terms.items()})
         self.log_dict(logged, prog_bar=True, batch_size=size)
 

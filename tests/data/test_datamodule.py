@@ -251,6 +251,28 @@ def test_training_frames_draw_their_severity_from_the_range_and_validation_keeps
     assert torch.equal(batch((0.0, 0.0), "val")["degraded"], batch(None, "val")["degraded"]), "validation at `severity`"
 
 
+def test_training_frames_can_carry_the_snows_share_of_each_degraded_frame(tiny_dataset, tmp_path):
+    def batch(split="train", **kwargs):
+        module = DehazeDataModule(_data(tiny_dataset[0], tmp_path), scenarios=["turbid", "distortion"], severity=1.0,
+                                  gap_frames=2, progress=False, next_frame=True, **kwargs)
+        module.prepare_data()
+        module.setup()
+        loader = module.train_dataloader() if split == "train" else module.val_dataloader()
+        torch.manual_seed(0)
+        return module.prepare_batch(next(iter(loader)), split)
+
+    plain, shared = batch(), batch(snow_share=True)
+    assert "snow" not in plain and "snow" not in batch("val", snow_share=True), "training batches only, when asked"
+    assert torch.equal(shared["degraded"], plain["degraded"]) and torch.equal(shared["degraded_next"], plain["degraded_next"])
+    assert shared["snow"].shape == shared["degraded"].shape == shared["snow_next"].shape
+    turbid = shared["scenario"] == 0
+    assert bool(turbid.any()) and bool((~turbid).any())
+    assert float(shared["snow"][turbid].max()) > 0.1 and float(shared["snow_next"][turbid].max()) > 0.1
+    assert torch.equal(shared["snow"][~turbid], torch.zeros_like(shared["snow"][~turbid])), "no snow in distortion"
+    ranged = batch(snow_share=True, severity_range=(0.5, 1.0))
+    assert float(ranged["snow"][ranged["scenario"] == 0].max()) > 0.05
+
+
 def test_natural_crops_join_the_dehazers_training_frames_in_their_share_and_can_be_its_test(tiny_dataset, tmp_path):
     def module(**kwargs):
         made = DehazeDataModule(_data(tiny_dataset[0], tmp_path), scenarios=["turbid"], severity=1.0, gap_frames=2,

@@ -24,7 +24,7 @@ from duvio.models.dehazer import (
 from duvio.models.dehazer import NOISE_BOUND
 from duvio.config import ModelConfig
 from duvio.models.vio import DUVIONet, FlowNetSEncoder
-from duvio.tasks.dehaze import LOG_MSE_FLOOR, DehazeGAN, PoseFeatureLoss, PoseReadLoss, log_mse, pose_pairs, temporal_l1
+from duvio.tasks.dehaze import LOG_MSE_FLOOR, SNOW_FLOOR, DehazeGAN, PoseFeatureLoss, PoseReadLoss, log_mse, pose_pairs, relative_error, temporal_l1
 
 
 @pytest.mark.parametrize(("name", "channels"), [*((name, 1) for name in BACKBONES), ("mobilenet_v2", 3)])
@@ -268,7 +268,7 @@ def test_the_perceptual_term_compares_frozen_vgg_features_from_the_local_file(tm
     assert not optimised & {id(p) for p in gan.perceptual.parameters()}
 
 
-@pytest.mark.parametrize("output", ["affine", "affine_residual", "residual"])
+@pytest.mark.parametrize("output", ["affine", "affine_residual", "affine_snow", "residual"])
 def test_an_untrained_generator_is_the_identity_and_learns_a_correction(output):
     torch.manual_seed(0)
     generator = DehazeGenerator("mobilenet_v2", decoder_channels=[32, 16, 16, 8, 8], output=output)
@@ -310,6 +310,8 @@ def test_the_dehazer_config_builds_an_affine_generator_by_default():
     ("affine", [math.log(0.5), 0.1], lambda x: 0.5 * x + 0.1),  # gain and offset carry fine detail at full size
     # the noise estimate 0.2 tanh(0.5) removed before the gain: the gain does not amplify what it removed
     ("affine_residual", [math.log(1.1), 0.11, 0.5], lambda x: 1.1 * (x - NOISE_BOUND * math.tanh(0.5)) + 0.11),
+    # and a flake layer of 0.05, removed with the noise before the gain
+    ("affine_snow", [math.log(1.1), 0.11, 0.5, 0.05], lambda x: (1.1 * (x - NOISE_BOUND * math.tanh(0.5) - 0.05) + 0.11).clamp(0, 1)),
 ])
 def test_a_dehazer_computes_its_maps_at_its_training_size(output, bias, expected):
     torch.manual_seed(0)
@@ -333,6 +335,47 @@ def test_the_affine_residual_head_bounds_its_noise_estimate():
     with torch.no_grad():
         generator.head.bias.copy_(torch.tensor([0.0, 0.0, 50.0]))  # an absurd noise map saturates at the bound
         torch.testing.assert_close(generator(images), images - NOISE_BOUND)
+
+
+def test_the_flake_layer_is_the_snow_heads_last_map_and_learns_where_the_flakes_are():
+    torch.manual_seed(0)
+    generator = DehazeGenerator("mobilenet_v2", decoder_channels=[16, 8, 8, 8, 8], output="affine_snow")
+    assert generator.head.out_channels == 4
+    with pytest.raises(ValueError, match="no flake layer"):
+        DehazeGenerator("mobilenet_v2", decoder_channels=[16, 8, 8, 8, 8], output="affine_residual").flakes(torch.zeros(1, 3, 8, 8))
+    maps = torch.arange(4.0).view(1, 4, 1, 1).expand(1, 4, 8, 8)
+    assert torch.equal(generator.flakes(maps), torch.full((1, 1, 8, 8), 3.0))
+    share = torch.zeros(4, 1, 32, 32)
+    share[:, :, 8:11, 20:23] = 0.6  # a flake at one place in every frame
+    images = (0.3 + 0.05 * torch.rand(4, 1, 32, 32) + share).clamp(0, 1)
+    optimizer = torch.optim.Adam(generator.parameters(), lr=1e-3)
+    losses = []
+    for _ in range(30):
+        optimizer.zero_grad()
+        loss = relative_error(generator.flakes(generator.maps(images)), share)
+        loss.backward()
+        optimizer.step()
+        losses.append(float(loss.detach()))
+    assert losses[0] == pytest.approx(1.0) and losses[-1] < 0.2
+
+
+def test_the_snow_term_holds_the_flake_layer_to_the_snows_share_and_needs_the_snow_head():
+    generator = {"backbone": "mobilenet_v2", "decoder_channels": [16, 8, 8, 8, 8], "output": "affine_residual"}
+    with pytest.raises(ValueError, match="affine_snow"):
+        DehazeGAN(generator=generator, snow_weight=1.0)
+    torch.manual_seed(0)
+    gan = DehazeGAN(generator={**generator, "output": "affine_snow"}, disc_width=8, scenarios=("turbid",), snow_weight=10.0)
+    clean, following = torch.rand(2, 1, 32, 32), torch.rand(2, 1, 32, 32)
+    snow, snow_next = torch.zeros(2, 1, 32, 32), torch.zeros(2, 1, 32, 32)
+    snow[:, :, 4:6, 4:6], snow_next[:, :, 5:7, 4:6] = 0.5, 0.5
+    batch = {"clean": clean, "degraded": (clean + snow).clamp(0, 1), "clean_next": following,
+             "degraded_next": (following + snow_next).clamp(0, 1), "snow": snow, "snow_next": snow_next,
+             "scenario": torch.zeros(2, dtype=torch.long)}
+    trainer = L.Trainer(logger=False, enable_progress_bar=False, accelerator="cpu", max_steps=2, enable_checkpointing=False)
+    trainer.fit(gan, DataLoader([batch], batch_size=None))
+    energy = float(snow.square().sum() + snow_next.square().sum())
+    expected = energy / (energy + SNOW_FLOOR**2 * 4 * 32 * 32)  # a flake layer still near zero: just under 1
+    assert float(trainer.callback_metrics["train/snow"]) == pytest.approx(expected, rel=0.1)
 
 
 def test_the_temporal_term_is_the_l1_of_the_change_against_the_clean_change():

@@ -238,6 +238,9 @@ def test_bad_dehazer_values_fail_naming_the_key():
         check_train_dehazer(compose_config("train_dehazer", ["dehazer.pose_read_weight=1"]))
     with pytest.raises(ValueError, match=r"dehazer.pose_both_ways=True is out of range: allowed false while pose_feature_weight and pose_read_weight are 0"):
         check_train_dehazer(compose_config("train_dehazer", ["dehazer.pose_both_ways=true"]))
+    with pytest.raises(ValueError, match=r"dehazer.snow_weight=1.0 is out of range: allowed 0 with dehazer.output=affine "):
+        check_train_dehazer(compose_config("train_dehazer", ["dehazer.snow_weight=1"]))
+    check_train_dehazer(compose_config("train_dehazer", ["dehazer.snow_weight=1", "dehazer.output=affine_snow"]))
 
 
 def test_bad_water_ranges_fail_naming_the_key_before_any_work(tmp_path):

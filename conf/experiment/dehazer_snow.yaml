@@ -1,0 +1,12 @@
+# @package _global_
+# A dehazer taught where the marine snow is (duvio-train-dehazer experiment=dehazer_snow
+# zero_shot.checkpoint=POSE.ckpt): dehazer_pose_features' recipe with a flake layer in its head
+# (output affine_snow), held by the snow term to the snow's share of each training frame (the frame
+# less the same window rendered without its snow), at the pose-feature term's weight (both are
+# relative errors). Measured in experiments/dehazing_effect.
+defaults:
+  - dehazer_pose_features
+
+dehazer:
+  output: affine_snow
+  snow_weight: 10.0
