@@ -520,3 +520,23 @@ def test_the_snow_opening_removes_flakes_smaller_than_its_footprint_and_keeps_la
     raw = build_scenario("turbid", 1.0)(video)
     torch.manual_seed(0)
     assert torch.equal(build_scenario("turbid_opened3", 1.0)(video), study.Opening(3)(raw)), "the turbid frames, then the opening"
+
+
+def test_the_flake_layer_study_scores_no_flake_found_as_zero_and_flakes_where_there_are_none_below(tiny_dataset, tmp_path):
+    import importlib.util
+
+    import torch
+
+    from duvio.models.dehazer import DehazeGenerator
+
+    spec = importlib.util.spec_from_file_location("flake_layer", REPO / "experiments/dehazing_effect/flake_layer.py")
+    study = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(study)
+    module = study.test_frames({"root": str(tiny_dataset[0]), "cache_dir": str(tmp_path / "cache"), "image_size": [64, 48],
+                                "test_sequences": [1, 7]}, every=20)
+    generator = DehazeGenerator("mobilenet_v2", decoder_channels=[16, 8, 8, 8, 8], output="affine_snow").eval()
+    none_found = study.explained(generator, module, 1.0)
+    assert none_found["explained"] == pytest.approx(0.0, abs=1e-6) and none_found["snow_rms"] > 0
+    with torch.no_grad():
+        generator.head.bias[3] = 0.05  # flakes everywhere
+    assert study.explained(generator, module, 1.0)["explained"] < 0
