@@ -205,11 +205,12 @@ def test_a_gan_that_reads_the_previous_frame_restores_a_first_frame_alone_and_th
     first, following = torch.rand(2, 1, 32, 32), torch.rand(2, 1, 32, 32)
     batch = {"clean": first, "degraded": 0.5 * first, "clean_next": following, "degraded_next": 0.5 * following}
     with torch.no_grad():
-        degraded, clean, restored = gan._restore_pairs(batch)
+        degraded, clean, restored, maps = gan._restore_pairs(batch)
         torch.testing.assert_close(degraded, torch.cat([0.5 * first, 0.5 * following]))
         torch.testing.assert_close(clean, torch.cat([first, following]))
         torch.testing.assert_close(restored[:2], gan.generator(0.5 * first))
         torch.testing.assert_close(restored[2:], gan.generator(0.5 * following, 0.5 * first))
+        torch.testing.assert_close(gan.generator.restore(degraded, maps), restored)  # the maps it restored with
         torch.testing.assert_close(gan._restore_pairs({"clean": first, "degraded": 0.5 * first})[2], gan.generator(0.5 * first))
 
 
