@@ -1,0 +1,6 @@
+- ckpt_path=experiments/motion_from_images/uvio_motion.ckpt
+- dehazer_checkpoint=outputs/s36/snow100_s0/dehazer.pt
+- severity=0.5
+- scenarios=[turbid]
+- data.test_sequences=[1,7,8,9]
+- progress=False
