@@ -5,10 +5,11 @@ log(MSE) (+ optional perceptual term) + ``temporal_weight`` * the L1 between the
 clean change from each frame to the next (batches with ``degraded_next``) + ``pose_feature_weight`` *
 the error of a frozen pose network's visual features on the dehazed pair against the clean pair's
 (:class:`PoseFeatureLoss`) + ``pose_read_weight`` * the error of the translation that network reads
-from the dehazed pair against the clean pair's (:class:`PoseReadLoss`) + ``snow_weight`` * the squared error of an ``affine_snow`` generator's flake layer
-against the marine snow's share of each frame, relative to that share (batches with ``snow``); discriminator loss:
-BCE-with-logits on real and generated pairs. With two optimisers stepped per batch, Lightning's
-``global_step`` counts both (it advances by two per batch).
+from the dehazed pair against the clean pair's (:class:`PoseReadLoss`) + ``snow_weight`` * the squared
+error of an ``affine_snow`` generator's flake layer against the marine snow's share of each frame,
+relative to that share (batches with ``snow``); discriminator loss: BCE-with-logits on real and
+generated pairs. With two optimisers stepped per batch, Lightning's ``global_step`` counts both (it
+advances by two per batch).
 """
 
 from __future__ import annotations
@@ -220,7 +221,8 @@ class DehazeGAN(L.LightningModule):
         self.automatic_optimization = False
         self.generator = DehazeGenerator(**generator)
         if snow_weight > 0 and self.generator.output != "affine_snow":
-            raise ValueError(f"dehazer.snow_weight > 0 needs dehazer.output=affine_snow (a flake layer), not {self.generator.output!r}")
+            raise ValueError(f"dehazer.snow_weight > 0 needs dehazer.output=affine_snow (a flake layer), "
+                             f"not {self.generator.output!r}")
         self.discriminator = PatchDiscriminator(generator.get("in_channels", 1), conditional, disc_width)
         if perceptual_weight > 0 and not perceptual_weights_path:
             raise ValueError(
