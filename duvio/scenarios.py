@@ -186,6 +186,11 @@ class RandomSensorNoise(IntensityAugmentationBase2D):
         return (input + std * torch.randn_like(input)).clamp(0.0, 1.0)
 
 
+def _lit_by_snow(radiance: Tensor, snow: Tensor | None) -> Tensor:
+    """The marine snow screened over the radiance (``None``: no snow)."""
+    return radiance if snow is None else 1.0 - (1.0 - radiance) * (1.0 - snow)
+
+
 class RandomTurbidWater(nn.Module):
     """Turbid water (:mod:`duvio.formation`) on (B, T, C, H, W) windows, at the frames' own resolution.
 
@@ -259,22 +264,29 @@ class RandomTurbidWater(nn.Module):
         Shape:
             (B, T, C, H, W) -> (B * T, C, H, W).
         """
-        b, t, c, h, w = video.shape
+        return _lit_by_snow(self._through_medium(video, p), self._snow(video, p))
+
+    def _through_medium(self, video: Tensor, p: dict[str, Tensor]) -> Tensor:
+        """The frames through the drawn medium, forward scatter included: (B, T, C, H, W) -> (B * T, C, H, W)."""
+        t, w = video.shape[1], video.shape[-1]
+        transmission, backscatter = self.medium(video, p)
+        return turbid_medium(video.flatten(0, 1), transmission, backscatter, p["forward_scatter"].repeat_interleave(t, dim=0),
+                             p["psf_width"].repeat_interleave(t, dim=0) * w)
+
+    def _snow(self, video: Tensor, p: dict[str, Tensor]) -> Tensor | None:
+        """The drawn marine snow on each frame, (B * T, 1, H, W) in [0, 1]; ``None`` without particles."""
+        if p["snow_start"].shape[1] == 0:  # water.snow_particles=0
+            return None
+        b, t, _, h, w = video.shape
 
         def per_frame(x: Tensor) -> Tensor:
             return x.repeat_interleave(t, dim=0)
 
         steps = torch.arange(t, device=video.device, dtype=video.dtype)[None, :, None]  # (1, T, 1)
-        transmission, backscatter = self.medium(video, p)
-        x = turbid_medium(video.flatten(0, 1), transmission, backscatter, per_frame(p["forward_scatter"]),
-                          per_frame(p["psf_width"]) * w)
-        if p["snow_start"].shape[1] == 0:  # water.snow_particles=0
-            return x
         moved = p["snow_start"][:, None] + steps[..., None] * p["snow_velocity"][:, None]  # (B, T, P, 2)
         centre = torch.remainder(moved, 1.0).flatten(0, 1) * video.new_tensor([w - 1, h - 1])
         sigma = torch.where(p["snow_large"], 3.0, 0.7).to(video.dtype) * h / 256.0
-        snow = splat_gaussians(b * t, h, w, centre, per_frame(sigma), per_frame(p["snow_brightness"]))
-        return 1.0 - (1.0 - x) * (1.0 - snow.clamp(0.0, 1.0))
+        return splat_gaussians(b * t, h, w, centre, per_frame(sigma), per_frame(p["snow_brightness"])).clamp(0.0, 1.0)
 
     def sense(self, video: Tensor, radiance: Tensor, p: dict[str, Tensor], noise: Tensor | None = None) -> Tensor:
         """The low-light camera (:func:`duvio.formation.auto_gain_sensor`) on :meth:`radiance`, fresh noise per frame.
@@ -302,11 +314,11 @@ class RandomTurbidWater(nn.Module):
             (B, T, C, H, W) -> two (B, T, C, H, W).
         """
         p = self.draw(video)
-        radiance = self.radiance(video, p)
+        snowless = self._through_medium(video, p)
+        radiance = _lit_by_snow(snowless, self._snow(video, p))
         noise = torch.randn_like(radiance)
         frames = self.sense(video, radiance, p, noise)
-        snowless = self.sense(video, self.radiance(video, {**p, "snow_start": p["snow_start"][:, :0]}), p, noise)
-        return frames, frames - snowless
+        return frames, frames - self.sense(video, snowless, p, noise)
 
     def forward(self, video: Tensor) -> Tensor:
         """(B, T, C, H, W) float in [0, 1] -> the same."""
