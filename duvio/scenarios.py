@@ -306,14 +306,18 @@ class RandomTurbidWater(nn.Module):
                                   s * water.shot_std, water.max_gain, torch.randn_like(radiance) if noise is None else noise)
         return frames.view(video.shape)
 
-    def with_snow_share(self, video: Tensor) -> tuple[Tensor, Tensor]:
+    def with_snow_share(self, video: Tensor, p: dict[str, Tensor] | None = None) -> tuple[Tensor, Tensor]:
         """The frames :meth:`forward` makes (the same draws) and the marine snow's share of them: the frames
         less the same windows rendered without their snow (the same medium, light and noise).
+
+        Args:
+            video: the clean frames.
+            p: :meth:`draw` of them (``None``: drawn here).
 
         Shape:
             (B, T, C, H, W) -> two (B, T, C, H, W).
         """
-        p = self.draw(video)
+        p = self.draw(video) if p is None else p
         snowless = self._through_medium(video, p)
         radiance = _lit_by_snow(snowless, self._snow(video, p))
         noise = torch.randn_like(radiance)
@@ -347,13 +351,17 @@ class Scenario(nn.Module):
         name: the scenario's name.
         severity: in [0, 1]; 0 returns the input unchanged.
         stages: modules mapping (B, T, C, H, W) windows in [0, 1] to the same.
+        draws_as: the scenario whose random draws this one's windows take (:func:`draws_name`): a variant
+            that renders another scenario's draws and then changes the frames (a study's oracle or
+            remover) names it, so that one evaluation sets the two on the same windows. ``None``: its own.
     """
 
-    def __init__(self, name: str, severity: float, stages: list[nn.Module]) -> None:
+    def __init__(self, name: str, severity: float, stages: list[nn.Module], draws_as: str | None = None) -> None:
         super().__init__()
         self.name = name
         self.severity = severity
         self.stages = nn.Sequential(*stages)
+        self.draws_as = draws_as
 
     def forward(self, frames: Tensor) -> Tensor:
         """(B, T, C, H, W) in [0, 1] -> the same shape, dtype and device."""
@@ -430,6 +438,12 @@ def degrade_with_snow_share(scenario: nn.Module, video: Tensor) -> tuple[Tensor,
     _check_video(video)
     frames, share = waters[0].with_snow_share(video.float())
     return frames.to(video.dtype), share.to(video.dtype)
+
+
+def draws_name(scenario: nn.Module, name: str) -> str:
+    """The name a built scenario's windows are seeded by (:func:`duvio.data.transforms.degradation_seed`):
+    the ``draws_as`` of a :class:`Scenario` that names one, else ``name`` (what it was built by)."""
+    return getattr(scenario, "draws_as", None) or name
 
 
 def changes_frames(scenario: nn.Module) -> bool:

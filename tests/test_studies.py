@@ -540,3 +540,56 @@ def test_the_flake_layer_study_scores_no_flake_found_as_zero_and_flakes_where_th
     with torch.no_grad():
         generator.head.bias[3] = 0.05  # flakes everywhere
     assert study.explained(generator, module, 1.0)["explained"] < 0
+
+
+def _head_parts(monkeypatch):
+    import importlib.util
+
+    import duvio.scenarios
+
+    monkeypatch.syspath_prepend(str(REPO / "experiments/dehazing_effect"))  # the study imports its sibling, as when run as a script
+    monkeypatch.setattr(duvio.scenarios, "SCENARIOS", dict(duvio.scenarios.SCENARIOS))  # what it registers goes with the test
+    spec = importlib.util.spec_from_file_location("head_parts", REPO / "experiments/dehazing_effect/head_parts.py")
+    study = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(study)
+    return study
+
+
+def test_the_head_parts_take_out_what_they_name_from_turbids_own_frames(monkeypatch, tmp_path):
+    import torch
+    from omegaconf import OmegaConf
+
+    from duvio.config import WaterConfig
+    from duvio.models.dehazer import build_dehazer
+    from duvio.scenarios import RandomTurbidWater, build_scenario, draws_name
+
+    study = _head_parts(monkeypatch)
+    spec = {"name": "generator", "backbone": "mobilenet_v2", "decoder_channels": [16, 8, 8, 8, 8], "output": "affine_snow"}
+    generator = build_dehazer(spec).eval()
+    with torch.no_grad():
+        generator.head.bias[3] = 0.05  # a flake layer of 0.05 everywhere; no gain, offset or noise
+    clean = 0.1 + 0.8 * torch.rand(2, 3, 1, 48, 64)
+    water = OmegaConf.structured(WaterConfig())
+
+    def part(removal: str, inverted: bool = False, on=water):
+        torch.manual_seed(0)
+        return study.HeadPart(1.0, on, generator, removal, inverted)(clean)
+
+    torch.manual_seed(0)
+    frames, share = RandomTurbidWater(1.0, water).with_snow_share(clean)
+    assert torch.equal(part("head_without_flakes"), frames), "without its flakes this head is the identity, on turbid's frames"
+    assert torch.equal(part("flakes"), (frames - 0.05).clamp(0, 1)) and torch.equal(part("head"), part("flakes"))
+    assert share.max() > 0.05 and torch.equal(part("snow"), (frames - share).clamp(0, 1))
+    snowy_medium = OmegaConf.merge(water, {"read_std": 0.0, "shot_std": 0.0, "forward_scatter": [0.0, 0.0]})
+    torch.manual_seed(0)
+    turbid = RandomTurbidWater(1.0, snowy_medium)
+    transmission = turbid.medium(clean, turbid.draw(clean))[0].view(clean.shape)
+    clear = transmission > 0.05
+    assert torch.allclose(part("snow", True, snowy_medium)[clear], clean[clear], atol=1e-4), "no snow, no noise: the scene"
+    assert not torch.allclose(part("flakes", True, snowy_medium)[clear], clean[clear], atol=1e-2), "flakes that are not the snow"
+    with pytest.raises(ValueError, match="affine_snow"):
+        study.HeadPart(1.0, water, build_dehazer({**spec, "output": "affine_residual"}), "flakes", False)
+    save_dehazer(tmp_path / "snow.pt", spec, generator)
+    study.register(tmp_path / "snow.pt")
+    scenarios = {name: build_scenario(name, 1.0) for name in study.PARTS}
+    assert {draws_name(s, name) for name, s in scenarios.items()} == {"turbid"}, "each part sees turbid's windows"

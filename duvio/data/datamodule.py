@@ -34,7 +34,7 @@ from duvio.data.transforms import (
 )
 from duvio.data.windows import Frames, PoseWindows, TrainingOrder
 from duvio.errors import DataFormatError
-from duvio.scenarios import build_scenario, changes_frames, degrade_with_snow_share
+from duvio.scenarios import build_scenario, changes_frames, degrade_with_snow_share, draws_name
 
 log = logging.getLogger(__name__)
 
@@ -252,10 +252,10 @@ class PoseDataModule(_DeviceTransformDataModule):
             if self.imu_errors is not None:
                 batch = {**batch, "imu": self.imu_errors(batch["imu"])}
         else:
-            names = self.datasets[split].names
+            names, draws = self.datasets[split].names, draws_name(scenario, scenario_name)
             frames = torch.cat(
                 [
-                    seeded(scenario, frames[b : b + 1], degradation_seed(seed, scenario_name, names[int(s)], int(start)))
+                    seeded(scenario, frames[b : b + 1], degradation_seed(seed, draws, names[int(s)], int(start)))
                     for b, (s, start) in enumerate(zip(batch["sequence"], batch["start"]))
                 ]
             )
@@ -444,7 +444,7 @@ class DehazeDataModule(_DeviceTransformDataModule):
                 names = self.datasets[split].names
                 for m in members.tolist():
                     name = names[int(batch["sequence"][m])]
-                    seed = degradation_seed(self.seed, self.scenario_names[k], name, int(batch["row"][m]))
+                    seed = degradation_seed(self.seed, draws_name(scenario, self.scenario_names[k]), name, int(batch["row"][m]))
                     degraded[m] = resize_frames(seeded(scenario, sensor[m : m + 1], seed)[0], self.image_size)
         pairs = {"clean": clean[:, 0], "degraded": degraded[:, 0], "scenario": choice}
         if raw.shape[1] == 2:

@@ -18,7 +18,7 @@ from duvio.data.aqualoc import ImageIndex, SequenceFiles
 from duvio.data.cache import decode_frame
 from duvio.data.transforms import degradation_seed, seeded
 from duvio.errors import write_bytes_atomic
-from duvio.scenarios import build_scenario
+from duvio.scenarios import build_scenario, draws_name
 
 FORMATS = ("aqualoc", "euroc", "rosbag")
 
@@ -37,7 +37,7 @@ def degraded_pngs(
     for start in tqdm(range(0, len(paths), window), desc=f"degrade {name} ({scenario})", disable=not progress):
         chunk = np.stack([decode_frame(p, None) for p in paths[start : start + window]])
         frames = torch.from_numpy(chunk).float().div(255.0)[None, :, None]
-        degraded = seeded(module, frames, degradation_seed(seed, scenario, name, start))
+        degraded = seeded(module, frames, degradation_seed(seed, draws_name(module, scenario), name, start))
         pixels = (degraded[0, :, 0] * 255.0).round().to(torch.uint8).numpy()
         for offset, image in enumerate(pixels):
             _, png = cv2.imencode(".png", image, [cv2.IMWRITE_PNG_COMPRESSION, 3])

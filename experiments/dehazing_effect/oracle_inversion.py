@@ -63,19 +63,26 @@ class OracleInversion(RandomTurbidWater):
         """(B, T, C, H, W) clean -> the same, degraded then inverted."""
         p = self.draw(video)
         radiance = self.radiance(video, p if self.snow else {**p, "snow_start": p["snow_start"][:, :0]})
-        frames = self.sense(video, radiance, p).flatten(0, 1)
+        return self.invert(video, self.sense(video, radiance, p), radiance, p)
+
+    def invert(self, video: Tensor, frames: Tensor, radiance: Tensor, p: dict[str, Tensor]) -> Tensor:
+        """Undoes the auto-gain (as the camera set it for ``radiance``), the light and the medium of draws ``p``.
+
+        Shape:
+            (B, T, C, H, W) clean ``video`` and sensed ``frames``, (B * T, C, H, W) ``radiance`` -> (B, T, C, H, W).
+        """
         transmission, backscatter = self.medium(video, p)
         light = p["light"].repeat_interleave(video.shape[1], dim=0).view(-1, 1, 1, 1)
         clean_mean = video.flatten(0, 1).mean(dim=(1, 2, 3), keepdim=True)
         gain = (clean_mean / (light * radiance).mean(dim=(1, 2, 3), keepdim=True).clamp(min=1e-6)).clamp(1.0, self.water.max_gain)
-        inverted = (frames / (gain * light) - backscatter) / transmission.clamp(min=max(self.floor, 1e-6))
+        inverted = (frames.flatten(0, 1) / (gain * light) - backscatter) / transmission.clamp(min=max(self.floor, 1e-6))
         return inverted.clamp(0.0, 1.0).view(video.shape)
 
 
 def register() -> None:
     """Makes the names of :data:`ORACLES` scenarios that ``duvio-eval`` accepts."""
     for name, terms in ORACLES.items():
-        duvio.scenarios.SCENARIOS[name] = lambda s, w, n=name, t=terms: Scenario(n, s, [OracleInversion(s, w, *t)])
+        duvio.scenarios.SCENARIOS[name] = lambda s, w, n=name, t=terms: Scenario(n, s, [OracleInversion(s, w, *t)], draws_as="turbid")
 
 
 def table(out: Path, names: Sequence[str] = tuple(ORACLES)) -> str:

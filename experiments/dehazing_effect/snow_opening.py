@@ -41,7 +41,7 @@ class Opening(nn.Module):
 def register() -> None:
     """Makes the names of :data:`OPENINGS` scenarios that ``duvio-eval`` accepts."""
     for name, size in OPENINGS.items():
-        duvio.scenarios.SCENARIOS[name] = lambda s, w, n=name, k=size: Scenario(n, s, [RandomTurbidWater(s, w), Opening(k)])
+        duvio.scenarios.SCENARIOS[name] = lambda s, w, n=name, k=size: Scenario(n, s, [RandomTurbidWater(s, w), Opening(k)], draws_as="turbid")
 
 
 if __name__ == "__main__":

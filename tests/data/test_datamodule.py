@@ -73,6 +73,23 @@ def test_each_split_has_its_own_scenario_and_evaluation_repeats(tiny_dataset, tm
     assert torch.equal(module.prepare_batch(raw, "train")["frames"], clean)
 
 
+def test_a_variant_that_draws_as_turbid_sees_turbids_windows_and_one_that_does_not_its_own(tiny_dataset, tmp_path, monkeypatch):
+    import duvio.scenarios
+    from duvio.scenarios import RandomTurbidWater, Scenario
+
+    def variant(draws_as):
+        return lambda s, w: Scenario("turbid_variant", s, [RandomTurbidWater(s, w)], draws_as=draws_as)
+
+    monkeypatch.setitem(duvio.scenarios.SCENARIOS, "turbid_paired", variant("turbid"))
+    monkeypatch.setitem(duvio.scenarios.SCENARIOS, "turbid_own", variant(None))
+    frames = {}
+    for name in ("turbid", "turbid_paired", "turbid_own"):
+        module = _pose_module(tiny_dataset, tmp_path, test=name, severity=0.75)
+        frames[name] = module.prepare_batch(next(iter(module.test_dataloader())), "test")["frames"]
+    assert torch.equal(frames["turbid_paired"], frames["turbid"]), "the same water on the same windows"
+    assert not torch.allclose(frames["turbid_own"], frames["turbid"], atol=1e-3), "its own name, its own draws"
+
+
 def test_appearance_jitter_is_one_draw_per_window_and_only_in_training(tiny_dataset, tmp_path):
     torch.manual_seed(0)
     still = torch.rand(1, 1, 1, 8, 8).expand(4, 3, 1, 8, 8)  # four windows of three identical frames

@@ -1,0 +1,99 @@
+"""Study: which part of an ``affine_snow`` dehazer helps the release, and which harms it.
+
+The oracle ladder (``oracle_inversion.py``) says the marine snow is what keeps an inversion from
+helping; the ``affine_snow`` dehazer's flake layer finds most of the snow's energy, yet behind the
+release it reads a bias ahead. Each scenario here renders ``turbid``'s own draws (the same windows as
+raw ``turbid`` in the same run) and then puts one part of the learned head, or its perfect
+counterpart, in front of the release:
+
+- ``turbid_dehazed``: the whole head, ``exp(g) * (x - n - f) + b`` (what DU-VIO sees);
+- ``turbid_without_flakes``: the head with its flake layer taken out, ``exp(g) * (x - n) + b``;
+- ``turbid_flakes_out``: only the flake layer, ``x - f``;
+- ``turbid_snow_out``: the drawn snow's own share taken out, ``x - s`` (a perfect snow remover: the
+  frame the camera would have taken without the snow);
+- ``turbid_flakes_out_inverted`` and ``turbid_snow_out_inverted``: the same, then the exact inversion
+  of the drawn medium, light and auto-gain (:class:`oracle_inversion.OracleInversion`; the gain the
+  camera sets for the water without the snow).
+
+One ``duvio-eval`` run per severity with every part beside raw ``turbid``; then the table.
+
+Usage: python experiments/dehazing_effect/head_parts.py DEHAZER.pt OUT_DIR [duvio-eval OVERRIDE ...]
+    (defaults: the release, h01/h07/h08/h09, severities 0.75 and 1.0) -> OUT_DIR/head_parts.md
+"""
+
+import sys
+from pathlib import Path
+
+import torch
+from oracle_inversion import OracleInversion, beside_turbid
+from torch import Tensor, nn
+
+import duvio.scenarios
+from duvio.config import WaterConfig
+from duvio.models.dehazer import load_dehazer
+from duvio.scenarios import Scenario
+
+PARTS = {
+    "turbid_dehazed": ("head", False),
+    "turbid_without_flakes": ("head_without_flakes", False),
+    "turbid_flakes_out": ("flakes", False),
+    "turbid_snow_out": ("snow", False),
+    "turbid_flakes_out_inverted": ("flakes", True),
+    "turbid_snow_out_inverted": ("snow", True),
+}
+"""Each scenario's (what is taken out of the turbid frames, whether the medium is inverted after)."""
+REMOVALS = ("head", "head_without_flakes", "flakes", "snow")
+
+
+class HeadPart(OracleInversion):
+    """``turbid`` water, then one part of an ``affine_snow`` dehazer (or the drawn snow) taken out of it.
+
+    Args:
+        severity: 0 (clear water) to 1 (extreme turbidity).
+        water: the ranges the parameters are drawn from.
+        dehazer: an ``affine_snow`` :class:`~duvio.models.dehazer.DehazeGenerator` reading one frame at a time.
+        removal: one of :data:`REMOVALS`.
+        inverted: whether the exact inversion of the drawn medium follows.
+    """
+
+    def __init__(self, severity: float, water: WaterConfig, dehazer: nn.Module, removal: str, inverted: bool) -> None:
+        super().__init__(severity, water, floor=0.0)
+        if removal not in REMOVALS:
+            raise ValueError(f"unknown removal {removal!r}; known: {REMOVALS}")
+        if getattr(dehazer, "output", None) != "affine_snow" or dehazer.previous_frame:
+            raise ValueError("the head's parts are an affine_snow dehazer's that reads one frame at a time")
+        self.dehazer, self.removal, self.inverted = dehazer, removal, inverted
+
+    def forward(self, video: Tensor) -> Tensor:
+        """(B, T, C, H, W) clean -> the same, degraded, then the part taken out."""
+        p = self.draw(video)
+        frames, share = self.with_snow_share(video, p)
+        restored = frames - share if self.removal == "snow" else self.take_out(frames)
+        if not self.inverted:
+            return restored.clamp(0.0, 1.0)
+        return self.invert(video, restored, self._through_medium(video, p), p)
+
+    @torch.no_grad()
+    def take_out(self, frames: Tensor) -> Tensor:
+        """Applies the dehazer's part to (B, T, C, H, W) frames -> the same shape."""
+        flat = frames.flatten(0, 1)
+        maps = self.dehazer.to(flat.device).maps(flat)
+        if self.removal == "flakes":
+            return (flat - self.dehazer.flakes(maps)).view(frames.shape)
+        if self.removal == "head_without_flakes":
+            log_gain, offset, noise, _ = maps.chunk(4, dim=1)
+            maps = torch.cat([log_gain, offset, noise, torch.zeros_like(noise)], dim=1)
+        return self.dehazer.restore(flat, maps).view(frames.shape)
+
+
+def register(dehazer_file: str | Path) -> None:
+    """Makes the names of :data:`PARTS` scenarios that ``duvio-eval`` accepts, with the dehazer of ``dehazer_file``."""
+    _, dehazer = load_dehazer(dehazer_file)
+    for name, (removal, inverted) in PARTS.items():
+        duvio.scenarios.SCENARIOS[name] = lambda s, w, n=name, r=removal, i=inverted: Scenario(
+            n, s, [HeadPart(s, w, dehazer, r, i)], draws_as="turbid")
+
+
+if __name__ == "__main__":
+    register(sys.argv[1])
+    beside_turbid(Path(sys.argv[2]), list(PARTS), sys.argv[3:], "head_parts.md")
