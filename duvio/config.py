@@ -436,7 +436,8 @@ class DehazerConfig:
         output: ``affine`` (a per-pixel gain and offset applied to the input, the inverse of the
             formation model), ``affine_residual`` (the same after removing a bounded noise estimate,
             so that it can denoise), ``affine_snow`` (that, with a flake layer also removed, which
-            ``snow_weight`` holds to the marine snow), ``residual`` (an offset only), all starting at the identity so the
+            ``snow_weight`` holds to the marine snow), ``flakes`` (the flake layer alone: a snow remover that
+            leaves the medium), ``residual`` (an offset only), all starting at the identity so the
             dehazer leaves what it cannot improve alone, or ``sigmoid`` (the pix2pix way).
         previous_frame: the generator also reads the frame before each frame (one body of water: the
             veil stays, the noise is new, the scene and the snow move); training pairs then come with
@@ -458,7 +459,7 @@ class DehazerConfig:
         snow_weight: weight of the snow term: the squared error of the generator's flake layer against the
             marine snow's share of the training frames (each frame less the same window rendered without its
             snow), relative to that share (1: a layer that finds no flake), so the dehazer is taught where the flakes are (0: off; above 0
-            it needs ``output: affine_snow``).
+            it needs ``output: affine_snow`` or ``flakes``).
     """
 
     backbone: BackboneConfig = field(default_factory=BackboneConfig)
@@ -678,8 +679,8 @@ def check_train_dehazer(cfg: DehazeTrainConfig) -> None:
         _require(len(bounds) == 2 and 0.0 <= bounds[0] <= bounds[1] <= 1.0, "severity_range", bounds, "[low, high] with 0 <= low <= high <= 1")
     for key in ("adversarial_weight", "l1_weight", "log_mse_weight", "perceptual_weight", "temporal_weight", "snow_weight", *POSE_TERMS):
         _require(getattr(cfg.dehazer, key) >= 0, f"dehazer.{key}", getattr(cfg.dehazer, key), "0 or more")
-    _require(cfg.dehazer.snow_weight == 0 or cfg.dehazer.output == "affine_snow", "dehazer.snow_weight", cfg.dehazer.snow_weight,
-             f"0 with dehazer.output={cfg.dehazer.output} (the term holds the flake layer of output affine_snow)")
+    _require(cfg.dehazer.snow_weight == 0 or cfg.dehazer.output in ("affine_snow", "flakes"), "dehazer.snow_weight",
+             cfg.dehazer.snow_weight, f"0 with dehazer.output={cfg.dehazer.output} (the term holds the flake layer of outputs affine_snow and flakes)")
     for key in POSE_TERMS:
         _require(getattr(cfg.dehazer, key) == 0 or bool(cfg.zero_shot.checkpoint), f"dehazer.{key}",
                  getattr(cfg.dehazer, key), "0 without zero_shot.checkpoint (the pose network the term trains for)")

@@ -560,26 +560,29 @@ def test_the_head_parts_take_out_what_they_name_from_turbids_own_frames(monkeypa
     from omegaconf import OmegaConf
 
     from duvio.config import WaterConfig
+    from duvio.data.transforms import resize_frames
     from duvio.models.dehazer import build_dehazer
     from duvio.scenarios import RandomTurbidWater, build_scenario, draws_name
 
     study = _head_parts(monkeypatch)
-    spec = {"name": "generator", "backbone": "mobilenet_v2", "decoder_channels": [16, 8, 8, 8, 8], "output": "affine_snow"}
+    spec = {"name": "generator", "backbone": "mobilenet_v2", "decoder_channels": [16, 8, 8, 8, 8], "output": "affine_snow",
+            "frames": {"image_size": [32, 24]}}
     generator = build_dehazer(spec).eval()
     with torch.no_grad():
         generator.head.bias[3] = 0.05  # a flake layer of 0.05 everywhere; no gain, offset or noise
     clean = 0.1 + 0.8 * torch.rand(2, 3, 1, 48, 64)
     water = OmegaConf.structured(WaterConfig())
 
-    def part(removal: str, inverted: bool = False, on=water):
+    def part(removal: str, inverted: bool = False, on=water, size=None):
         torch.manual_seed(0)
-        return study.HeadPart(1.0, on, generator, removal, inverted)(clean)
+        return study.HeadPart(1.0, on, generator, removal, inverted, size)(clean)
 
     torch.manual_seed(0)
     frames, share = RandomTurbidWater(1.0, water).with_snow_share(clean)
     assert torch.equal(part("head_without_flakes"), frames), "without its flakes this head is the identity, on turbid's frames"
     assert torch.equal(part("flakes"), (frames - 0.05).clamp(0, 1)) and torch.equal(part("head"), part("flakes"))
     assert share.max() > 0.05 and torch.equal(part("snow"), (frames - share).clamp(0, 1))
+    assert torch.equal(part("head_without_flakes", size=(32, 24)), resize_frames(frames, (32, 24))), "at the network's size"
     snowy_medium = OmegaConf.merge(water, {"read_std": 0.0, "shot_std": 0.0, "forward_scatter": [0.0, 0.0]})
     torch.manual_seed(0)
     turbid = RandomTurbidWater(1.0, snowy_medium)
@@ -593,3 +596,6 @@ def test_the_head_parts_take_out_what_they_name_from_turbids_own_frames(monkeypa
     study.register(tmp_path / "snow.pt")
     scenarios = {name: build_scenario(name, 1.0) for name in study.PARTS}
     assert {draws_name(s, name) for name, s in scenarios.items()} == {"turbid"}, "each part sees turbid's windows"
+    assert scenarios["turbid_flakes_out"](clean).shape == (2, 3, 1, 24, 32), "at the size the dehazer file records"
+    study.register(tmp_path / "snow.pt", "degradation")
+    assert build_scenario("turbid_flakes_out", 1.0)(clean).shape == clean.shape

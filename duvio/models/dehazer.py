@@ -29,11 +29,13 @@ class IdentityDehazer(nn.Module):
 
 
 PAD_MULTIPLE = 32
-GENERATOR_OUTPUTS = ("affine", "affine_residual", "affine_snow", "residual", "sigmoid")
-MAP_OUTPUTS = ("affine", "affine_residual", "affine_snow", "residual")
+GENERATOR_OUTPUTS = ("affine", "affine_residual", "affine_snow", "flakes", "residual", "sigmoid")
+MAP_OUTPUTS = ("affine", "affine_residual", "affine_snow", "flakes", "residual")
 """Outputs whose maps act on the input: they start at the identity and are computed at the training size."""
-MAP_COUNTS = {"affine": 2, "affine_residual": 3, "affine_snow": 4, "residual": 1, "sigmoid": 1}
+MAP_COUNTS = {"affine": 2, "affine_residual": 3, "affine_snow": 4, "flakes": 1, "residual": 1, "sigmoid": 1}
 """Maps per image channel the head gives for each output."""
+FLAKE_OUTPUTS = ("affine_snow", "flakes")
+"""Outputs with a flake layer (:meth:`DehazeGenerator.flakes`), which ``dehazer.snow_weight`` holds to the marine snow."""
 NOISE_BOUND = 0.2
 """The largest noise ``affine_residual`` removes before its gain, in [0, 1] units of the input."""
 
@@ -61,6 +63,7 @@ class DehazeGenerator(nn.Module):
     - ``"affine_snow"``: ``affine_residual`` with a flake layer ``f`` (unbounded) also removed before the gain,
       ``exp(g) * (x - n - f) + b``: a map that training can hold to the marine snow's share of each frame
       (``dehazer.snow_weight``), which neither a gain nor a bounded noise estimate can take out;
+    - ``"flakes"``: the flake layer alone, ``x - f``: a marine-snow remover that leaves the medium as it is;
     - ``"residual"``: an offset only, ``x + b``;
     - ``"sigmoid"``: the output painted from scratch (pix2pix; files written before the option have no key and mean it).
 
@@ -78,7 +81,7 @@ class DehazeGenerator(nn.Module):
         pretrained: ImageNet weights for the backbone (torchvision).
         weights_path: a local backbone state dict (no network needed).
         decoder_channels: channels of the five decoder stages, coarse to fine.
-        output: ``affine``, ``affine_residual``, ``residual`` or ``sigmoid`` (:data:`GENERATOR_OUTPUTS`).
+        output: one of :data:`GENERATOR_OUTPUTS`, as above.
         work_size: (W, H) at which an affine or residual generator computes its maps (the size it
             was trained at); frames of another size are resized to it and the maps resized back and
             applied at full size, so fine detail is kept. ``None``: at the frames' own size.
@@ -147,14 +150,14 @@ class DehazeGenerator(nn.Module):
         return self._maps(read)
 
     def flakes(self, maps: Tensor) -> Tensor:
-        """The flake layer of :meth:`maps` (``affine_snow`` only): what the generator takes for marine snow.
+        """The flake layer of :meth:`maps` (outputs :data:`FLAKE_OUTPUTS` only): what the generator takes for marine snow.
 
         Shape:
-            (B, 4C, H, W) -> (B, C, H, W).
+            (B, C times the maps per channel, H, W) -> (B, C, H, W).
         """
-        if self.output != "affine_snow":
-            raise ValueError(f"a {self.output!r} generator has no flake layer (output=affine_snow has)")
-        return maps.chunk(4, dim=1)[3]
+        if self.output not in FLAKE_OUTPUTS:
+            raise ValueError(f"a {self.output!r} generator has no flake layer (outputs {FLAKE_OUTPUTS} have)")
+        return maps if self.output == "flakes" else maps.chunk(4, dim=1)[3]
 
     def _maps(self, images: Tensor) -> Tensor:
         """The head's (B, C times the maps per channel, H, W) output for the frames it reads (C, or 2C with
@@ -183,6 +186,8 @@ class DehazeGenerator(nn.Module):
         if self.output == "affine_snow":
             log_gain, offset, noise, flakes = maps.chunk(4, dim=1)
             return ((images - NOISE_BOUND * torch.tanh(noise) - flakes) * log_gain.exp() + offset).clamp(0.0, 1.0)
+        if self.output == "flakes":
+            return (images - maps).clamp(0.0, 1.0)
         return (images + maps).clamp(0.0, 1.0)
 
 

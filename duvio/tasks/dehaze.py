@@ -6,7 +6,7 @@ clean change from each frame to the next (batches with ``degraded_next``) + ``po
 the error of a frozen pose network's visual features on the dehazed pair against the clean pair's
 (:class:`PoseFeatureLoss`) + ``pose_read_weight`` * the error of the translation that network reads
 from the dehazed pair against the clean pair's (:class:`PoseReadLoss`) + ``snow_weight`` * the squared
-error of an ``affine_snow`` generator's flake layer against the marine snow's share of each frame,
+error of the generator's flake layer (``affine_snow``, ``flakes``) against the marine snow's share of each frame,
 relative to that share (batches with ``snow``); discriminator loss: BCE-with-logits on real and
 generated pairs. With two optimisers stepped per batch, Lightning's ``global_step`` counts both (it
 advances by two per batch).
@@ -26,7 +26,7 @@ from duvio.config import DehazeTrainConfig
 from duvio.data.transforms import frame_sizes
 from duvio.image_metrics import PIXEL_RANGE, image_metrics
 from duvio.models.backbones import create_backbone
-from duvio.models.dehazer import DehazeGenerator, PatchDiscriminator, frozen
+from duvio.models.dehazer import FLAKE_OUTPUTS, DehazeGenerator, PatchDiscriminator, frozen
 from duvio.models.vio import PIXEL_OFFSET
 from duvio.tasks.schedule import check_schedule, cosine_schedules
 from duvio.visualization import restoration_grid
@@ -183,7 +183,7 @@ class DehazeGAN(L.LightningModule):
             before training and batches with the next frames).
         pose_read_weight: weight of the pose-read term (the same needs).
         pose_both_ways: the pose terms also read each pair reversed (:func:`pose_pairs`).
-        snow_weight: weight of the snow term (0: off; it needs an ``affine_snow`` generator and batches with ``snow``;
+        snow_weight: weight of the snow term (0: off; it needs a generator with a flake layer and batches with ``snow``;
             the pose terms' scale: 1 is a layer that finds no flake).
         lr: Adam learning rate of both networks.
         betas: Adam betas.
@@ -220,8 +220,8 @@ class DehazeGAN(L.LightningModule):
         self.save_hyperparameters()
         self.automatic_optimization = False
         self.generator = DehazeGenerator(**generator)
-        if snow_weight > 0 and self.generator.output != "affine_snow":
-            raise ValueError(f"dehazer.snow_weight > 0 needs dehazer.output=affine_snow (a flake layer), "
+        if snow_weight > 0 and self.generator.output not in FLAKE_OUTPUTS:
+            raise ValueError(f"dehazer.snow_weight > 0 needs a dehazer.output with a flake layer ({', '.join(FLAKE_OUTPUTS)}), "
                              f"not {self.generator.output!r}")
         self.discriminator = PatchDiscriminator(generator.get("in_channels", 1), conditional, disc_width)
         if perceptual_weight > 0 and not perceptual_weights_path:

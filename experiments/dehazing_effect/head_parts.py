@@ -15,13 +15,17 @@ counterpart, in front of the release:
   of the drawn medium, light and auto-gain (:class:`oracle_inversion.OracleInversion`; the gain the
   camera sets for the water without the snow).
 
-One ``duvio-eval`` run per severity with every part beside raw ``turbid``; then the table.
+Each part acts where ``--at`` says: ``network`` (the default), on the frames resized to the pose
+network's size, as ``duvio-eval dehazer_checkpoint=...`` runs a dehazer; ``degradation``, on the frames
+at the size the water was rendered at (twice the network's here), before the resize, the dehazer's
+maps computed at its own size and applied there (:class:`~duvio.models.dehazer.DehazeGenerator`'s
+``work_size``). One ``duvio-eval`` run per severity with every part beside raw ``turbid``; then the table.
 
-Usage: python experiments/dehazing_effect/head_parts.py DEHAZER.pt OUT_DIR [duvio-eval OVERRIDE ...]
+Usage: python experiments/dehazing_effect/head_parts.py DEHAZER.pt OUT_DIR [--at network|degradation] [duvio-eval OVERRIDE ...]
     (defaults: the release, h01/h07/h08/h09, severities 0.75 and 1.0) -> OUT_DIR/head_parts.md
 """
 
-import sys
+import argparse
 from pathlib import Path
 
 import torch
@@ -30,6 +34,7 @@ from torch import Tensor, nn
 
 import duvio.scenarios
 from duvio.config import WaterConfig
+from duvio.data.transforms import resize_frames
 from duvio.models.dehazer import load_dehazer
 from duvio.scenarios import Scenario
 
@@ -54,20 +59,24 @@ class HeadPart(OracleInversion):
         dehazer: an ``affine_snow`` :class:`~duvio.models.dehazer.DehazeGenerator` reading one frame at a time.
         removal: one of :data:`REMOVALS`.
         inverted: whether the exact inversion of the drawn medium follows.
+        size: (W, H) to resize the turbid frames to before the part acts (``None``: it acts at their own size).
     """
 
-    def __init__(self, severity: float, water: WaterConfig, dehazer: nn.Module, removal: str, inverted: bool) -> None:
+    def __init__(self, severity: float, water: WaterConfig, dehazer: nn.Module, removal: str, inverted: bool,
+                 size: tuple[int, int] | None = None) -> None:
         super().__init__(severity, water, floor=0.0)
         if removal not in REMOVALS:
             raise ValueError(f"unknown removal {removal!r}; known: {REMOVALS}")
         if getattr(dehazer, "output", None) != "affine_snow" or dehazer.previous_frame:
             raise ValueError("the head's parts are an affine_snow dehazer's that reads one frame at a time")
-        self.dehazer, self.removal, self.inverted = dehazer, removal, inverted
+        self.dehazer, self.removal, self.inverted, self.size = dehazer, removal, inverted, size
 
     def forward(self, video: Tensor) -> Tensor:
-        """(B, T, C, H, W) clean -> the same, degraded, then the part taken out."""
+        """(B, T, C, H, W) clean -> degraded, then the part taken out: (B, T, C, H, W), or at ``size``."""
         p = self.draw(video)
         frames, share = self.with_snow_share(video, p)
+        size = self.size or (video.shape[-1], video.shape[-2])
+        frames, share = resize_frames(frames, size), resize_frames(share, size)
         restored = frames - share if self.removal == "snow" else self.take_out(frames)
         if not self.inverted:
             return restored.clamp(0.0, 1.0)
@@ -86,14 +95,23 @@ class HeadPart(OracleInversion):
         return self.dehazer.restore(flat, maps).view(frames.shape)
 
 
-def register(dehazer_file: str | Path) -> None:
-    """Makes the names of :data:`PARTS` scenarios that ``duvio-eval`` accepts, with the dehazer of ``dehazer_file``."""
-    _, dehazer = load_dehazer(dehazer_file)
+def register(dehazer_file: str | Path, at: str = "network") -> None:
+    """Makes the names of :data:`PARTS` scenarios that ``duvio-eval`` accepts, with the dehazer of
+    ``dehazer_file`` acting ``at`` the network's size (the size its file records) or the degradation size."""
+    if at not in ("network", "degradation"):
+        raise ValueError(f"--at is network or degradation, not {at!r}")
+    spec, dehazer = load_dehazer(dehazer_file)
+    size = tuple(spec["frames"]["image_size"]) if at == "network" else None
     for name, (removal, inverted) in PARTS.items():
         duvio.scenarios.SCENARIOS[name] = lambda s, w, n=name, r=removal, i=inverted: Scenario(
-            n, s, [HeadPart(s, w, dehazer, r, i)], draws_as="turbid")
+            n, s, [HeadPart(s, w, dehazer, r, i, size)], draws_as="turbid")
 
 
 if __name__ == "__main__":
-    register(sys.argv[1])
-    beside_turbid(Path(sys.argv[2]), list(PARTS), sys.argv[3:], "head_parts.md")
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("dehazer")
+    parser.add_argument("out", type=Path)
+    parser.add_argument("--at", default="network", choices=("network", "degradation"))
+    args, overrides = parser.parse_known_args()
+    register(args.dehazer, args.at)
+    beside_turbid(args.out, list(PARTS), overrides, "head_parts.md")

@@ -28,6 +28,7 @@ from torch import Tensor
 
 import duvio.scenarios
 from duvio.config import WaterConfig
+from duvio.data.transforms import resize_frames
 from duvio.evaluation.sweep import read_sweep
 from duvio.scenarios import RandomTurbidWater, Scenario
 
@@ -66,17 +67,19 @@ class OracleInversion(RandomTurbidWater):
         return self.invert(video, self.sense(video, radiance, p), radiance, p)
 
     def invert(self, video: Tensor, frames: Tensor, radiance: Tensor, p: dict[str, Tensor]) -> Tensor:
-        """Undoes the auto-gain (as the camera set it for ``radiance``), the light and the medium of draws ``p``.
+        """Undoes the auto-gain (as the camera set it for ``radiance``), the light and the medium of draws ``p``,
+        at the size of ``frames`` (the medium's maps resized to it).
 
         Shape:
-            (B, T, C, H, W) clean ``video`` and sensed ``frames``, (B * T, C, H, W) ``radiance`` -> (B, T, C, H, W).
+            (B, T, C, H, W) clean ``video``, (B, T, C, h, w) sensed ``frames``, (B * T, C, H, W) ``radiance``
+            -> (B, T, C, h, w).
         """
-        transmission, backscatter = self.medium(video, p)
+        transmission, backscatter = (resize_frames(m, (frames.shape[-1], frames.shape[-2])) for m in self.medium(video, p))
         light = p["light"].repeat_interleave(video.shape[1], dim=0).view(-1, 1, 1, 1)
         clean_mean = video.flatten(0, 1).mean(dim=(1, 2, 3), keepdim=True)
         gain = (clean_mean / (light * radiance).mean(dim=(1, 2, 3), keepdim=True).clamp(min=1e-6)).clamp(1.0, self.water.max_gain)
         inverted = (frames.flatten(0, 1) / (gain * light) - backscatter) / transmission.clamp(min=max(self.floor, 1e-6))
-        return inverted.clamp(0.0, 1.0).view(video.shape)
+        return inverted.clamp(0.0, 1.0).view(frames.shape)
 
 
 def register() -> None:

@@ -269,7 +269,7 @@ def test_the_perceptual_term_compares_frozen_vgg_features_from_the_local_file(tm
     assert not optimised & {id(p) for p in gan.perceptual.parameters()}
 
 
-@pytest.mark.parametrize("output", ["affine", "affine_residual", "affine_snow", "residual"])
+@pytest.mark.parametrize("output", ["affine", "affine_residual", "affine_snow", "flakes", "residual"])
 def test_an_untrained_generator_is_the_identity_and_learns_a_correction(output):
     torch.manual_seed(0)
     generator = DehazeGenerator("mobilenet_v2", decoder_channels=[32, 16, 16, 8, 8], output=output)
@@ -313,6 +313,7 @@ def test_the_dehazer_config_builds_an_affine_generator_by_default():
     ("affine_residual", [math.log(1.1), 0.11, 0.5], lambda x: 1.1 * (x - NOISE_BOUND * math.tanh(0.5)) + 0.11),
     # and a flake layer of 0.05, removed with the noise before the gain
     ("affine_snow", [math.log(1.1), 0.11, 0.5, 0.05], lambda x: (1.1 * (x - NOISE_BOUND * math.tanh(0.5) - 0.05) + 0.11).clamp(0, 1)),
+    ("flakes", [0.05], lambda x: (x - 0.05).clamp(0, 1)),  # the flake layer alone
 ])
 def test_a_dehazer_computes_its_maps_at_its_training_size(output, bias, expected):
     torch.manual_seed(0)
@@ -346,6 +347,8 @@ def test_the_flake_layer_is_the_snow_heads_last_map_and_learns_where_the_flakes_
         DehazeGenerator("mobilenet_v2", decoder_channels=[16, 8, 8, 8, 8], output="affine_residual").flakes(torch.zeros(1, 3, 8, 8))
     maps = torch.arange(4.0).view(1, 4, 1, 1).expand(1, 4, 8, 8)
     assert torch.equal(generator.flakes(maps), torch.full((1, 1, 8, 8), 3.0))
+    remover = DehazeGenerator("mobilenet_v2", decoder_channels=[16, 8, 8, 8, 8], output="flakes")
+    assert remover.head.out_channels == 1 and torch.equal(remover.flakes(maps[:, 3:]), maps[:, 3:]), "its one map is the layer"
     share = torch.zeros(4, 1, 32, 32)
     share[:, :, 8:11, 20:23] = 0.6  # a flake at one place in every frame
     images = (0.3 + 0.05 * torch.rand(4, 1, 32, 32) + share).clamp(0, 1)
@@ -360,12 +363,13 @@ def test_the_flake_layer_is_the_snow_heads_last_map_and_learns_where_the_flakes_
     assert losses[0] == pytest.approx(1.0) and losses[-1] < 0.2
 
 
-def test_the_snow_term_holds_the_flake_layer_to_the_snows_share_and_needs_the_snow_head():
+@pytest.mark.parametrize("output", ["affine_snow", "flakes"])
+def test_the_snow_term_holds_the_flake_layer_to_the_snows_share_and_needs_a_flake_layer(output):
     generator = {"backbone": "mobilenet_v2", "decoder_channels": [16, 8, 8, 8, 8], "output": "affine_residual"}
-    with pytest.raises(ValueError, match="affine_snow"):
+    with pytest.raises(ValueError, match="affine_snow, flakes"):
         DehazeGAN(generator=generator, snow_weight=1.0)
     torch.manual_seed(0)
-    gan = DehazeGAN(generator={**generator, "output": "affine_snow"}, disc_width=8, scenarios=("turbid",), snow_weight=10.0)
+    gan = DehazeGAN(generator={**generator, "output": output}, disc_width=8, scenarios=("turbid",), snow_weight=10.0)
     clean, following = torch.rand(2, 1, 32, 32), torch.rand(2, 1, 32, 32)
     snow, snow_next = torch.zeros(2, 1, 32, 32), torch.zeros(2, 1, 32, 32)
     snow[:, :, 4:6, 4:6], snow_next[:, :, 5:7, 4:6] = 0.5, 0.5

@@ -241,6 +241,7 @@ def test_bad_dehazer_values_fail_naming_the_key():
     with pytest.raises(ValueError, match=r"dehazer.snow_weight=1.0 is out of range: allowed 0 with dehazer.output=affine "):
         check_train_dehazer(compose_config("train_dehazer", ["dehazer.snow_weight=1"]))
     check_train_dehazer(compose_config("train_dehazer", ["dehazer.snow_weight=1", "dehazer.output=affine_snow"]))
+    check_train_dehazer(compose_config("train_dehazer", ["dehazer.snow_weight=1", "dehazer.output=flakes"]))
 
 
 def test_bad_water_ranges_fail_naming_the_key_before_any_work(tmp_path):
