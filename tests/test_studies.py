@@ -426,13 +426,24 @@ def test_the_natural_bounds_undo_a_veil_blind_when_the_frame_holds_a_black_and_a
     assert not torch.allclose(bounds.black_point(lifted), lifted, atol=1e-2)
 
 
-def _oracle_inversion():
+def _dehazing_study(name: str, monkeypatch=None):
+    """The study ``experiments/dehazing_effect/<name>.py`` as a module; with ``monkeypatch`` it can import its
+    siblings (as when run as a script), and the scenarios it registers go with the test."""
     import importlib.util
 
-    spec = importlib.util.spec_from_file_location("oracle_inversion", REPO / "experiments/dehazing_effect/oracle_inversion.py")
+    import duvio.scenarios
+
+    if monkeypatch is not None:
+        monkeypatch.syspath_prepend(str(REPO / "experiments/dehazing_effect"))
+        monkeypatch.setattr(duvio.scenarios, "SCENARIOS", dict(duvio.scenarios.SCENARIOS))
+    spec = importlib.util.spec_from_file_location(name, REPO / f"experiments/dehazing_effect/{name}.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
+
+
+def _oracle_inversion():
+    return _dehazing_study("oracle_inversion")
 
 
 def test_the_oracle_inversion_gives_back_the_clean_frames_where_only_the_medium_stands_in_the_way():
@@ -496,17 +507,9 @@ def test_the_oracle_inversion_study_sets_each_oracle_beside_u_vio_on_the_same_wi
 
 
 def test_the_snow_opening_removes_flakes_smaller_than_its_footprint_and_keeps_larger_bright_shapes(monkeypatch):
-    import importlib.util
-
     import torch
 
-    import duvio.scenarios
-
-    monkeypatch.syspath_prepend(str(REPO / "experiments/dehazing_effect"))  # the study imports its sibling, as when run as a script
-    monkeypatch.setattr(duvio.scenarios, "SCENARIOS", dict(duvio.scenarios.SCENARIOS))  # what it registers goes with the test
-    spec = importlib.util.spec_from_file_location("snow_opening", REPO / "experiments/dehazing_effect/snow_opening.py")
-    study = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(study)
+    study = _dehazing_study("snow_opening", monkeypatch)
     video = torch.full((1, 2, 1, 24, 32), 0.3)
     video[..., 5, 7] = 0.9  # a one-pixel flake
     video[..., 12:20, 16:26] = 0.8  # a bright stone, wider than the footprint
@@ -542,19 +545,6 @@ def test_the_flake_layer_study_scores_no_flake_found_as_zero_and_flakes_where_th
     assert study.explained(generator, module, 1.0)["explained"] < 0
 
 
-def _head_parts(monkeypatch):
-    import importlib.util
-
-    import duvio.scenarios
-
-    monkeypatch.syspath_prepend(str(REPO / "experiments/dehazing_effect"))  # the study imports its sibling, as when run as a script
-    monkeypatch.setattr(duvio.scenarios, "SCENARIOS", dict(duvio.scenarios.SCENARIOS))  # what it registers goes with the test
-    spec = importlib.util.spec_from_file_location("head_parts", REPO / "experiments/dehazing_effect/head_parts.py")
-    study = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(study)
-    return study
-
-
 def test_the_head_parts_take_out_what_they_name_from_turbids_own_frames(monkeypatch, tmp_path):
     import torch
     from omegaconf import OmegaConf
@@ -564,7 +554,7 @@ def test_the_head_parts_take_out_what_they_name_from_turbids_own_frames(monkeypa
     from duvio.models.dehazer import build_dehazer
     from duvio.scenarios import RandomTurbidWater, build_scenario, draws_name
 
-    study = _head_parts(monkeypatch)
+    study = _dehazing_study("head_parts", monkeypatch)
     spec = {"name": "generator", "backbone": "mobilenet_v2", "decoder_channels": [16, 8, 8, 8, 8], "output": "affine_snow",
             "frames": {"image_size": [32, 24]}}
     generator = build_dehazer(spec).eval()
