@@ -460,6 +460,9 @@ class DehazerConfig:
             marine snow's share of the training frames (each frame less the same window rendered without its
             snow), relative to that share (1: a layer that finds no flake), so the dehazer is taught where the flakes are (0: off; above 0
             it needs ``output: affine_snow`` or ``flakes``).
+        snow_noise: the snow term's target counts the sensor's noise too (each frame less the same window rendered
+            without its snow and without noise), so the flake layer learns to take out snow and noise (it needs
+            ``snow_weight`` above 0).
     """
 
     backbone: BackboneConfig = field(default_factory=BackboneConfig)
@@ -478,6 +481,7 @@ class DehazerConfig:
     pose_read_weight: float = 0.0
     pose_both_ways: bool = False
     snow_weight: float = 0.0
+    snow_noise: bool = False
     lr: float = 2e-4
     betas: list[float] = field(default_factory=lambda: [0.5, 0.999])
     schedule: str = "constant"
@@ -681,6 +685,8 @@ def check_train_dehazer(cfg: DehazeTrainConfig) -> None:
         _require(getattr(cfg.dehazer, key) >= 0, f"dehazer.{key}", getattr(cfg.dehazer, key), "0 or more")
     _require(cfg.dehazer.snow_weight == 0 or cfg.dehazer.output in ("affine_snow", "flakes"), "dehazer.snow_weight",
              cfg.dehazer.snow_weight, f"0 with dehazer.output={cfg.dehazer.output} (the term holds the flake layer of outputs affine_snow and flakes)")
+    _require(not cfg.dehazer.snow_noise or cfg.dehazer.snow_weight > 0, "dehazer.snow_noise", cfg.dehazer.snow_noise,
+             "false while dehazer.snow_weight is 0 (it sets that term's target)")
     for key in POSE_TERMS:
         _require(getattr(cfg.dehazer, key) == 0 or bool(cfg.zero_shot.checkpoint), f"dehazer.{key}",
                  getattr(cfg.dehazer, key), "0 without zero_shot.checkpoint (the pose network the term trains for)")

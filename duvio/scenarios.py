@@ -306,13 +306,15 @@ class RandomTurbidWater(nn.Module):
                                   s * water.shot_std, water.max_gain, torch.randn_like(radiance) if noise is None else noise)
         return frames.view(video.shape)
 
-    def with_snow_share(self, video: Tensor, p: dict[str, Tensor] | None = None) -> tuple[Tensor, Tensor]:
+    def with_snow_share(self, video: Tensor, p: dict[str, Tensor] | None = None, noise: bool = False) -> tuple[Tensor, Tensor]:
         """The frames :meth:`forward` makes (the same draws) and the marine snow's share of them: the frames
         less the same windows rendered without their snow (the same medium, light and noise).
 
         Args:
             video: the clean frames.
             p: :meth:`draw` of them (``None``: drawn here).
+            noise: the share counts the sensor's noise too: the frames less the same windows rendered without
+                their snow and without noise (what a snow remover and denoiser would take out).
 
         Shape:
             (B, T, C, H, W) -> two (B, T, C, H, W).
@@ -320,9 +322,9 @@ class RandomTurbidWater(nn.Module):
         p = self.draw(video) if p is None else p
         snowless = self._through_medium(video, p)
         radiance = _lit_by_snow(snowless, self._snow(video, p))
-        noise = torch.randn_like(radiance)
-        frames = self.sense(video, radiance, p, noise)
-        return frames, frames - self.sense(video, snowless, p, noise)
+        draws = torch.randn_like(radiance)
+        frames = self.sense(video, radiance, p, draws)
+        return frames, frames - self.sense(video, snowless, p, torch.zeros_like(draws) if noise else draws)
 
     def forward(self, video: Tensor) -> Tensor:
         """(B, T, C, H, W) float in [0, 1] -> the same."""
@@ -420,9 +422,9 @@ def build_scenario(name: str, severity: float | None = None, water: WaterConfig 
     return modules[0] if len(modules) == 1 else nn.Sequential(*modules)
 
 
-def degrade_with_snow_share(scenario: nn.Module, video: Tensor) -> tuple[Tensor, Tensor]:
-    """A built scenario's frames and the marine snow's share of them (:meth:`RandomTurbidWater.with_snow_share`;
-    zero where the scenario draws no turbid water).
+def degrade_with_snow_share(scenario: nn.Module, video: Tensor, noise: bool = False) -> tuple[Tensor, Tensor]:
+    """A built scenario's frames and the marine snow's share of them (:meth:`RandomTurbidWater.with_snow_share`,
+    with the sensor's noise counted in it when ``noise``; zero where the scenario draws no turbid water).
 
     Raises:
         ValueError: for a composition that holds turbid water (the snow's share after its other parts is not defined).
@@ -436,7 +438,7 @@ def degrade_with_snow_share(scenario: nn.Module, video: Tensor) -> tuple[Tensor,
     if not (isinstance(scenario, Scenario) and len(scenario.stages) == 1):
         raise ValueError("the marine snow's share is known for the turbid scenario alone, not inside a composition")
     _check_video(video)
-    frames, share = waters[0].with_snow_share(video.float())
+    frames, share = waters[0].with_snow_share(video.float(), noise=noise)
     return frames.to(video.dtype), share.to(video.dtype)
 
 

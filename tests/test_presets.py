@@ -21,7 +21,8 @@ from duvio.training.runs import train_pose as train
 from tests.conftest import RELEASE, compose_config, run_cli
 
 POSE_PRESETS = ["quickstart", "motion", "robust_motion", "paper_uvio", "paper_duvio"]
-DEHAZER_PRESETS = ["dehazer_quickstart", "dehazer_paper", "dehazer_odometry", "dehazer_pose_features", "dehazer_snow", "dehazer_flakes"]
+DEHAZER_PRESETS = ["dehazer_quickstart", "dehazer_paper", "dehazer_odometry", "dehazer_pose_features", "dehazer_snow", "dehazer_flakes",
+                   "dehazer_flakes_noise"]
 
 
 def _experiments() -> set[str]:
@@ -92,7 +93,7 @@ def test_dehazer_preset_trains_both_networks_for_one_step(preset, tiny_dataset, 
     from duvio.tasks.dehaze import DehazeGAN
 
     overrides = [f"experiment={preset}", *_tiny(tiny_dataset[0], tmp_path), "gap_frames=2", WITNESS]
-    if preset in ("dehazer_pose_features", "dehazer_snow", "dehazer_flakes"):  # trained for the release's encoder
+    if preset in ("dehazer_pose_features", "dehazer_snow", "dehazer_flakes", "dehazer_flakes_noise"):  # trained for the release's encoder
         overrides.append(f"zero_shot.checkpoint={RELEASE}")
     cfg = compose_config("train_dehazer", overrides)
     StepWitness.fits.clear()
@@ -135,6 +136,10 @@ def test_paper_presets_hold_the_papers_values():
     terms = ("l1_weight", "log_mse_weight", "adversarial_weight", "temporal_weight", "pose_feature_weight", "pose_read_weight")
     assert flakes.dehazer.output == "flakes" and flakes.dehazer.snow_weight > 0 and not any(flakes.dehazer[t] for t in terms)
     assert flakes.monitor == for_pose.monitor and flakes.natural_share == for_pose.natural_share
+    denoiser = compose_config("train_dehazer", ["experiment=dehazer_flakes_noise", f"zero_shot.checkpoint={RELEASE}"])
+    check_train_dehazer(denoiser)
+    assert denoiser.dehazer.snow_noise and not flakes.dehazer.snow_noise
+    assert OmegaConf.merge(denoiser.dehazer, {"snow_noise": False}) == flakes.dehazer, "the flakes recipe, the noise in its target"
 
 
 def test_the_robust_recipe_tests_each_smooth_family_on_a_sequence_it_never_trained_on():

@@ -540,6 +540,8 @@ def test_the_flake_layer_study_scores_no_flake_found_as_zero_and_flakes_where_th
     generator = DehazeGenerator("mobilenet_v2", decoder_channels=[16, 8, 8, 8, 8], output="affine_snow").eval()
     none_found = study.explained(generator, module, 1.0)
     assert none_found["explained"] == pytest.approx(0.0, abs=1e-6) and none_found["snow_rms"] > 0
+    with_noise = study.explained(generator, module, 1.0, noise=True)
+    assert with_noise["explained"] == pytest.approx(0.0, abs=1e-6) and with_noise["snow_rms"] > none_found["snow_rms"], "noise on top"
     with torch.no_grad():
         generator.head.bias[3] = 0.05  # flakes everywhere
     assert study.explained(generator, module, 1.0)["explained"] < 0
@@ -572,6 +574,9 @@ def test_the_head_parts_take_out_what_they_name_from_turbids_own_frames(monkeypa
     assert torch.equal(part("head_without_flakes"), frames), "without its flakes this head is the identity, on turbid's frames"
     assert torch.equal(part("flakes"), (frames - 0.05).clamp(0, 1)) and torch.equal(part("head"), part("flakes"))
     assert share.max() > 0.05 and torch.equal(part("snow"), (frames - share).clamp(0, 1))
+    quiet = OmegaConf.merge(water, {"read_std": 0.0, "shot_std": 0.0})
+    assert torch.allclose(part("snow_noise"), part("snow", on=quiet), atol=1e-6), "no snow and no noise, the same medium"
+    assert not torch.allclose(part("snow_noise"), part("snow"), atol=1e-3)
     assert torch.equal(part("head_without_flakes", size=(32, 24)), resize_frames(frames, (32, 24))), "at the network's size"
     snowy_medium = OmegaConf.merge(water, {"read_std": 0.0, "shot_std": 0.0, "forward_scatter": [0.0, 0.0]})
     torch.manual_seed(0)

@@ -297,6 +297,7 @@ class DehazeDataModule(_DeviceTransformDataModule):
         natural_test_frames: size of the natural test split.
         snow_share: training batches also carry ``snow`` (and ``snow_next``), (B, 1, H, W): the marine snow's
             share of each degraded frame (:func:`~duvio.scenarios.degrade_with_snow_share`; zero without turbid water).
+        share_noise: that share counts the sensor's noise too (what a snow remover and denoiser takes out).
     """
 
     def __init__(
@@ -317,6 +318,7 @@ class DehazeDataModule(_DeviceTransformDataModule):
         test_images: str = "sequences",
         natural_test_frames: int = 64,
         snow_share: bool = False,
+        share_noise: bool = False,
     ) -> None:
         super().__init__(data, progress, seed)
         self.stages = tuple(stages)
@@ -342,6 +344,7 @@ class DehazeDataModule(_DeviceTransformDataModule):
         self.test_images = test_images
         self.natural_test_frames = natural_test_frames
         self.snow_share = snow_share
+        self.share_noise = share_noise
 
     def _numbers(self, split: str) -> list[int]:
         if split == "test":
@@ -425,7 +428,7 @@ class DehazeDataModule(_DeviceTransformDataModule):
             if snow is None:
                 degraded[members] = resize_frames(scenario(sensor[members]), self.image_size)
                 return
-            frames, share = degrade_with_snow_share(scenario, sensor[members])
+            frames, share = degrade_with_snow_share(scenario, sensor[members], self.share_noise)
             degraded[members], snow[members] = resize_frames(frames, self.image_size), resize_frames(share, self.image_size)
 
         for k, scenario in enumerate(self.pair_scenarios):

@@ -244,6 +244,7 @@ class DehazeGAN(L.LightningModule):
         generator = {"backbone": backbone["name"], "in_channels": 1, "pretrained": backbone["pretrained"],
                      "weights_path": backbone["weights_path"], "decoder_channels": d.pop("decoder_channels"), "output": d.pop("output"),
                      "previous_frame": d.pop("previous_frame")}
+        d.pop("snow_noise")  # what the batches' snow share counts: the data module's setting
         return cls(generator=generator, frames=frame_sizes(cfg.data), scenarios=tuple(cfg.scenarios), **{**d, "betas": tuple(d["betas"])})
 
     def set_pose_network(self, net: nn.Module) -> None:

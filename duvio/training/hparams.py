@@ -80,6 +80,7 @@ def dehazer_run_params(cfg: DehazeTrainConfig) -> dict:
         "pose_read_weight": d.pose_read_weight,
         "pose_both_ways": d.pose_both_ways,
         "snow_weight": d.snow_weight,
+        "snow_noise": d.snow_noise,
         "lr": d.lr,
         "schedule": d.schedule,
         "max_epochs": cfg.trainer.max_epochs,

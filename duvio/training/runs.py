@@ -79,7 +79,8 @@ def train_dehazer(cfg: DehazeTrainConfig, run_dir: Path) -> float:
     pairs = cfg.dehazer.previous_frame or any(getattr(cfg.dehazer, key) > 0 for key in ("temporal_weight", *POSE_TERMS))
     module = DehazeDataModule(cfg.data, list(cfg.scenarios), cfg.severity, cfg.seed, cfg.train_fraction, cfg.gap_frames,
                               water=cfg.water, next_frame=pairs, severity_range=cfg.severity_range,
-                              natural_share=cfg.natural_share, snow_share=cfg.dehazer.snow_weight > 0)
+                              natural_share=cfg.natural_share, snow_share=cfg.dehazer.snow_weight > 0,
+                              share_noise=cfg.dehazer.snow_noise)
     checkpoints = fit(gan, module, cfg, run_dir, cfg.monitor, extra_callbacks=callbacks)
     best = checkpoints.best_model_path
     if not best:

@@ -11,6 +11,8 @@ counterpart, in front of the release:
 - ``turbid_flakes_out``: only the flake layer, ``x - f``;
 - ``turbid_snow_out``: the drawn snow's own share taken out, ``x - s`` (a perfect snow remover: the
   frame the camera would have taken without the snow);
+- ``turbid_snow_noise_out``: the frame the camera would have taken without the snow and without its
+  sensor noise (a perfect snow remover and denoiser that leaves the medium as it is);
 - ``turbid_flakes_out_inverted`` and ``turbid_snow_out_inverted``: the same, then the exact inversion
   of the drawn medium, light and auto-gain (:class:`oracle_inversion.OracleInversion`; the gain the
   camera sets for the water without the snow).
@@ -21,7 +23,8 @@ at the size the water was rendered at (twice the network's here), before the res
 maps computed at its own size and applied there (:class:`~duvio.models.dehazer.DehazeGenerator`'s
 ``work_size``). One ``duvio-eval`` run per severity with every part beside raw ``turbid``; then the table.
 
-Usage: python experiments/dehazing_effect/head_parts.py DEHAZER.pt OUT_DIR [--at network|degradation] [duvio-eval OVERRIDE ...]
+Usage: python experiments/dehazing_effect/head_parts.py DEHAZER.pt OUT_DIR [--at network|degradation] [--parts NAME,...]
+    [duvio-eval OVERRIDE ...]
     (defaults: the release, h01/h07/h08/h09, severities 0.75 and 1.0) -> OUT_DIR/head_parts.md
 """
 
@@ -43,11 +46,12 @@ PARTS = {
     "turbid_without_flakes": ("head_without_flakes", False),
     "turbid_flakes_out": ("flakes", False),
     "turbid_snow_out": ("snow", False),
+    "turbid_snow_noise_out": ("snow_noise", False),
     "turbid_flakes_out_inverted": ("flakes", True),
     "turbid_snow_out_inverted": ("snow", True),
 }
 """Each scenario's (what is taken out of the turbid frames, whether the medium is inverted after)."""
-REMOVALS = ("head", "head_without_flakes", "flakes", "snow")
+REMOVALS = ("head", "head_without_flakes", "flakes", "snow", "snow_noise")
 
 
 class HeadPart(OracleInversion):
@@ -74,10 +78,10 @@ class HeadPart(OracleInversion):
     def forward(self, video: Tensor) -> Tensor:
         """(B, T, C, H, W) clean -> degraded, then the part taken out: (B, T, C, H, W), or at ``size``."""
         p = self.draw(video)
-        frames, share = self.with_snow_share(video, p)
+        frames, share = self.with_snow_share(video, p, noise=self.removal == "snow_noise")
         size = self.size or (video.shape[-1], video.shape[-2])
         frames, share = resize_frames(frames, size), resize_frames(share, size)
-        restored = frames - share if self.removal == "snow" else self.take_out(frames)
+        restored = frames - share if self.removal in ("snow", "snow_noise") else self.take_out(frames)
         if not self.inverted:
             return restored.clamp(0.0, 1.0)
         return self.invert(video, restored, self._through_medium(video, p), p)
@@ -112,6 +116,9 @@ if __name__ == "__main__":
     parser.add_argument("dehazer")
     parser.add_argument("out", type=Path)
     parser.add_argument("--at", default="network", choices=("network", "degradation"))
+    parser.add_argument("--parts", default=",".join(PARTS), help="the parts to run, comma-separated (default: all)")
     args, overrides = parser.parse_known_args()
+    if unknown := set(parts := args.parts.split(",")) - set(PARTS):
+        parser.error(f"unknown parts {sorted(unknown)}; known: {list(PARTS)}")
     register(args.dehazer, args.at)
-    beside_turbid(args.out, list(PARTS), overrides, "head_parts.md")
+    beside_turbid(args.out, parts, overrides, "head_parts.md")

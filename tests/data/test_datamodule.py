@@ -288,6 +288,10 @@ def test_training_frames_can_carry_the_snows_share_of_each_degraded_frame(tiny_d
     assert torch.equal(shared["snow"][~turbid], torch.zeros_like(shared["snow"][~turbid])), "no snow in distortion"
     ranged = batch(snow_share=True, severity_range=(0.5, 1.0))
     assert float(ranged["snow"][ranged["scenario"] == 0].max()) > 0.05
+    noisy = batch(snow_share=True, share_noise=True)
+    assert torch.equal(noisy["degraded"], plain["degraded"]), "the same frames, another target"
+    spread = noisy["snow"][turbid] - shared["snow"][turbid]  # the sensor's noise, as the frames carry it
+    assert float(spread.std()) > 1e-3 and float(spread.mean().abs()) < float(spread.std())
 
 
 def test_natural_crops_join_the_dehazers_training_frames_in_their_share_and_can_be_its_test(tiny_dataset, tmp_path):

@@ -242,6 +242,8 @@ def test_bad_dehazer_values_fail_naming_the_key():
         check_train_dehazer(compose_config("train_dehazer", ["dehazer.snow_weight=1"]))
     check_train_dehazer(compose_config("train_dehazer", ["dehazer.snow_weight=1", "dehazer.output=affine_snow"]))
     check_train_dehazer(compose_config("train_dehazer", ["dehazer.snow_weight=1", "dehazer.output=flakes"]))
+    with pytest.raises(ValueError, match=r"dehazer.snow_noise=True is out of range: allowed false while dehazer.snow_weight is 0"):
+        check_train_dehazer(compose_config("train_dehazer", ["dehazer.snow_noise=true"]))
 
 
 def test_bad_water_ranges_fail_naming_the_key_before_any_work(tmp_path):
