@@ -37,7 +37,7 @@ first-look: $(DEMO_STAMP)
 ## ends with the report of its runs ($(DEMO)/report.md and its figures).
 DEMO ?= outputs/demo
 RELEASED := experiments/motion_from_images/uvio_motion.ckpt
-RELEASED_DEHAZER := experiments/dehazing_effect/dehazer_pose_features.pt
+RELEASED_DEHAZER := experiments/dehazing_effect/dehazer_flakes.pt
 demo: $(DEMO_STAMP)
 	$(BIN)/duvio-synth hydra.run.dir=$(DEMO)/synth
 	$(BIN)/duvio-train experiment=quickstart hydra.run.dir=$(DEMO)/uvio

@@ -1,9 +1,10 @@
-"""The released weights (experiments/motion_from_images/uvio_motion.ckpt), which `make demo` evaluates,
-load with today's code, hold the model card's settings and answer as recorded."""
+"""The released weights (experiments/motion_from_images/uvio_motion.ckpt and the dehazer `make demo` puts in front
+of it) load with today's code, hold the model card's settings and answer as recorded."""
 
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,7 +13,7 @@ import torch
 from duvio.models.dehazer import load_dehazer
 from duvio.models.derotation import HARBOR_CAMERA
 from duvio.tasks.pose import PoseTask
-from tests.training.record_release_window import RECORD, RELEASED, motions
+from tests.training.record_release_window import RECORD, RELEASED, REPO, motions
 
 
 @pytest.fixture(scope="module")
@@ -39,14 +40,32 @@ def test_the_release_answers_one_window_as_recorded(released):
     np.testing.assert_allclose(motions(released), recorded["motions"], rtol=1e-4, atol=1e-6)
 
 
+def released_dehazer() -> Path:
+    """The dehazer ``make demo`` puts in front of the release: the Makefile's ``RELEASED_DEHAZER``."""
+    (line,) = [line for line in (REPO / "Makefile").read_text().splitlines() if line.startswith("RELEASED_DEHAZER :=")]
+    return REPO / line.split(":=")[1].strip()
+
+
 def test_the_released_dehazer_is_sized_as_the_release_and_leaves_a_clean_frame_alone(released):
-    """``make demo`` puts experiments/dehazing_effect/dehazer_pose_features.pt in front of the release."""
-    spec, generator = load_dehazer(RELEASED.parents[1] / "dehazing_effect" / "dehazer_pose_features.pt")
-    assert spec["frames"]["image_size"] == released.frames["image_size"] and spec["output"] == "affine_residual"
-    generator.eval()
+    spec, generator = load_dehazer(released_dehazer())
+    assert spec["frames"]["image_size"] == released.frames["image_size"] and spec["output"] == "flakes"
     y, x = torch.meshgrid(torch.linspace(0, 1, 96), torch.linspace(0, 1, 128), indexing="ij")
     clean = (0.5 + 0.3 * torch.sin(25 * x) * torch.cos(17 * y))[None, None]  # a textured, clear frame
     with torch.no_grad():
         restored = generator(clean)
     psnr = 10 * torch.log10(1 / (restored - clean).square().mean())
     assert psnr > 35, f"{psnr:.1f} dB"
+
+
+def test_the_released_dehazer_takes_bright_flakes_off_a_frame():
+    """The release's snow remover takes a good share of 30 small bright blobs (marine snow) off a textured frame."""
+    _, generator = load_dehazer(released_dehazer())
+    y, x = torch.meshgrid(torch.arange(96.0), torch.arange(128.0), indexing="ij")
+    clean = 0.5 + 0.3 * torch.sin(25 * x / 127) * torch.cos(17 * y / 95)
+    centres = torch.rand(30, 2, generator=torch.Generator().manual_seed(0)) * torch.tensor([96.0, 128.0])
+    snow = sum(0.4 * torch.exp(-((y - cy) ** 2 + (x - cx) ** 2) / 2) for cy, cx in centres)
+    snowy = (clean + snow).clamp(0, 1)[None, None]
+    with torch.no_grad():
+        restored = generator(snowy)
+    left = (restored - clean).square().sum() / (snowy - clean).square().sum()
+    assert left < 0.6, f"{left:.2f} of the snow's energy left"
