@@ -227,6 +227,30 @@ def test_the_paper_protocol_pairs_each_arm_with_uvio_of_the_same_seed(tiny_datas
     assert "seed=0" in seeds["uvio"] and "seed=100" in seeds["aa"]  # the A/A pair: another seed
 
 
+def test_the_paper_protocol_trains_again_only_the_arms_not_finished_with_the_same_overrides(tmp_path):
+    """Run again into its folder, the protocol keeps each arm that finished with the same overrides (the
+    commands it calls are stand-ins that log their sweep folder)."""
+    fakes, log = tmp_path / "bin", tmp_path / "calls.log"
+    fakes.mkdir()
+    for command, does in (("duvio-train", 'last=${@: -1}; mkdir -p "${last#hydra.sweep.dir=}"'), ("duvio-report", ""), ("python", "")):
+        (fakes / command).write_text(f'#!/usr/bin/env bash\necho "{command} ${{@: -1}}" >> {log}\n{does}\n')
+        (fakes / command).chmod(0o755)
+    sweep = tmp_path / "protocol"
+
+    def protocol(arms: str, seeds: str = "0") -> list[str]:
+        log.unlink(missing_ok=True)
+        env = {**os.environ, "PATH": f"{fakes}{os.pathsep}{os.environ['PATH']}", "ARMS": arms, "SEEDS": seeds}
+        subprocess.run(["bash", str(REPO / "experiments/dehazing_effect/paper_protocol.sh"), "start.pt", str(sweep)],
+                       cwd=tmp_path, env=env, capture_output=True, text=True, check=True)
+        return [line.split()[1].removeprefix("hydra.sweep.dir=") for line in log.read_text().splitlines() if line.startswith("duvio-train")]
+
+    assert protocol("uvio duvio") == [f"{sweep}/uvio", f"{sweep}/duvio"]
+    assert protocol("uvio duvio aa") == [f"{sweep}/aa"], "the finished arms are kept"
+    assert protocol("uvio duvio aa", seeds="0,1") == [f"{sweep}/{arm}" for arm in ("uvio", "duvio", "aa")], "other seeds: trained again"
+    (sweep / "uvio" / "protocol_args.txt").unlink()  # stopped before its report
+    assert protocol("uvio", seeds="0,1") == [f"{sweep}/uvio"]
+
+
 def _protocol_run(folder: Path, measured: dict[str, dict[int, float]]) -> Path:
     """A ``paper_protocol.sh`` folder whose arm ``A``'s job with seed ``S`` measured h07's translation RMSE
     ``measured[A][S]`` in every third (the other numbers: a committed protocol run's)."""

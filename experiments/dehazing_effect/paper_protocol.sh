@@ -11,7 +11,9 @@
 #   control  DEHAZER_FILE's architecture from its identity start, fine-tuned alike (same capacity)
 #   aa       U-VIO again with the seeds offset by 100: the noise floor of a paired comparison (A/A); the run's
 #            seed sets the training order, so the A/A also trains on another order than its pair
-# then duvio-report per arm and paired.py's table. Usage: paper_protocol.sh DEHAZER_FILE [SWEEP_DIR]
+# then duvio-report per arm and paired.py's table. Run again into the same SWEEP_DIR, it trains only the arms
+# not finished with the same overrides (another arm, more seeds, a run stopped part way).
+# Usage: paper_protocol.sh DEHAZER_FILE [SWEEP_DIR]
 # (SEEDS=0,1,2,3,4; SEVERITIES=0.5,1.0; SCENARIOS=original,turbid; ARMS="uvio duvio both e2e both_e2e control aa", uvio
 # always; EXTRA: more duvio-train overrides; EXTRA=data.order_seed=0 puts every arm on seed 0's order, as the
 # committed seeds 0-3 ran before the run's seed set the order).
@@ -21,13 +23,17 @@ dehazer=$(realpath "$1"); sweep=${2:-outputs/paper_protocol}
 start=$(realpath "$here/../motion_from_images/uvio_motion.ckpt")
 seeds=${SEEDS:-0,1,2,3,4}
 offset=$(IFS=,; for s in $seeds; do printf '%s,' $((s + 100)); done); offset=${offset%,}
-arm() {  # NAME SEEDS [OVERRIDE ...]
+arm() {  # NAME SEEDS [OVERRIDE ...]; an arm that finished before with the same overrides is kept
   local name=$1 arm_seeds=$2; shift 2
   # shellcheck disable=SC2086
-  duvio-train -m experiment=motion init_from="$start" trainer.max_epochs=1 trainer.enable_progress_bar=false \
-      scenario.train="${SCENARIOS:-original,turbid}" 'scenario.val=${scenario.train}' 'test_scenarios=[${scenario.train}]' \
-      scenario.severity="${SEVERITIES:-0.5,1.0}" seed="$arm_seeds" "$@" ${EXTRA:-} hydra.sweep.dir="$sweep/$name"
+  local args=(experiment=motion init_from="$start" trainer.max_epochs=1 trainer.enable_progress_bar=false
+      scenario.train="${SCENARIOS:-original,turbid}" 'scenario.val=${scenario.train}' 'test_scenarios=[${scenario.train}]'
+      scenario.severity="${SEVERITIES:-0.5,1.0}" seed="$arm_seeds" "$@" ${EXTRA:-} hydra.sweep.dir="$sweep/$name")
+  local stamp="$sweep/$name/protocol_args.txt"
+  if [[ -f $stamp && $(cat "$stamp") == "${args[*]}" ]]; then echo "$name: kept, finished before with the same overrides ($stamp)"; return; fi
+  duvio-train -m "${args[@]}"
   duvio-report "$sweep/$name"
+  printf '%s' "${args[*]}" > "$stamp"
 }
 arms=" ${ARMS:-uvio duvio both e2e both_e2e control aa} "
 wanted() { [[ $arms == *" $1 "* ]]; }
