@@ -10,9 +10,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from hydra import compose, initialize_config_dir
 from hydra.core.config_store import ConfigStore
 from hydra.utils import to_absolute_path
-from omegaconf import MISSING
+from omegaconf import MISSING, DictConfig
 
 
 def _conf_dir() -> Path:
@@ -714,6 +715,17 @@ def default_synthetic_root() -> Path:
 def absolute(path: str) -> Path:
     """A config path resolved against the launch directory (Hydra may have changed the cwd)."""
     return Path(to_absolute_path(str(Path(path).expanduser())))
+
+
+def compose_command(command: str, overrides: list[str] | tuple[str, ...] = ()) -> DictConfig:
+    """The typed config a console command composes with these overrides, without running it.
+
+    Args:
+        command: the primary config, ``duvio-<command>`` with underscores (``train``, ``train_dehazer``, ``eval``, ...).
+        overrides: Hydra overrides, as on the command line.
+    """
+    with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
+        return compose(config_name=command, overrides=list(overrides))
 
 
 def register_configs() -> None:

@@ -15,11 +15,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-from hydra import compose, initialize_config_dir
 from hypothesis import settings
 
 import duvio
-from duvio.config import CONF_DIR
 from duvio.data.aqualoc import (
     HARBOR,
     HARBOR_CALIBRATION,
@@ -126,12 +124,6 @@ def small_dehazer_file(path: Path, image_size: list[int], brighten: bool = False
             generator.head.bias.copy_(torch.tensor([0.2, 0.05]))
     save_dehazer(path, spec, generator)
     return path
-
-
-def compose_config(command: str, overrides: list[str]):
-    """The config a console command would see with these overrides (composed by Hydra, not run)."""
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-        return compose(config_name=command, overrides=overrides)
 
 
 BIN = Path(sys.executable).parent

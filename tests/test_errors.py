@@ -200,9 +200,9 @@ def test_duvio_eval_refuses_a_checkpoint_without_hyperparameters_naming_it(tmp_p
 
     from duvio.errors import DataFormatError
     from duvio.evaluation.runs import evaluate_checkpoint
-    from tests.conftest import compose_config
+    from duvio.config import compose_command
 
     torch.save({"state_dict": {"net.w": torch.zeros(2)}}, tmp_path / "weights_only.ckpt")
     with pytest.raises(DataFormatError, match=rf"^{tmp_path / 'weights_only.ckpt'}: not a duvio-train checkpoint \(no hyper_parameters\)$"):
-        evaluate_checkpoint(compose_config("eval", [f"ckpt_path={tmp_path / 'weights_only.ckpt'}", "scenarios=[original]"]), tmp_path / "eval")
+        evaluate_checkpoint(compose_command("eval", [f"ckpt_path={tmp_path / 'weights_only.ckpt'}", "scenarios=[original]"]), tmp_path / "eval")
     assert not (tmp_path / "eval" / "metrics.json").exists()

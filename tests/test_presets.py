@@ -10,7 +10,7 @@ import torch
 from lightning.pytorch import Callback
 from omegaconf import OmegaConf
 
-from duvio.config import CONF_DIR, check_train_dehazer
+from duvio.config import CONF_DIR, check_train_dehazer, compose_command
 from duvio.data.datamodule import PoseDataModule
 from duvio.models.vio import DUVIONet
 from duvio.models.dehazer import IdentityDehazer, save_dehazer
@@ -18,7 +18,7 @@ from duvio.models.derotation import HARBOR_CAMERA
 from duvio.tasks.pose import PoseTask
 from duvio.training.runs import train_dehazer
 from duvio.training.runs import train_pose as train
-from tests.conftest import RELEASE, compose_config, run_cli
+from tests.conftest import RELEASE, run_cli
 
 POSE_PRESETS = ["quickstart", "motion", "robust_motion", "paper_uvio", "paper_duvio"]
 DEHAZER_PRESETS = ["dehazer_quickstart", "dehazer_paper", "dehazer_odometry", "dehazer_pose_features", "dehazer_snow", "dehazer_flakes",
@@ -46,7 +46,7 @@ def test_every_experiment_file_is_covered_here():
 def test_no_preset_pins_the_precision(command, preset):
     """``auto`` decides per machine: bf16 is emulated, about 7x slower than fp32, on AVX2-only CPUs."""
     for overrides in ([f"experiment={preset}"], [f"experiment={preset}", "trainer=ddp"]):
-        assert compose_config(command, overrides).trainer.precision == "auto"
+        assert compose_command(command, overrides).trainer.precision == "auto"
 
 
 class StepWitness(Callback):
@@ -73,7 +73,7 @@ def test_pose_preset_trains_its_own_network_for_one_step(preset, tiny_dataset, t
     if preset == "paper_duvio":
         save_dehazer(tmp_path / "identity.pt", {"name": "identity"}, IdentityDehazer())
         overrides.append(f"dehazer.checkpoint={tmp_path / 'identity.pt'}")
-    cfg = compose_config("train", overrides)
+    cfg = compose_command("train", overrides)
     assert cfg.trainer.fast_dev_run and not cfg.resume
     StepWitness.fits.clear()
     train(cfg, tmp_path / "run")  # fast_dev_run: no checkpoint, so no best value to return
@@ -95,7 +95,7 @@ def test_dehazer_preset_trains_both_networks_for_one_step(preset, tiny_dataset, 
     overrides = [f"experiment={preset}", *_tiny(tiny_dataset[0], tmp_path), "gap_frames=2", WITNESS]
     if preset in ("dehazer_pose_features", "dehazer_snow", "dehazer_flakes", "dehazer_flakes_noise"):  # trained for the release's encoder
         overrides.append(f"zero_shot.checkpoint={RELEASE}")
-    cfg = compose_config("train_dehazer", overrides)
+    cfg = compose_command("train_dehazer", overrides)
     StepWitness.fits.clear()
     train_dehazer(cfg, tmp_path / "run")
     (fit,) = StepWitness.fits
@@ -106,37 +106,37 @@ def test_dehazer_preset_trains_both_networks_for_one_step(preset, tiny_dataset, 
 
 
 def test_paper_presets_hold_the_papers_values():
-    uvio = compose_config("train", ["experiment=paper_uvio"])
+    uvio = compose_command("train", ["experiment=paper_uvio"])
     assert list(uvio.data.image_size) == [512, 256] and uvio.model.imu_window == 11
     assert uvio.data.batch_size == 16 and uvio.optim.lr == pytest.approx(1e-6) and list(uvio.optim.betas) == [0.9, 0.999]
     assert uvio.trainer.max_epochs == 20 and uvio.optim.alpha == 100.0 and not uvio.model.gyro_prior
     assert list(uvio.model.encoder_channels) == [64, 128, 256, 256, 512, 512, 512, 512, 1024]
     assert uvio.model.lstm_hidden == 1024 and uvio.model.visual_dim == 512 and uvio.model.inertial_dim == 256
     assert [list(uvio.data[f"{s}_sequences"]) for s in ("train", "val", "test")] == [[2, 4, 6], [3, 5], [1, 7]]
-    assert compose_config("train", ["experiment=paper_duvio"]).require_dehazer
-    dehazer = compose_config("train_dehazer", ["experiment=dehazer_paper"])
+    assert compose_command("train", ["experiment=paper_duvio"]).require_dehazer
+    dehazer = compose_command("train_dehazer", ["experiment=dehazer_paper"])
     assert dehazer.trainer.max_epochs == 50 and dehazer.train_fraction == 0.8 and dehazer.dehazer.backbone.name == "densenet121"
     assert uvio.model.fusion == "concat", "the paper concatenates"
     assert not uvio.model.derotate, "the paper's encoder sees the frames as recorded"
-    odometry = compose_config("train_dehazer", ["experiment=dehazer_odometry"])
+    odometry = compose_command("train_dehazer", ["experiment=dehazer_odometry"])
     frames = torch.load(RELEASE, map_location="cpu", weights_only=False)["hyper_parameters"]["frames"]
     assert list(odometry.data.image_size) == frames["image_size"], "the odometry dehazer is made for the release's frames"
     assert odometry.dehazer.output == "affine_residual" and odometry.dehazer.temporal_weight > 0
     assert list(odometry.severity_range) == [0.0, 1.0]
-    for_pose = compose_config("train_dehazer", ["experiment=dehazer_pose_features", f"zero_shot.checkpoint={RELEASE}"])
+    for_pose = compose_command("train_dehazer", ["experiment=dehazer_pose_features", f"zero_shot.checkpoint={RELEASE}"])
     check_train_dehazer(for_pose)
     assert for_pose.dehazer.pose_feature_weight > 0 and for_pose.monitor == "val/zero_shot_trans_rmse_m"
     assert for_pose.dehazer.temporal_weight == odometry.dehazer.temporal_weight and list(for_pose.data.image_size) == frames["image_size"]
-    snow = compose_config("train_dehazer", ["experiment=dehazer_snow", f"zero_shot.checkpoint={RELEASE}"])
+    snow = compose_command("train_dehazer", ["experiment=dehazer_snow", f"zero_shot.checkpoint={RELEASE}"])
     check_train_dehazer(snow)
     assert snow.dehazer.output == "affine_snow" and snow.dehazer.snow_weight > 0
     assert snow.dehazer.pose_feature_weight == for_pose.dehazer.pose_feature_weight and snow.monitor == for_pose.monitor
-    flakes = compose_config("train_dehazer", ["experiment=dehazer_flakes", f"zero_shot.checkpoint={RELEASE}"])
+    flakes = compose_command("train_dehazer", ["experiment=dehazer_flakes", f"zero_shot.checkpoint={RELEASE}"])
     check_train_dehazer(flakes)
     terms = ("l1_weight", "log_mse_weight", "adversarial_weight", "temporal_weight", "pose_feature_weight", "pose_read_weight")
     assert flakes.dehazer.output == "flakes" and flakes.dehazer.snow_weight > 0 and not any(flakes.dehazer[t] for t in terms)
     assert flakes.monitor == for_pose.monitor and flakes.natural_share == for_pose.natural_share
-    denoiser = compose_config("train_dehazer", ["experiment=dehazer_flakes_noise", f"zero_shot.checkpoint={RELEASE}"])
+    denoiser = compose_command("train_dehazer", ["experiment=dehazer_flakes_noise", f"zero_shot.checkpoint={RELEASE}"])
     check_train_dehazer(denoiser)
     assert denoiser.dehazer.snow_noise and not flakes.dehazer.snow_noise
     assert OmegaConf.merge(denoiser.dehazer, {"snow_noise": False}) == flakes.dehazer, "the flakes recipe, the noise in its target"
@@ -145,7 +145,7 @@ def test_paper_presets_hold_the_papers_values():
 def test_the_robust_recipe_tests_each_smooth_family_on_a_sequence_it_never_trained_on():
     from duvio.synth.trajectory import SMOOTH_FAMILIES, motion_character
 
-    motion, robust = (compose_config("train", [f"experiment={p}"]) for p in ("motion", "robust_motion"))
+    motion, robust = (compose_command("train", [f"experiment={p}"]) for p in ("motion", "robust_motion"))
     train, test = set(robust.data.train_sequences), set(robust.data.test_sequences)
     assert not train & test and len(train) == len(motion.data.train_sequences)  # as many windows as the release's recipe
     assert {motion_character(n) for n in test if n > 10} == set(SMOOTH_FAMILIES) == {motion_character(n) for n in train if n > 22}
@@ -154,14 +154,14 @@ def test_the_robust_recipe_tests_each_smooth_family_on_a_sequence_it_never_train
 
 
 def test_derived_values_follow_their_source():
-    cfg = compose_config("train", ["experiment=quickstart", "data.image_size=[96,48]"])
+    cfg = compose_command("train", ["experiment=quickstart", "data.image_size=[96,48]"])
     assert list(cfg.data.cache_size) == [96, 48]
     assert PoseTask.from_config(cfg).net.visual.image_size == (96, 48)  # the network's size is the data's, recorded once
 
 
 @pytest.mark.parametrize("name", ["synthetic", "aqualoc"])
 def test_data_presets_compose_with_the_schema(name):
-    data = compose_config("train", [f"data={name}"]).data
+    data = compose_command("train", [f"data={name}"]).data
     assert [list(data[f"{s}_sequences"]) for s in ("train", "val", "test")] == [[2, 4, 6], [3, 5], [1, 7]]
     if name == "aqualoc":
         assert OmegaConf.is_missing(data, "root")  # the real download's path must be given
@@ -169,16 +169,16 @@ def test_data_presets_compose_with_the_schema(name):
     else:
         assert data.root.endswith("synthetic") and data.fraction == 1.0
     with pytest.raises(Exception, match="trian_sequences"):
-        compose_config("train", [f"data={name}", "data.trian_sequences=[1]"])
+        compose_command("train", [f"data={name}", "data.trian_sequences=[1]"])
 
 
 @pytest.mark.parametrize(("logger", "names"), [("tensorboard", {"tensorboard"}), ("csv", {"csv"}), ("many", {"tensorboard", "csv"}), ("none", set())])
 def test_logger_presets(logger, names):
-    assert set(compose_config("train", [f"logger={logger}"]).logger) == names
+    assert set(compose_command("train", [f"logger={logger}"]).logger) == names
 
 
 def test_ddp_preset_trains_with_two_processes_each_taking_its_share(tiny_dataset, tmp_path):
-    trainer = compose_config("train", ["trainer=ddp"]).trainer
+    trainer = compose_command("train", ["trainer=ddp"]).trainer
     assert trainer.strategy == "ddp" and trainer.accelerator == "gpu" and trainer.precision == "auto"
     # The same strategy on two CPU processes (gloo), as a user runs it: each rank takes half the windows.
     data = [o for o in _tiny(tiny_dataset[0], tmp_path) if o.startswith("data.")] + ["data.image_size=[64,32]"]
@@ -186,7 +186,7 @@ def test_ddp_preset_trains_with_two_processes_each_taking_its_share(tiny_dataset
            "trainer.enable_progress_bar=false", f"hydra.run.dir={tmp_path / 'run'}"]
     run_cli("duvio-train", "experiment=quickstart", *data, *ddp, cwd=tmp_path)
     checkpoint = torch.load(tmp_path / "run" / "checkpoints" / "last.ckpt", weights_only=True)
-    cfg = compose_config("train", ["experiment=quickstart", *data])
+    cfg = compose_command("train", ["experiment=quickstart", *data])
     module = PoseDataModule(cfg.data, cfg.scenario, progress=False, splits=("train",))
     module.setup("fit")
     windows = len(module.datasets["train"])
@@ -240,7 +240,7 @@ def _logged_run(logger: str, tiny_dataset, tmp_path: Path) -> tuple[Path, float]
                  "data.seq_len=5", "data.num_workers=0", "data.batch_size=4", "trainer.enable_progress_bar=false"]
     if logger == "wandb":
         overrides.append("logger.wandb.offline=true")
-    best = train(compose_config("train", overrides), tmp_path / "run")
+    best = train(compose_command("train", overrides), tmp_path / "run")
     return tmp_path / "run", best
 
 

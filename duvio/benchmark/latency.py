@@ -10,7 +10,7 @@ import numpy as np
 import torch
 
 from duvio.benchmark.resources import ResourceMonitor
-from duvio.benchmark.training import compose_preset
+from duvio.config import compose_command
 from duvio.data.aqualoc import HARBOR_CALIBRATION
 from duvio.models.dehazer import build_dehazer, frozen
 from duvio.streaming import StreamingVIO
@@ -27,7 +27,7 @@ def stream_frames(
     frame after ``warmup`` + 1 frames, :class:`~duvio.benchmark.resources.ResourceMonitor` summary of those frames)."""
     if frames <= warmup + 1:
         raise ValueError(f"stream {frames} frames: more than warmup + 1 = {warmup + 1} are needed")
-    cfg = compose_preset("train", overrides)
+    cfg = compose_command("train", overrides)
     torch.manual_seed(seed)
     task = PoseTask.from_config(cfg)
     if backbone is not None:

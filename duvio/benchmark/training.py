@@ -10,12 +10,11 @@ from dataclasses import dataclass
 
 import lightning as L
 import torch
-from hydra import compose, initialize_config_dir
 from torch import nn
 from torch.utils.data import DataLoader
 
 from duvio.benchmark.timing import BatchTimer
-from duvio.config import CONF_DIR
+from duvio.config import compose_command
 from duvio.hardware import auto_precision
 from duvio.models.derotation import HARBOR_CAMERA
 from duvio.models.dropout import ByteDropout
@@ -52,12 +51,6 @@ ABLATION = (
 )
 """The optimisations one at a time, in the order they were added."""
 COMPILED = TrainingPath("default_compiled", bf16=True, channels_last=True, byte_dropout=True, compiled=True)
-
-
-def compose_preset(command: str, overrides: list[str]):
-    """The config ``duvio-<command>`` composes with ``overrides`` (``train`` or ``train_dehazer``)."""
-    with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
-        return compose(config_name=command, overrides=overrides)
 
 
 def precision_of(path: TrainingPath, accelerator: str) -> str:
@@ -101,7 +94,7 @@ def pose_windows_per_s(
     overrides: list[str], path: TrainingPath, batch_size: int, warmup: int, repeats: int, accelerator: str, seed: int = 0
 ) -> float:
     """Training windows per second of the ``duvio-train`` preset that ``overrides`` compose."""
-    cfg = compose_preset("train", [*overrides, f"data.batch_size={batch_size}"])
+    cfg = compose_command("train", [*overrides, f"data.batch_size={batch_size}"])
     torch.manual_seed(seed)
     task = PoseTask.from_config(cfg)
     if cfg.model.derotate:  # duvio-train takes the training data's camera; random frames take the harbor's
@@ -124,7 +117,7 @@ def dehazer_frames_per_s(
     overrides: list[str], path: TrainingPath, batch_size: int, warmup: int, repeats: int, accelerator: str, seed: int = 0
 ) -> float:
     """Training frames per second (generator and discriminator steps) of a ``duvio-train-dehazer`` preset."""
-    cfg = compose_preset("train_dehazer", [*overrides, f"data.batch_size={batch_size}"])
+    cfg = compose_command("train_dehazer", [*overrides, f"data.batch_size={batch_size}"])
     torch.manual_seed(seed)
     width, height = cfg.data.image_size
 

@@ -18,10 +18,8 @@ Usage: python experiments/dehazing_effect/natural_bounds.py SEVERITY [DEHAZER_FI
 import sys
 
 import torch
-from hydra import compose, initialize_config_dir
-from omegaconf import OmegaConf
 
-from duvio.config import CONF_DIR, DehazeTrainConfig
+from duvio.config import compose_command
 from duvio.data.datamodule import DehazeDataModule
 from duvio.data.natural import NATURAL_TRAIN, NaturalFrames
 from duvio.image_metrics import PIXEL_RANGE, image_metrics
@@ -48,9 +46,7 @@ def oracle_affine(frames: torch.Tensor, clean: torch.Tensor) -> torch.Tensor:
 def main(argv: list[str]) -> None:
     """Prints the table for ``SEVERITY [DEHAZER_FILE ...]``."""
     severity, files = float(argv[0]), argv[1:]
-    with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
-        cfg = compose("train_dehazer", ["experiment=dehazer_odometry"])
-    cfg = OmegaConf.merge(OmegaConf.structured(DehazeTrainConfig), cfg)
+    cfg = compose_command("train_dehazer", ["experiment=dehazer_odometry"])
     dehazers = {file: load_dehazer(file)[1].eval() for file in files}
     methods = {"raw": lambda d, c: d, "black point": lambda d, c: black_point(d), "oracle affine": oracle_affine,
                **{file: (lambda d, c, net=net: net(d)) for file, net in dehazers.items()}}

@@ -8,10 +8,8 @@ import sys
 from itertools import islice
 
 import torch
-from hydra import compose, initialize_config_dir
-from omegaconf import OmegaConf
 
-from duvio.config import CONF_DIR, DehazeTrainConfig
+from duvio.config import compose_command
 from duvio.data.datamodule import DehazeDataModule
 from duvio.models.dehazer import load_dehazer
 from duvio.tasks.dehaze import PoseFeatureLoss, PoseReadLoss
@@ -21,9 +19,7 @@ RELEASE = "experiments/motion_from_images/uvio_motion.ckpt"
 BATCHES = 6
 
 severity, files = float(sys.argv[1]), sys.argv[2:]
-with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
-    cfg = compose("train_dehazer", ["experiment=dehazer_odometry", f"severity={severity}", "scenarios=[turbid]"])
-cfg = OmegaConf.merge(OmegaConf.structured(DehazeTrainConfig), cfg)
+cfg = compose_command("train_dehazer", ["experiment=dehazer_odometry", f"severity={severity}", "scenarios=[turbid]"])
 net = PoseTask.from_checkpoint(RELEASE)[0].net
 terms = {"pose-feature": PoseFeatureLoss(net.visual), "pose-read": PoseReadLoss(net)}
 data = DehazeDataModule(cfg.data, ["turbid"], severity, cfg.seed, cfg.train_fraction, cfg.gap_frames, water=cfg.water,

@@ -73,10 +73,10 @@ def test_eval_dehazer_writes_metrics_for_every_method(dehazer_run, tiny_dataset,
 
 def test_eval_dehazer_tests_on_held_out_natural_photographs_when_asked(dehazer_run, tiny_dataset, tmp_path):
     from duvio.evaluation.runs import evaluate_dehazer_file
-    from tests.conftest import compose_config
+    from duvio.config import compose_command
 
     def evaluate(*overrides: str) -> dict:
-        cfg = compose_config("eval_dehazer", [f"ckpt_path={dehazer_run / 'dehazer.pt'}", *_data(tiny_dataset[0], tmp_path / "cache"),
+        cfg = compose_command("eval_dehazer", [f"ckpt_path={dehazer_run / 'dehazer.pt'}", *_data(tiny_dataset[0], tmp_path / "cache"),
                                               "scenarios=[original,turbid]", "severity=1.0", *overrides])
         return evaluate_dehazer_file(cfg, tmp_path / "_".join(overrides or ("sequences",)))
 
@@ -115,7 +115,7 @@ def test_the_identitys_scores_are_those_of_the_degraded_frames_and_another_size_
     from duvio.evaluation.images import evaluate_dehazer
     from duvio.evaluation.runs import evaluate_dehazer_file
     from duvio.models.dehazer import IdentityDehazer
-    from tests.conftest import compose_config
+    from duvio.config import compose_command
 
     data = OmegaConf.structured(DataConfig(root=str(tiny_dataset[0]), cache_dir=str(tmp_path / "cache"), test_sequences=[7],
                                            image_size=[64, 32], cache_size=[64, 32], num_workers=0, batch_size=8))
@@ -132,7 +132,7 @@ def test_the_identitys_scores_are_those_of_the_degraded_frames_and_another_size_
         psnrs += (10 * torch.log10(255**2 / error.mean(dim=(1, 2, 3)))).tolist()
     assert len(psnrs) > 4 and results["identity"]["psnr"] == pytest.approx(np.mean(psnrs), rel=1e-5)
     with caplog.at_level("WARNING"):
-        at_twice = evaluate_dehazer_file(compose_config("eval_dehazer", [
+        at_twice = evaluate_dehazer_file(compose_command("eval_dehazer", [
             f"ckpt_path={dehazer_run / 'dehazer.pt'}", *_data(tiny_dataset[0], tmp_path / "cache"), "scenarios=[turbid]",
             "image_size=[128,64]"]), tmp_path / "twice")
     assert "evaluating at [128, 64] instead of the size" in caplog.text
@@ -150,21 +150,21 @@ def test_the_dehazer_kept_is_the_one_a_clean_trained_pose_network_does_best_behi
     from duvio.evaluation.runs import evaluate_checkpoint
     from duvio.training.runs import train_dehazer
     from tests.conftest import RELEASE as pose  # a network that reads the frames, so the severities differ
-    from tests.conftest import compose_config
+    from duvio.config import compose_command
 
     root = tiny_dataset[0]
     dehazer = ["experiment=dehazer_quickstart", "dehazer/backbone=mobilenet_v2", "dehazer.decoder_channels=[32,16,16,8,8]",
                "dehazer.disc_width=8", "gap_frames=2", "trainer.max_epochs=1", "trainer.limit_train_batches=2",
                "trainer.enable_progress_bar=false", "trainer.precision=32-true", "severity=1.0", "seed=3",  # duvio-eval's fp32
                *_data(root, tmp_path / "cache"), "data.image_size=[128,96]", "data.cache_size=[128,96]"]
-    cfg = compose_config("train_dehazer", [*dehazer, f"zero_shot.checkpoint={pose}", "zero_shot.severities=[1.0,0.4]",
+    cfg = compose_command("train_dehazer", [*dehazer, f"zero_shot.checkpoint={pose}", "zero_shot.severities=[1.0,0.4]",
                                            "monitor=val/zero_shot_trans_ratio"])
     logged = train_dehazer(cfg, tmp_path / "dehazer")
     (kept,) = (tmp_path / "dehazer" / "checkpoints").glob("epoch*-val_zero_shot_trans_ratio*.ckpt")
     assert f"{logged:.5f}" in kept.name
 
     def measured(severity: float, *dehazed: str) -> float:
-        evaluation = compose_config("eval", [f"ckpt_path={pose}", *dehazed, f"data.root={root}", f"data.cache_dir={tmp_path / 'cache'}",
+        evaluation = compose_command("eval", [f"ckpt_path={pose}", *dehazed, f"data.root={root}", f"data.cache_dir={tmp_path / 'cache'}",
                                              "data.test_sequences=[7]", "scenarios=[turbid]", f"severity={severity}", "seed=3",
                                              "progress=false"])
         return float(np.mean(evaluate_checkpoint(evaluation, tmp_path / "eval")["h07"]["turbid"]["model"]["trans_rmse_m"]))
@@ -179,7 +179,7 @@ def test_the_dehazer_kept_is_the_one_a_clean_trained_pose_network_does_best_behi
     assert scalars["val/zero_shot_trans_ratio/severity_0.4"] == pytest.approx(dehazed[0.4] / raw[0.4], rel=1e-4)
     assert scalars["val/zero_shot_trans_rmse_m"] == pytest.approx(np.mean(list(dehazed.values())), rel=1e-4)
     with pytest.raises(ValueError, match="monitor"):
-        train_dehazer(compose_config("train_dehazer", [*dehazer, "monitor=val/zero_shot_ate_m"]), tmp_path / "refused")
+        train_dehazer(compose_command("train_dehazer", [*dehazer, "monitor=val/zero_shot_ate_m"]), tmp_path / "refused")
     with pytest.raises(ValueError, match=r"zero_shot.severities=\[1.5\] is out of range"):
         train_dehazer(OmegaConf.merge(cfg, {"zero_shot": {"severities": [1.5]}}), tmp_path / "refused")
     smaller = OmegaConf.merge(cfg, {"data": {"image_size": [64, 32], "cache_size": [64, 32]}})
@@ -191,9 +191,9 @@ def test_the_dehazer_kept_is_the_one_a_clean_trained_pose_network_does_best_behi
 def test_an_end_to_end_dehazer_is_trained_with_the_pose_network_and_kept_in_its_checkpoint(dehazer_run, tiny_dataset, tmp_path):
     from duvio.data.datamodule import PoseDataModule
     from duvio.training.runs import train_pose
-    from tests.conftest import compose_config
+    from duvio.config import compose_command
 
-    cfg = compose_config("train", ["experiment=quickstart", f"dehazer.checkpoint={dehazer_run / 'dehazer.pt'}", "dehazer.trainable=true",
+    cfg = compose_command("train", ["experiment=quickstart", f"dehazer.checkpoint={dehazer_run / 'dehazer.pt'}", "dehazer.trainable=true",
                                    "dehazer.lr=1e-3", "scenario=turbid", "trainer.max_epochs=1", "trainer.limit_train_batches=2",
                                    "data.seq_len=5", "trainer.enable_progress_bar=false", *_data(tiny_dataset[0], tmp_path / "cache")])
     train_pose(cfg, tmp_path / "e2e")

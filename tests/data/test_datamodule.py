@@ -355,7 +355,8 @@ def test_the_runs_seed_orders_the_training_items_unless_data_order_seed_pins_it(
 
 def test_duvio_train_hands_its_seed_to_the_training_order(tiny_dataset, tmp_path, monkeypatch):
     from duvio.training import runs
-    from tests.conftest import compose_config, tiny_overrides
+    from duvio.config import compose_command
+    from tests.conftest import tiny_overrides
 
     class Stop(Exception):
         pass
@@ -365,7 +366,7 @@ def test_duvio_train_hands_its_seed_to_the_training_order(tiny_dataset, tmp_path
 
     monkeypatch.setattr(runs, "fit", stop)
     for overrides, expected in ((["seed=5"], 5), (["seed=5", "data.order_seed=2"], 2)):
-        cfg = compose_config("train", ["experiment=quickstart", *tiny_overrides(tiny_dataset[0], tmp_path / "cache"), *overrides])
+        cfg = compose_command("train", ["experiment=quickstart", *tiny_overrides(tiny_dataset[0], tmp_path / "cache"), *overrides])
         with pytest.raises(Stop) as stopped:
             runs.train_pose(cfg, tmp_path / "run")
         assert stopped.value.args == (expected,)

@@ -148,7 +148,7 @@ def test_the_survey_prior_joins_the_baselines_where_the_dataset_holds_the_traini
 def test_eval_dehazer_checkpoint_and_time_symmetric_change_only_the_networks_motions(trained, tiny_dataset, tmp_path):
     from duvio.evaluation.runs import evaluate_checkpoint as run
     from duvio.models.dehazer import IdentityDehazer, build_dehazer, save_dehazer
-    from tests.conftest import compose_config
+    from duvio.config import compose_command
 
     save_dehazer(tmp_path / "identity.pt", {"name": "identity"}, IdentityDehazer())
     spec = {"name": "generator", "backbone": "mobilenet_v2", "decoder_channels": [16, 8, 8, 8, 8], "output": "affine",
@@ -159,7 +159,7 @@ def test_eval_dehazer_checkpoint_and_time_symmetric_change_only_the_networks_mot
     save_dehazer(tmp_path / "darker.pt", spec, darker)
 
     def evaluate_with(*overrides: str) -> dict:
-        cfg = compose_config("eval", [f"ckpt_path={trained / 'checkpoints' / 'last.ckpt'}", f"data.root={tiny_dataset[0]}",
+        cfg = compose_command("eval", [f"ckpt_path={trained / 'checkpoints' / 'last.ckpt'}", f"data.root={tiny_dataset[0]}",
                                       f"data.cache_dir={tmp_path / 'cache'}", "data.test_sequences=[7]", "scenarios=[original]",
                                       "progress=false", *overrides])
         return run(cfg, tmp_path / f"eval{len(list(tmp_path.glob('eval*')))}")["h07"]["original"]
@@ -389,11 +389,11 @@ def test_evo_computes_the_same_ate_and_rpe_from_our_files(evaluated, tmp_path):
 
 def test_checkpoints_can_be_chosen_by_the_validation_sequences_trajectory_error(tiny_dataset, tmp_path):
     from duvio.training.runs import train_pose as train
-    from tests.conftest import compose_config
+    from duvio.config import compose_command
 
     overrides = ["experiment=quickstart", "trainer.max_epochs=2", *tiny_overrides(tiny_dataset[0], tmp_path / "cache"),
                  "callbacks=trajectory", "monitor=val/ate_m"]
-    best = train(compose_config("train", overrides), tmp_path / "run")
+    best = train(compose_command("train", overrides), tmp_path / "run")
     kept = [p.name for p in (tmp_path / "run" / "checkpoints").glob("epoch*.ckpt")]
     assert kept and all("val_ate_m" in name for name in kept)
     checkpoint = torch.load(tmp_path / "run" / "checkpoints" / "last.ckpt", weights_only=True)
@@ -407,7 +407,7 @@ def test_checkpoints_can_be_chosen_by_the_validation_sequences_trajectory_error(
     evaluated = evaluate(task, _eval_config(data, scenarios=["original"], bf16=bf16, progress=False), tmp_path / "eval")
     assert evaluated["h07"]["original"]["model"]["ate_rmse_m"] == pytest.approx(best, rel=1e-6)
     with pytest.raises(ValueError, match=r"monitor='val/ate_m' is out of range: .*need callbacks=trajectory"):
-        train(compose_config("train", [*overrides[:-2], "monitor=val/ate_m"]), tmp_path / "refused")
+        train(compose_command("train", [*overrides[:-2], "monitor=val/ate_m"]), tmp_path / "refused")
 
 
 def _h07_test_module(tiny_dataset, tmp_path: Path) -> PoseDataModule:

@@ -215,10 +215,10 @@ def test_a_gan_that_reads_the_previous_frame_restores_a_first_frame_alone_and_th
 
 
 def test_the_dehazer_config_builds_a_generator_that_reads_the_previous_frame_when_asked():
-    from tests.conftest import compose_config
+    from duvio.config import compose_command
 
     overrides = ["dehazer/backbone=mobilenet_v2", "data.root=unused", "dehazer.previous_frame=true"]
-    gan = DehazeGAN.from_config(compose_config("train_dehazer", overrides))
+    gan = DehazeGAN.from_config(compose_command("train_dehazer", overrides))
     assert gan.generator.previous_frame and gan.hparams.generator["previous_frame"] is True
 
 
@@ -299,9 +299,9 @@ def test_a_dehazer_file_without_an_output_key_is_rebuilt_as_it_was_written():
 
 def test_the_dehazer_config_builds_an_affine_generator_by_default():
     from duvio.tasks.dehaze import DehazeGAN
-    from tests.conftest import compose_config
+    from duvio.config import compose_command
 
-    gan = DehazeGAN.from_config(compose_config("train_dehazer", ["dehazer/backbone=mobilenet_v2", "data.root=unused"]))
+    gan = DehazeGAN.from_config(compose_command("train_dehazer", ["dehazer/backbone=mobilenet_v2", "data.root=unused"]))
     assert gan.generator.output == "affine" and gan.hparams.generator["output"] == "affine"
     assert gan.generator.head.out_channels == 2  # log gain and offset of the one gray channel
 

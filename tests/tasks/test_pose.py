@@ -207,9 +207,10 @@ def test_a_measured_target_trains_on_the_measured_loss_and_validates_on_the_per_
 
 
 def _end_to_end(tmp_path, *overrides: str) -> PoseTask:
-    from tests.conftest import compose_config, small_dehazer_file
+    from duvio.config import compose_command
+    from tests.conftest import small_dehazer_file
 
-    cfg = compose_config("train", ["experiment=quickstart", f"dehazer.checkpoint={small_dehazer_file(tmp_path / 'dehazer.pt', SIZE, brighten=True)}",
+    cfg = compose_command("train", ["experiment=quickstart", f"dehazer.checkpoint={small_dehazer_file(tmp_path / 'dehazer.pt', SIZE, brighten=True)}",
                                    f"data.image_size=[{SIZE[0]},{SIZE[1]}]", *overrides])
     task = PoseTask.from_config(cfg)
     task.net.set_camera(HARBOR_CAMERA)  # the quickstart derotates; duvio-train sets the camera at fit start
@@ -245,9 +246,9 @@ def test_the_identity_control_has_the_dehazers_architecture_at_its_identity_star
     assert [p.shape for p in control.dehazer.parameters()] == [p.shape for p in trained.dehazer.parameters()]
     with pytest.raises(ValueError, match="dehazer.trainable=true"):
         from duvio.config import check_train
-        from tests.conftest import compose_config
+        from duvio.config import compose_command
 
-        check_train(compose_config("train", ["dehazer.checkpoint=x.pt", "dehazer.start=identity"]))
+        check_train(compose_command("train", ["dehazer.checkpoint=x.pt", "dehazer.start=identity"]))
 
 
 def _lightning_checkpoint(task: PoseTask, path) -> None:
@@ -309,10 +310,10 @@ def test_keep_raw_starts_as_the_one_channel_network_and_learns_to_read_the_dehaz
     from duvio.config import check_train
     from duvio.deploy import PoseStep, export_task, pose_example
     from duvio.models.vio import widen_pair_conv1
-    from tests.conftest import compose_config
+    from duvio.config import compose_command
 
     torch.manual_seed(0)
-    source = PoseTask.from_config(compose_config("train", ["experiment=quickstart", f"data.image_size=[{SIZE[0]},{SIZE[1]}]"]))
+    source = PoseTask.from_config(compose_command("train", ["experiment=quickstart", f"data.image_size=[{SIZE[0]},{SIZE[1]}]"]))
     source.net.set_camera(HARBOR_CAMERA)
     _lightning_checkpoint(source, tmp_path / "uvio.ckpt")
     task = _end_to_end(tmp_path, "dehazer.keep_raw=true", f"init_from={tmp_path / 'uvio.ckpt'}", "optim.schedule=constant")
@@ -346,6 +347,6 @@ def test_keep_raw_starts_as_the_one_channel_network_and_learns_to_read_the_dehaz
     with torch.no_grad():
         torch.testing.assert_close(torch.jit.load(str(tmp_path / "export" / "pose_step.pt"))(*example), step(*example))
     with pytest.raises(ValueError, match="dehazer.keep_raw"):
-        check_train(compose_config("train", ["dehazer.keep_raw=true"]))
+        check_train(compose_command("train", ["dehazer.keep_raw=true"]))
     with pytest.raises(ValueError, match="cannot widen a conv1 with 4 input channels"):
         widen_pair_conv1(conv1.detach(), 2)

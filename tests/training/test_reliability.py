@@ -11,7 +11,7 @@ import pytest
 import torch
 from omegaconf import OmegaConf
 
-from duvio.config import DataConfig, ScenarioConfig, check_train, check_train_dehazer
+from duvio.config import DataConfig, ScenarioConfig, check_train, check_train_dehazer, compose_command
 from duvio.data import aqualoc
 from duvio.data.aqualoc import HARBOR
 from duvio.data.datamodule import PoseDataModule
@@ -20,7 +20,7 @@ from duvio.errors import DataFormatError, read_torch_file
 from duvio.synth import on_demand
 from duvio.synth.generator import TRUTH_FOLDER, generate_dataset
 from duvio.synth.on_demand import ensure_sequences, ensure_splits
-from tests.conftest import BIN, TINY_FRAMES, TINY_TEXELS, compose_config, run_cli, small_dehazer_file
+from tests.conftest import BIN, TINY_FRAMES, TINY_TEXELS, run_cli, small_dehazer_file
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -78,7 +78,7 @@ def test_training_generates_its_test_split_with_the_others_before_reading_any(tm
 
     monkeypatch.setattr(on_demand, "generate_dataset", tiny)
     root = tmp_path / "generated"
-    cfg = compose_config("train", [
+    cfg = compose_command("train", [
         "experiment=quickstart", f"data.root={root}", "data.generate=true", f"data.cache_dir={tmp_path / 'cache'}",
         "data.train_sequences=[1]", "data.val_sequences=[7]", "data.test_sequences=[5]", "data.image_size=[64,32]",
         "data.num_workers=0", "data.batch_size=2", "data.seq_len=3", "debug=fast_dev_run", "trainer.precision=32-true",
@@ -207,7 +207,7 @@ def test_a_diverging_run_stops_naming_the_step_and_the_batch_and_saves_nothing_n
 )
 def test_bad_values_fail_naming_the_key_before_any_work(override, message):
     with pytest.raises(ValueError, match=message):
-        check_train(compose_config("train", ["experiment=quickstart", override]))
+        check_train(compose_command("train", ["experiment=quickstart", override]))
 
 
 def test_unknown_scenarios_fail_naming_the_known_ones_before_any_work(tmp_path):
@@ -216,41 +216,41 @@ def test_unknown_scenarios_fail_naming_the_known_ones_before_any_work(tmp_path):
 
     known = r"known: \['distortion', 'original', 'turbid'\]"
     with pytest.raises(ValueError, match=f"murky.*{known}"):
-        train_pose(compose_config("train", ["experiment=quickstart", "test_scenarios=[turbid,murky]",
+        train_pose(compose_command("train", ["experiment=quickstart", "test_scenarios=[turbid,murky]",
                                             f"data.root={tmp_path / 'nowhere'}"]), tmp_path / "run")
     with pytest.raises(ValueError, match=f"murky.*{known}"):  # before the (missing) checkpoint is read
-        evaluate_checkpoint(compose_config("eval", [f"ckpt_path={tmp_path / 'missing.ckpt'}", "scenarios=[original,murky]"]), tmp_path / "eval")
+        evaluate_checkpoint(compose_command("eval", [f"ckpt_path={tmp_path / 'missing.ckpt'}", "scenarios=[original,murky]"]), tmp_path / "eval")
     assert not any(tmp_path.iterdir())  # nothing written
 
 
 def test_bad_dehazer_values_fail_naming_the_key():
     with pytest.raises(ValueError, match=r"dehazer.lr=0.0 is out of range"):
-        check_train_dehazer(compose_config("train_dehazer", ["dehazer.lr=0"]))
+        check_train_dehazer(compose_command("train_dehazer", ["dehazer.lr=0"]))
     with pytest.raises(ValueError, match=r"train_fraction=1.0 is out of range"):
-        check_train_dehazer(compose_config("train_dehazer", ["train_fraction=1.0"]))
+        check_train_dehazer(compose_command("train_dehazer", ["train_fraction=1.0"]))
     with pytest.raises(ValueError, match=r"severity_range=\[0.5, 1.5\] is out of range"):
-        check_train_dehazer(compose_config("train_dehazer", ["severity_range=[0.5,1.5]"]))
+        check_train_dehazer(compose_command("train_dehazer", ["severity_range=[0.5,1.5]"]))
     with pytest.raises(ValueError, match=r"dehazer.temporal_weight=-1.0 is out of range"):
-        check_train_dehazer(compose_config("train_dehazer", ["dehazer.temporal_weight=-1"]))
+        check_train_dehazer(compose_command("train_dehazer", ["dehazer.temporal_weight=-1"]))
     with pytest.raises(ValueError, match=r"dehazer.pose_feature_weight=10.0 is out of range: allowed 0 without zero_shot.checkpoint"):
-        check_train_dehazer(compose_config("train_dehazer", ["experiment=dehazer_pose_features"]))
+        check_train_dehazer(compose_command("train_dehazer", ["experiment=dehazer_pose_features"]))
     with pytest.raises(ValueError, match=r"dehazer.pose_read_weight=1.0 is out of range: allowed 0 without zero_shot.checkpoint"):
-        check_train_dehazer(compose_config("train_dehazer", ["dehazer.pose_read_weight=1"]))
+        check_train_dehazer(compose_command("train_dehazer", ["dehazer.pose_read_weight=1"]))
     with pytest.raises(ValueError, match=r"dehazer.pose_both_ways=True is out of range: allowed false while pose_feature_weight and pose_read_weight are 0"):
-        check_train_dehazer(compose_config("train_dehazer", ["dehazer.pose_both_ways=true"]))
+        check_train_dehazer(compose_command("train_dehazer", ["dehazer.pose_both_ways=true"]))
     with pytest.raises(ValueError, match=r"dehazer.snow_weight=1.0 is out of range: allowed 0 with dehazer.output=affine "):
-        check_train_dehazer(compose_config("train_dehazer", ["dehazer.snow_weight=1"]))
-    check_train_dehazer(compose_config("train_dehazer", ["dehazer.snow_weight=1", "dehazer.output=affine_snow"]))
-    check_train_dehazer(compose_config("train_dehazer", ["dehazer.snow_weight=1", "dehazer.output=flakes"]))
+        check_train_dehazer(compose_command("train_dehazer", ["dehazer.snow_weight=1"]))
+    check_train_dehazer(compose_command("train_dehazer", ["dehazer.snow_weight=1", "dehazer.output=affine_snow"]))
+    check_train_dehazer(compose_command("train_dehazer", ["dehazer.snow_weight=1", "dehazer.output=flakes"]))
     with pytest.raises(ValueError, match=r"dehazer.snow_noise=True is out of range: allowed false while dehazer.snow_weight is 0"):
-        check_train_dehazer(compose_config("train_dehazer", ["dehazer.snow_noise=true"]))
+        check_train_dehazer(compose_command("train_dehazer", ["dehazer.snow_noise=true"]))
 
 
 def test_bad_water_ranges_fail_naming_the_key_before_any_work(tmp_path):
     from duvio.evaluation.runs import evaluate_checkpoint
 
     with pytest.raises(ValueError, match=r"water.psf_width=\[0.05, 0.5\] is out of range"):
-        evaluate_checkpoint(compose_config("eval", [f"ckpt_path={tmp_path / 'missing.ckpt'}", "water.psf_width=[0.05,0.5]"]), tmp_path / "eval")
+        evaluate_checkpoint(compose_command("eval", [f"ckpt_path={tmp_path / 'missing.ckpt'}", "water.psf_width=[0.05,0.5]"]), tmp_path / "eval")
     assert not any(tmp_path.iterdir())
 
 
