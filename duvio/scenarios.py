@@ -306,15 +306,17 @@ class RandomTurbidWater(nn.Module):
                                   s * water.shot_std, water.max_gain, torch.randn_like(radiance) if noise is None else noise)
         return frames.view(video.shape)
 
-    def with_snow_share(self, video: Tensor, p: dict[str, Tensor] | None = None, noise: bool = False) -> tuple[Tensor, Tensor]:
+    def with_snow_share(self, video: Tensor, p: dict[str, Tensor] | None = None, noise: float = 0.0) -> tuple[Tensor, Tensor]:
         """The frames :meth:`forward` makes (the same draws) and the marine snow's share of them: the frames
         less the same windows rendered without their snow (the same medium, light and noise).
 
         Args:
             video: the clean frames.
             p: :meth:`draw` of them (``None``: drawn here).
-            noise: the share counts the sensor's noise too: the frames less the same windows rendered without
-                their snow and without noise (what a snow remover and denoiser would take out).
+            noise: how much of the sensor's noise the share counts too, 0 to 1: the frames less the same windows
+                rendered without their snow and with their noise draws times ``1 - noise`` (1: what a snow
+                remover and denoiser would take out; ``1 - 1 / sqrt(N)``: what averaging N aligned frames of
+                independent noise would take out of it).
 
         Shape:
             (B, T, C, H, W) -> two (B, T, C, H, W).
@@ -324,7 +326,9 @@ class RandomTurbidWater(nn.Module):
         radiance = _lit_by_snow(snowless, self._snow(video, p))
         draws = torch.randn_like(radiance)
         frames = self.sense(video, radiance, p, draws)
-        return frames, frames - self.sense(video, snowless, p, torch.zeros_like(draws) if noise else draws)
+        if not 0.0 <= noise <= 1.0:
+            raise ValueError(f"noise is the share of the sensor's noise counted, in [0, 1], not {noise}")
+        return frames, frames - self.sense(video, snowless, p, draws * (1.0 - float(noise)))
 
     def forward(self, video: Tensor) -> Tensor:
         """(B, T, C, H, W) float in [0, 1] -> the same."""
@@ -422,9 +426,9 @@ def build_scenario(name: str, severity: float | None = None, water: WaterConfig 
     return modules[0] if len(modules) == 1 else nn.Sequential(*modules)
 
 
-def degrade_with_snow_share(scenario: nn.Module, video: Tensor, noise: bool = False) -> tuple[Tensor, Tensor]:
+def degrade_with_snow_share(scenario: nn.Module, video: Tensor, noise: float = 0.0) -> tuple[Tensor, Tensor]:
     """A built scenario's frames and the marine snow's share of them (:meth:`RandomTurbidWater.with_snow_share`,
-    with the sensor's noise counted in it when ``noise``; zero where the scenario draws no turbid water).
+    with that share of the sensor's noise counted in it; zero where the scenario draws no turbid water).
 
     Raises:
         ValueError: for a composition that holds turbid water (the snow's share after its other parts is not defined).

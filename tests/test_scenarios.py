@@ -182,13 +182,21 @@ def test_the_snow_share_is_what_the_same_windows_without_their_snow_lack():
     snowless = build_scenario("turbid", 1.0, _water(**quiet, snow_particles=0))(video)
     torch.testing.assert_close(frames - share, snowless)
     torch.manual_seed(3)
-    noisy_frames, with_noise = degrade_with_snow_share(turbid, video, noise=True)
+    noisy_frames, with_noise = degrade_with_snow_share(turbid, video, noise=1.0)
     assert torch.equal(noisy_frames, expected), "counting the noise in the share leaves the frames as they are"
     torch.manual_seed(3)
-    _, quiet_share = degrade_with_snow_share(build_scenario("turbid", 1.0, _water(**quiet)), video, noise=True)
+    _, quiet_share = degrade_with_snow_share(build_scenario("turbid", 1.0, _water(**quiet)), video, noise=1.0)
     torch.testing.assert_close(quiet_share, share), "without sensor noise the share is the snow's alone"
     torch.testing.assert_close(noisy_frames - with_noise, snowless), "less the share: the window without snow and noise"
     assert float((with_noise - quiet_share).std()) > 0.01, "the share carries the noise"
+    torch.manual_seed(3)
+    _, half = degrade_with_snow_share(turbid, video, noise=0.5)
+    torch.manual_seed(3)
+    _, snow_alone = degrade_with_snow_share(turbid, video)
+    lit = (frames - share > 0.05) & (frames - share < 0.95)  # the camera's clamp cuts no noise there
+    torch.testing.assert_close(half[lit], (snow_alone[lit] + with_noise[lit]) / 2), "half the noise counted: half-way"
+    with pytest.raises(ValueError, match=r"noise is the share of the sensor's noise counted, in \[0, 1\], not 1.5"):
+        degrade_with_snow_share(turbid, video, noise=1.5)
     for name, water in (("turbid", _water(snow_particles=0)), ("distortion", None), ("original", None)):
         assert torch.equal(degrade_with_snow_share(build_scenario(name, 1.0, water), video)[1], torch.zeros_like(video))
     with pytest.raises(ValueError, match="composition"):

@@ -601,6 +601,10 @@ def test_the_head_parts_take_out_what_they_name_from_turbids_own_frames(monkeypa
     quiet = OmegaConf.merge(water, {"read_std": 0.0, "shot_std": 0.0})
     assert torch.allclose(part("snow_noise"), part("snow", on=quiet), atol=1e-6), "no snow and no noise, the same medium"
     assert not torch.allclose(part("snow_noise"), part("snow"), atol=1e-3)
+    mid = (part("snow") > 0.05) & (part("snow") < 0.95) & (part("snow_noise") > 0.05) & (part("snow_noise") < 0.95)
+    assert torch.allclose(part("snow_denoised_4")[mid], ((part("snow") + part("snow_noise")) / 2)[mid], atol=1e-5), "half the noise"
+    left = (part("snow_denoised_2") - part("snow_noise"))[mid].std() / (part("snow") - part("snow_noise"))[mid].std()
+    assert float(left) == pytest.approx(2**-0.5, rel=1e-3), "two aligned frames: the noise over sqrt(2)"
     assert torch.equal(part("head_without_flakes", size=(32, 24)), resize_frames(frames, (32, 24))), "at the network's size"
     snowy_medium = OmegaConf.merge(water, {"read_std": 0.0, "shot_std": 0.0, "forward_scatter": [0.0, 0.0]})
     torch.manual_seed(0)

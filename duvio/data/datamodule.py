@@ -428,7 +428,7 @@ class DehazeDataModule(_DeviceTransformDataModule):
             if snow is None:
                 degraded[members] = resize_frames(scenario(sensor[members]), self.image_size)
                 return
-            frames, share = degrade_with_snow_share(scenario, sensor[members], self.share_noise)
+            frames, share = degrade_with_snow_share(scenario, sensor[members], float(self.share_noise))
             degraded[members], snow[members] = resize_frames(frames, self.image_size), resize_frames(share, self.image_size)
 
         for k, scenario in enumerate(self.pair_scenarios):

@@ -19,7 +19,7 @@ from pathlib import Path
 import torch
 from omegaconf import OmegaConf
 
-from duvio.config import CONF_DIR, DataConfig
+from duvio.config import compose_command
 from duvio.data.datamodule import DehazeDataModule
 from duvio.data.transforms import degradation_seed, resize_frames, to_network_input
 from duvio.errors import atomic_path
@@ -30,9 +30,9 @@ SEQUENCES = [1, 7, 8, 9]
 
 
 def test_frames(data: dict, every: int) -> DehazeDataModule:
-    """The test frames, each with the one after it, of the embedded synthetic dataset with the ``data`` overrides."""
-    synthetic = {k: v for k, v in OmegaConf.load(Path(CONF_DIR) / "data" / "synthetic.yaml").items() if k != "defaults"}
-    config = OmegaConf.merge(OmegaConf.structured(DataConfig), synthetic, {"num_workers": 0}, data)
+    """The test frames, each with the one after it, of ``duvio-train-dehazer``'s data (the embedded synthetic
+    dataset) with the ``data`` overrides."""
+    config = OmegaConf.merge(compose_command("train_dehazer").data, {"num_workers": 0}, data)
     module = DehazeDataModule(config, ["turbid"], test_every=every, progress=False, stages=("test",), next_frame=True)
     module.prepare_data()
     module.setup("test")
@@ -52,7 +52,7 @@ def explained(dehazer: torch.nn.Module, module: DehazeDataModule, severity: floa
             seed = degradation_seed(module.seed, "turbid", names[int(raw["sequence"][b])], int(raw["row"][b]))
             with torch.random.fork_rng():
                 torch.manual_seed(seed)
-                frames, share = degrade_with_snow_share(scenario, sensor[b : b + 1], noise)
+                frames, share = degrade_with_snow_share(scenario, sensor[b : b + 1], float(noise))
             frames, share = resize_frames(frames, module.image_size), resize_frames(share, module.image_size)[0]
             with torch.no_grad():
                 flakes = dehazer.flakes(dehazer.maps(frames[0]))

@@ -13,6 +13,9 @@ counterpart, in front of the release:
   frame the camera would have taken without the snow);
 - ``turbid_snow_noise_out``: the frame the camera would have taken without the snow and without its
   sensor noise (a perfect snow remover and denoiser that leaves the medium as it is);
+- ``turbid_snow_out_denoised_2`` and ``_4``: without the snow and with its noise cut by sqrt(2) or 2, as
+  averaging 2 or 4 perfectly aligned frames of fresh noise would (a perfect snow remover behind a
+  perfect multi-frame denoiser);
 - ``turbid_flakes_out_inverted`` and ``turbid_snow_out_inverted``: the same, then the exact inversion
   of the drawn medium, light and auto-gain (:class:`oracle_inversion.OracleInversion`; the gain the
   camera sets for the water without the snow).
@@ -47,11 +50,15 @@ PARTS = {
     "turbid_flakes_out": ("flakes", False),
     "turbid_snow_out": ("snow", False),
     "turbid_snow_noise_out": ("snow_noise", False),
+    "turbid_snow_out_denoised_2": ("snow_denoised_2", False),
+    "turbid_snow_out_denoised_4": ("snow_denoised_4", False),
     "turbid_flakes_out_inverted": ("flakes", True),
     "turbid_snow_out_inverted": ("snow", True),
 }
 """Each scenario's (what is taken out of the turbid frames, whether the medium is inverted after)."""
-REMOVALS = ("head", "head_without_flakes", "flakes", "snow", "snow_noise")
+NOISE_TAKEN = {"snow": 0.0, "snow_noise": 1.0, "snow_denoised_2": 1 - 2**-0.5, "snow_denoised_4": 0.5}
+"""Of the drawn removals, the share of the sensor's noise each takes out with the snow (averaging N aligned frames: 1 - 1 / sqrt(N))."""
+REMOVALS = ("head", "head_without_flakes", "flakes", *NOISE_TAKEN)
 
 
 class HeadPart(OracleInversion):
@@ -78,10 +85,10 @@ class HeadPart(OracleInversion):
     def forward(self, video: Tensor) -> Tensor:
         """(B, T, C, H, W) clean -> degraded, then the part taken out: (B, T, C, H, W), or at ``size``."""
         p = self.draw(video)
-        frames, share = self.with_snow_share(video, p, noise=self.removal == "snow_noise")
+        frames, share = self.with_snow_share(video, p, noise=NOISE_TAKEN.get(self.removal, 0.0))
         size = self.size or (video.shape[-1], video.shape[-2])
         frames, share = resize_frames(frames, size), resize_frames(share, size)
-        restored = frames - share if self.removal in ("snow", "snow_noise") else self.take_out(frames)
+        restored = frames - share if self.removal in NOISE_TAKEN else self.take_out(frames)
         if not self.inverted:
             return restored.clamp(0.0, 1.0)
         return self.invert(video, restored, self._through_medium(video, p), p)
