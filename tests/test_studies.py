@@ -622,3 +622,7 @@ def test_the_head_parts_take_out_what_they_name_from_turbids_own_frames(monkeypa
     assert scenarios["turbid_flakes_out"](clean).shape == (2, 3, 1, 24, 32), "at the size the dehazer file records"
     study.register(tmp_path / "snow.pt", "degradation")
     assert build_scenario("turbid_flakes_out", 1.0)(clean).shape == clean.shape
+    study.register(None, parts=["turbid_snow_out", "turbid_snow_out_denoised_2"])
+    assert build_scenario("turbid_snow_out_denoised_2", 1.0)(clean).shape == (2, 3, 1, 96, 128), "the drawn parts: at the release's size"
+    with pytest.raises(ValueError, match=r"the parts \['turbid_flakes_out'\] are a dehazer's"):
+        study.register(None, parts=["turbid_snow_out", "turbid_flakes_out"])

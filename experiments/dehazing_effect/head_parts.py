@@ -28,14 +28,16 @@ maps computed at its own size and applied there (:class:`~duvio.models.dehazer.D
 
 Usage: python experiments/dehazing_effect/head_parts.py DEHAZER.pt OUT_DIR [--at network|degradation] [--parts NAME,...]
     [duvio-eval OVERRIDE ...]
-    (defaults: the release, h01/h07/h08/h09, severities 0.75 and 1.0) -> OUT_DIR/head_parts.md
+    (defaults: the release, h01/h07/h08/h09, severities 0.75 and 1.0) -> OUT_DIR/head_parts.md; DEHAZER.pt may be
+    ``none`` when every part is a drawn one (the snow's own share, with or without noise), which needs no dehazer;
+    ``--at network`` then acts at the release's size.
 """
 
 import argparse
 from pathlib import Path
 
 import torch
-from oracle_inversion import OracleInversion, beside_turbid
+from oracle_inversion import RELEASE, OracleInversion, beside_turbid
 from torch import Tensor, nn
 
 import duvio.scenarios
@@ -43,6 +45,7 @@ from duvio.config import WaterConfig
 from duvio.data.transforms import resize_frames
 from duvio.models.dehazer import load_dehazer
 from duvio.scenarios import Scenario
+from duvio.tasks.pose import PoseTask
 
 PARTS = {
     "turbid_dehazed": ("head", False),
@@ -67,18 +70,19 @@ class HeadPart(OracleInversion):
     Args:
         severity: 0 (clear water) to 1 (extreme turbidity).
         water: the ranges the parameters are drawn from.
-        dehazer: an ``affine_snow`` :class:`~duvio.models.dehazer.DehazeGenerator` reading one frame at a time.
+        dehazer: an ``affine_snow`` :class:`~duvio.models.dehazer.DehazeGenerator` reading one frame at a time
+            (``None`` for the drawn removals, :data:`NOISE_TAKEN`).
         removal: one of :data:`REMOVALS`.
         inverted: whether the exact inversion of the drawn medium follows.
         size: (W, H) to resize the turbid frames to before the part acts (``None``: it acts at their own size).
     """
 
-    def __init__(self, severity: float, water: WaterConfig, dehazer: nn.Module, removal: str, inverted: bool,
+    def __init__(self, severity: float, water: WaterConfig, dehazer: nn.Module | None, removal: str, inverted: bool,
                  size: tuple[int, int] | None = None) -> None:
         super().__init__(severity, water, floor=0.0)
         if removal not in REMOVALS:
             raise ValueError(f"unknown removal {removal!r}; known: {REMOVALS}")
-        if getattr(dehazer, "output", None) != "affine_snow" or dehazer.previous_frame:
+        if removal not in NOISE_TAKEN and (getattr(dehazer, "output", None) != "affine_snow" or dehazer.previous_frame):
             raise ValueError("the head's parts are an affine_snow dehazer's that reads one frame at a time")
         self.dehazer, self.removal, self.inverted, self.size = dehazer, removal, inverted, size
 
@@ -106,14 +110,21 @@ class HeadPart(OracleInversion):
         return self.dehazer.restore(flat, maps).view(frames.shape)
 
 
-def register(dehazer_file: str | Path, at: str = "network") -> None:
-    """Makes the names of :data:`PARTS` scenarios that ``duvio-eval`` accepts, with the dehazer of
-    ``dehazer_file`` acting ``at`` the network's size (the size its file records) or the degradation size."""
+def register(dehazer_file: str | Path | None, at: str = "network", parts: list[str] | tuple[str, ...] = tuple(PARTS)) -> None:
+    """Makes the names of ``parts`` (of :data:`PARTS`) scenarios that ``duvio-eval`` accepts, with the dehazer of
+    ``dehazer_file`` acting ``at`` the network's size (the size its file records; without a file, the release's)
+    or the degradation size; ``dehazer_file`` may be ``None`` when every part is a drawn removal."""
     if at not in ("network", "degradation"):
         raise ValueError(f"--at is network or degradation, not {at!r}")
-    spec, dehazer = load_dehazer(dehazer_file)
+    if dehazer_file is None:
+        if needing := [name for name in parts if PARTS[name][0] not in NOISE_TAKEN]:
+            raise ValueError(f"the parts {needing} are a dehazer's: give its file")
+        spec, dehazer = {"frames": PoseTask.from_checkpoint(RELEASE)[0].frames}, None
+    else:
+        spec, dehazer = load_dehazer(dehazer_file)
     size = tuple(spec["frames"]["image_size"]) if at == "network" else None
-    for name, (removal, inverted) in PARTS.items():
+    for name in parts:
+        removal, inverted = PARTS[name]
         duvio.scenarios.SCENARIOS[name] = lambda s, w, n=name, r=removal, i=inverted: Scenario(
             n, s, [HeadPart(s, w, dehazer, r, i, size)], draws_as="turbid")
 
@@ -127,5 +138,5 @@ if __name__ == "__main__":
     args, overrides = parser.parse_known_args()
     if unknown := set(parts := args.parts.split(",")) - set(PARTS):
         parser.error(f"unknown parts {sorted(unknown)}; known: {list(PARTS)}")
-    register(args.dehazer, args.at)
+    register(None if args.dehazer == "none" else args.dehazer, args.at, parts)
     beside_turbid(args.out, parts, overrides, "head_parts.md")
