@@ -1,5 +1,5 @@
 - ckpt_path=experiments/motion_from_images/uvio_motion.ckpt
 - severity=1.0
-- scenarios=[turbid,turbid_snow_out,turbid_snow_noise_out]
+- scenarios=[turbid,turbid_snow_out,turbid_snow_noise_out,turbid_snow_out_denoised_2,turbid_snow_out_denoised_4]
 - data.test_sequences=[1,7,8,9]
 - progress=False
