@@ -321,13 +321,13 @@ class RandomTurbidWater(nn.Module):
         Shape:
             (B, T, C, H, W) -> two (B, T, C, H, W).
         """
+        if not 0.0 <= noise <= 1.0:
+            raise ValueError(f"noise is the share of the sensor's noise counted, in [0, 1], not {noise}")
         p = self.draw(video) if p is None else p
         snowless = self._through_medium(video, p)
         radiance = _lit_by_snow(snowless, self._snow(video, p))
         draws = torch.randn_like(radiance)
         frames = self.sense(video, radiance, p, draws)
-        if not 0.0 <= noise <= 1.0:
-            raise ValueError(f"noise is the share of the sensor's noise counted, in [0, 1], not {noise}")
         return frames, frames - self.sense(video, snowless, p, draws * (1.0 - float(noise)))
 
     def forward(self, video: Tensor) -> Tensor:
