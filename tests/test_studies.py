@@ -375,13 +375,14 @@ def test_the_turn_acceleration_is_speed_times_turn_rate_over_the_turning_pairs(t
                          f"{9.81 * np.sin(np.radians(1.0)) / centripetal:.2f} |"]
 
 
-def _zero_shot_job(folder: Path, dehazer: str, truths: dict[str, np.ndarray], read) -> None:
-    """One job of a fake zero_shot.sh sweep at severity 1.0: per sequence the true and the read (``read(steps)``) trajectory."""
+def _zero_shot_job(folder: Path, dehazer: str, truths: dict[str, np.ndarray], read, overrides: str | None = None) -> None:
+    """One job of a fake zero_shot.sh sweep at severity 1.0 (or with ``overrides``, the lines of its overrides.yaml):
+    per sequence the true and the read (``read(steps)``) trajectory."""
     from duvio.data.trajectory_files import write_tum
     from duvio.evaluation.metrics_file import write_metrics
 
     (folder / ".hydra").mkdir(parents=True)
-    (folder / ".hydra" / "overrides.yaml").write_text(f"- dehazer_checkpoint={dehazer}\n- severity=1.0\n")
+    (folder / ".hydra" / "overrides.yaml").write_text(overrides or f"- dehazer_checkpoint={dehazer}\n- severity=1.0\n")
     for sequence, steps in truths.items():
         times = np.arange(len(steps) + 1) / 20.0
         write_tum(folder / "trajectories" / f"{sequence}_turbid_gt.tum", times, _translating(steps))
@@ -403,6 +404,21 @@ def test_the_motion_read_fits_each_models_gain_and_bias_over_its_sequences(tmp_p
                                           ["DU-VIO prev_s0", "0.50 / 0.50 / 0.50", "+1.0 / +1.0 / +1.0"]]  # a training's own file: its folder
     h09 = 1e3 * truths["h09"][:, 0].mean()
     assert rows[0][5] == f"{0.5 * h09 - 4.0:+.1f} ({h09:+.1f}) |"
+
+
+def test_the_motion_read_names_each_protocol_arm_by_its_seed_and_takes_several_sweeps(tmp_path):
+    truths = {"h01": 0.012 + 0.003 * np.random.default_rng(2).standard_normal((50, 3))}
+    for arm, seed, dehazer, bias in (("duvio", 3, "/d/dehazer_flakes.pt", 0.002), ("uvio", 3, None, -0.001), ("uvio", 1, None, 0.0)):
+        lines = f"- scenario.severity=0.5\n- seed={seed}\n" + (f"- dehazer.checkpoint={dehazer}\n" if dehazer else "")
+        _zero_shot_job(tmp_path / f"s{seed}" / arm / "0", "", truths, lambda steps, bias=bias: steps + bias, overrides=lines)
+    printed = subprocess.run([str(BIN / "python"), str(REPO / "experiments/dehazing_effect/motion_read.py"),
+                              *(str(tmp_path / f"s{seed}" / arm) for seed, arm in ((3, "duvio"), (3, "uvio"), (1, "uvio")))],
+                             capture_output=True, text=True, check=True).stdout
+    rows = [line.split(" | ") for line in printed.splitlines()[2:]]
+    assert [row[:4] for row in rows] == [["| 0.5", "U-VIO seed 1", "1.00 / 1.00 / 1.00", "+0.0 / +0.0 / +0.0"],
+                                         ["| 0.5", "U-VIO seed 3", "1.00 / 1.00 / 1.00", "-1.0 / -1.0 / -1.0"],
+                                         ["| 0.5", "DU-VIO dehazer_flakes seed 3", "1.00 / 1.00 / 1.00", "+2.0 / +2.0 / +2.0"]]
+    assert not list(tmp_path.rglob("motion_read.md"))  # several folders: printed only
 
 
 def test_the_shrunk_read_scores_u_vios_read_times_each_factor_beside_each_dehazer(tmp_path):
