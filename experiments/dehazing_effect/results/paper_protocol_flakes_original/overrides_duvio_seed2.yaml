@@ -1,0 +1,10 @@
+- experiment=motion
+- init_from=experiments/motion_from_images/uvio_motion.ckpt
+- trainer.max_epochs=1
+- trainer.enable_progress_bar=False
+- scenario.train=original
+- scenario.val=$\{scenario.train\}
+- test_scenarios=[$\{scenario.train\}]
+- scenario.severity=0.5
+- seed=2
+- dehazer.checkpoint=experiments/dehazing_effect/dehazer_flakes.pt
