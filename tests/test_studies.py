@@ -375,14 +375,19 @@ def test_the_turn_acceleration_is_speed_times_turn_rate_over_the_turning_pairs(t
                          f"{9.81 * np.sin(np.radians(1.0)) / centripetal:.2f} |"]
 
 
-def _zero_shot_job(folder: Path, dehazer: str, truths: dict[str, np.ndarray], read, overrides: str | None = None) -> None:
-    """One job of a fake zero_shot.sh sweep at severity 1.0 (or with ``overrides``, the lines of its overrides.yaml):
-    per sequence the true and the read (``read(steps)``) trajectory."""
+def _sweep_overrides(dehazer: str) -> str:
+    """The overrides.yaml of a zero_shot.sh job at severity 1.0 with ``dehazer``."""
+    return f"- dehazer_checkpoint={dehazer}\n- severity=1.0\n"
+
+
+def _zero_shot_job(folder: Path, overrides: str, truths: dict[str, np.ndarray], read) -> None:
+    """One fake evaluation job under ``turbid`` (``overrides``: the lines of its overrides.yaml): per sequence
+    the true and the read (``read(steps)``) trajectory."""
     from duvio.data.trajectory_files import write_tum
     from duvio.evaluation.metrics_file import write_metrics
 
     (folder / ".hydra").mkdir(parents=True)
-    (folder / ".hydra" / "overrides.yaml").write_text(overrides or f"- dehazer_checkpoint={dehazer}\n- severity=1.0\n")
+    (folder / ".hydra" / "overrides.yaml").write_text(overrides)
     for sequence, steps in truths.items():
         times = np.arange(len(steps) + 1) / 20.0
         write_tum(folder / "trajectories" / f"{sequence}_turbid_gt.tum", times, _translating(steps))
@@ -395,7 +400,7 @@ def test_the_motion_read_fits_each_models_gain_and_bias_over_its_sequences(tmp_p
     rng = np.random.default_rng(0)
     truths = {"h01": 0.012 + 0.003 * rng.standard_normal((50, 3)), "h09": -0.012 + 0.003 * rng.standard_normal((50, 3))}
     for run, dehazer, bias in (("u", "null", -0.004), ("du", "/d/dehazer_pose_features.pt", 0.003), ("own", "/runs/prev_s0/dehazer.pt", 0.001)):
-        _zero_shot_job(tmp_path / run, dehazer, truths, lambda steps, bias=bias: 0.5 * steps + bias)  # half of each step, plus a bias
+        _zero_shot_job(tmp_path / run, _sweep_overrides(dehazer), truths, lambda steps, bias=bias: 0.5 * steps + bias)  # half of each step, plus a bias
     printed = subprocess.run([str(BIN / "python"), str(REPO / "experiments/dehazing_effect/motion_read.py"), str(tmp_path)],
                              capture_output=True, text=True, check=True).stdout
     rows = [line.split(" | ") for line in printed.splitlines()[2:]]
@@ -410,7 +415,7 @@ def test_the_motion_read_names_each_protocol_arm_by_its_seed_and_takes_several_s
     truths = {"h01": 0.012 + 0.003 * np.random.default_rng(2).standard_normal((50, 3))}
     for arm, seed, dehazer, bias in (("duvio", 3, "/d/dehazer_flakes.pt", 0.002), ("uvio", 3, None, -0.001), ("uvio", 1, None, 0.0)):
         lines = f"- scenario.severity=0.5\n- seed={seed}\n" + (f"- dehazer.checkpoint={dehazer}\n" if dehazer else "")
-        _zero_shot_job(tmp_path / f"s{seed}" / arm / "0", "", truths, lambda steps, bias=bias: steps + bias, overrides=lines)
+        _zero_shot_job(tmp_path / f"s{seed}" / arm / "0", lines, truths, lambda steps, bias=bias: steps + bias)
     printed = subprocess.run([str(BIN / "python"), str(REPO / "experiments/dehazing_effect/motion_read.py"),
                               *(str(tmp_path / f"s{seed}" / arm) for seed, arm in ((3, "duvio"), (3, "uvio"), (1, "uvio")))],
                              capture_output=True, text=True, check=True).stdout
@@ -427,8 +432,8 @@ def test_the_shrunk_read_scores_u_vios_read_times_each_factor_beside_each_dehaze
     rng = np.random.default_rng(1)
     truths = {"h01": 0.01 + 0.002 * rng.standard_normal((60, 3))}
     noise = 0.02 * rng.standard_normal((60, 3))
-    _zero_shot_job(tmp_path / "u", "null", truths, lambda steps: steps + noise)  # the truth under a loud noise
-    _zero_shot_job(tmp_path / "du", "/d/dehazer_every_way.pt", truths, lambda steps: 0.5 * steps)
+    _zero_shot_job(tmp_path / "u", _sweep_overrides("null"), truths, lambda steps: steps + noise)  # the truth under a loud noise
+    _zero_shot_job(tmp_path / "du", _sweep_overrides("/d/dehazer_every_way.pt"), truths, lambda steps: 0.5 * steps)
     printed = subprocess.run([str(BIN / "python"), str(REPO / "experiments/dehazing_effect/shrunk_read.py"), str(tmp_path), "--shrink", "1", "0.5", "0"],
                              capture_output=True, text=True, check=True).stdout
     rows = {row[2]: row[3:] for row in (line.split(" | ") for line in printed.splitlines()[2:])}
