@@ -71,11 +71,22 @@ def derotate(frames: Tensor, rotation: Tensor, camera: Tensor) -> Tensor:
 
     Each output pixel ``p`` samples the frame at ``K R^T K^-1 p`` (bilinear; pixels from outside the
     frame repeat its border). The camera is taken as a pinhole: a fisheye's distortion is ignored.
+    The warp is computed in float32 (at least) with autocast off, and returned in the frames' dtype:
+    under bf16 autocast its matrix products round the pixel coordinates to half a pixel at 128 wide,
+    which shifts the frame by a fraction of a pixel, and a network trained in ``bf16-mixed`` then
+    learns that shift as a constant translation that is not there when it runs in float32.
 
     Shape:
         frames: (N, C, H, W); rotation: (N, 3) Euler angles of the camera rotation from this frame to
         the one it is compared with; camera: (4,) resolution-free -> (N, C, H, W).
     """
+    dtype = torch.promote_types(frames.dtype, torch.float32)
+    with torch.autocast(frames.device.type, enabled=False):
+        return _warp(frames.to(dtype), rotation, camera).to(frames.dtype)
+
+
+def _warp(frames: Tensor, rotation: Tensor, camera: Tensor) -> Tensor:
+    """:func:`derotate` in the frames' dtype."""
     height, width = frames.shape[-2:]
     camera = camera.to(frames.dtype)
     k, k_inv = camera_matrix(camera, (width, height)), inverse_camera_matrix(camera, (width, height))

@@ -131,3 +131,16 @@ def test_a_sequence_of_another_camera_is_warned_about_by_name(caplog):
         warn_if_other_camera(net, "mh_01", replace(HARBOR_CALIBRATION, resolution=(752, 480)))
     (record,) = caplog.records
     assert record.getMessage().startswith("mh_01: its camera") and "training camera" in record.getMessage()
+
+
+def test_the_warp_under_bf16_autocast_is_the_float32_one():
+    """A bf16-mixed training must warp as the float32 evaluation does: in bf16 the pixel coordinates
+    round to half a pixel and the frame comes out shifted."""
+    frame = torch.from_numpy(cv2.GaussianBlur(np.random.default_rng(3).uniform(0, 1, (96, 128)).astype(np.float32), (0, 0), 2.0))
+    frames, angles = frame[None, None].repeat(2, 1, 1, 1), torch.tensor([[0.0, 0.0, 0.0], [0.01, -0.02, 0.05]])
+    expected = derotate(frames, angles, torch.tensor(HARBOR_CAMERA))
+    with torch.autocast("cpu", dtype=torch.bfloat16):
+        warped = derotate(frames, angles, torch.tensor(HARBOR_CAMERA))
+    assert warped.dtype == torch.float32
+    assert torch.equal(warped, expected)
+    assert torch.allclose(expected[0], frames[0], atol=1e-5)  # no rotation: the frame itself
