@@ -36,13 +36,18 @@ def gain_and_bias(truth: np.ndarray, read: np.ndarray) -> tuple[float, float]:
     return float(gain), float(bias)
 
 
+def override(run: Run, keys: tuple[str, ...], default: object = None) -> object:
+    """The first of ``keys`` that the run's overrides set (a sweep's and a training's names differ)."""
+    return next((run.overrides[key] for key in keys if key in run.overrides), default)
+
+
 def model_name(run: Run) -> str:
     """``U-VIO``, or ``DU-VIO <name>``: the model of one job of a sweep over dehazers (``duvio-eval``'s
     ``dehazer_checkpoint``) or of a protocol arm (``duvio-train``'s ``dehazer.checkpoint``, `` seed S`` added).
 
     The name is the dehazer file's stem, or its folder's name for a training's own ``dehazer.pt``.
     """
-    dehazer = str(run.overrides.get("dehazer_checkpoint", run.overrides.get("dehazer.checkpoint", "null")))
+    dehazer = str(override(run, ("dehazer_checkpoint", "dehazer.checkpoint"), "null"))
     file = Path(dehazer)
     name = "U-VIO" if dehazer in ("null", "None") else f"DU-VIO {file.parent.name if file.stem == 'dehazer' else file.stem}"
     return f"{name} seed {run.overrides['seed']}" if "seed" in run.overrides else name
@@ -54,7 +59,7 @@ def main(sweeps: list[Path]) -> str:
         if run.metrics is None:
             continue
         name = model_name(run)
-        severity = float(run.overrides.get("severity", run.overrides.get("scenario.severity")))
+        severity = float(override(run, ("severity", "scenario.severity")))
         folder = run.path / "trajectories"
         for sequence in sorted(run.metrics):
             truth, read = per_frame(folder / f"{sequence}_turbid_gt.tum"), per_frame(folder / f"{sequence}_turbid_est.tum")
