@@ -1,0 +1,9 @@
+- experiment=motion
+- init_from=/work/main/experiments/motion_from_images/uvio_motion.ckpt
+- trainer.max_epochs=1
+- trainer.enable_progress_bar=False
+- scenario.train=turbid
+- scenario.val=$\{scenario.train\}
+- test_scenarios=[$\{scenario.train\}]
+- scenario.severity=1.0
+- seed=2
