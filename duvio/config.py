@@ -252,6 +252,8 @@ class OptimConfig:
         target: ``per_frame`` (the reference on every frame, interpolated between AQUALOC's measured
             poses) or ``measured`` (the chained prediction against the measured motion between
             consecutive ground-truth frames of a window).
+        vision_anchor: weight of the fused translation's squared distance to the vision-only answer in
+            training (:meth:`duvio.tasks.pose.PoseTask.vision_gap`); 0: off.
     """
 
     lr: float = 1e-6
@@ -261,6 +263,7 @@ class OptimConfig:
     schedule: str = "constant"
     final_lr_ratio: float = 0.01
     target: str = "per_frame"
+    vision_anchor: float = 0.0
 
 
 @dataclass

@@ -193,6 +193,17 @@ class DUVIONet(nn.Module):
         """
         if modality not in MODALITIES:
             raise ValueError(f"modality must be one of {MODALITIES}, got {modality!r}")
+        visual, inertial = self.encode(frames, imu, gyro_rotation)
+        keep_visual, keep_inertial = self.modality_masks(frames.shape[0], modality, visual)
+        return self.decode(visual, inertial, keep_visual, keep_inertial, state, gyro_rotation)
+
+    def encode(self, frames: Tensor, imu: Tensor, gyro_rotation: Tensor | None = None) -> tuple[Tensor, Tensor]:
+        """The two encoders' features of a window (the arguments as :meth:`forward`'s).
+
+        Shape:
+            - frames: (B, T, C, H, W); imu: (B, T-1, window, 6); gyro_rotation: (B, T-1, 3).
+            - Output: (B, T-1, V) visual and (B, T-1, I) inertial features.
+        """
         b, t = frames.shape[:2]
         if imu.shape[:2] != (b, t - 1):
             raise ValueError(f"{t} frames need {t - 1} IMU windows per item, got IMU of shape {tuple(imu.shape)}")
@@ -208,7 +219,24 @@ class DUVIONet(nn.Module):
         pairs = torch.cat([first, second], dim=1) - PIXEL_OFFSET
         visual = self.visual(pairs.contiguous(memory_format=self.memory_format)).view(b, t - 1, -1)
         inertial = self.inertial(imu.flatten(0, 1).to(visual.dtype)).view(b, t - 1, -1)
-        keep_visual, keep_inertial = self._modality_masks(b, modality, visual)
+        return visual, inertial
+
+    def decode(
+        self,
+        visual: Tensor,
+        inertial: Tensor,
+        keep_visual: Tensor,
+        keep_inertial: Tensor,
+        state: tuple[Tensor, Tensor] | None = None,
+        gyro_rotation: Tensor | None = None,
+    ) -> tuple[Tensor, tuple[Tensor, Tensor]]:
+        """Fusion, LSTM and head over :meth:`encode`'s features, each modality times its keep-mask
+        (:meth:`modality_masks`; the gyro prior goes with the inertial one).
+
+        Shape:
+            - visual: (B, T-1, V); inertial: (B, T-1, I); keep masks: (B, 1, 1).
+            - Output: (B, T-1, 6) relative poses and the LSTM state after the window.
+        """
         visual, inertial = visual * keep_visual, inertial * keep_inertial
         features, state = self.lstm(self.fusion(visual, inertial), state)
         motion = self.head(features)
@@ -217,7 +245,7 @@ class DUVIONet(nn.Module):
             motion = torch.cat([motion[..., TRANSLATION], learned + gyro_rotation * keep_inertial], dim=-1)
         return motion, state
 
-    def _modality_masks(self, batch: int, modality: str, like: Tensor) -> tuple[Tensor, Tensor]:
+    def modality_masks(self, batch: int, modality: str, like: Tensor) -> tuple[Tensor, Tensor]:
         """(B, 1, 1) keep-masks of the visual and inertial features (the gyro prior goes with the inertial).
 
         ``modality`` switches one off for the whole batch; otherwise, in training, ``config.modality_dropout``

@@ -126,6 +126,10 @@ class PoseTask(L.LightningModule):
             not the dehazed one alone; :meth:`load_network_weights` from a one-channel network starts the
             dehazed channel's filters at zero, so the run starts as that network and learns how much of
             the dehazed frame to read.
+        vision_anchor: weight, in training, of :meth:`vision_gap` (the fused translation's squared
+            distance to the vision-only answer of the same windows): the inertial path moves the answer
+            only as far as it pays on the training data, so an IMU unlike training's moves it little.
+            0: off (the paper's loss).
     """
 
     def __init__(
@@ -142,9 +146,12 @@ class PoseTask(L.LightningModule):
         target: str = "per_frame",
         dehazer_training: dict | None = None,
         keep_raw: bool = False,
+        vision_anchor: float = 0.0,
     ) -> None:
         super().__init__()
         check_schedule(schedule)
+        if vision_anchor < 0:
+            raise ValueError(f"optim.vision_anchor must be >= 0, got {vision_anchor}")
         if target not in TARGETS:
             raise ValueError(f"unknown optim.target {target!r}; known: {TARGETS}")
         if keep_raw and not dehazer:
@@ -249,14 +256,40 @@ class PoseTask(L.LightningModule):
         temporal = temporal_l1(first, second, clean_first, clean_second)
         return log_mse(seen.flatten(0, 1), clean.flatten(0, 1)) + self.hparams.dehazer_training["temporal_weight"] * temporal
 
+    def vision_gap(self, seen: Tensor, imu: Tensor, gyro_rotation: Tensor | None = None) -> tuple[Tensor, Tensor]:
+        """The fused prediction of a batch and the mean squared distance (m^2 a frame pair) of its
+        translation to the vision-only prediction of the same windows: the same features and, on a CPU,
+        the same dropout masks; that prediction is a fixed target (no gradient). Windows that modality
+        dropout leaves with one modality do not count.
+
+        Shape:
+            - seen: (B, T, C, H, W) the frames the encoder sees; imu: (B, T-1, window, 6).
+            - Output: (B, T-1, 6) and a scalar.
+        """
+        visual, inertial = self.net.encode(seen, imu, gyro_rotation)
+        keep_visual, keep_inertial = self.net.modality_masks(seen.shape[0], "both", visual)
+        with torch.no_grad(), torch.random.fork_rng(devices=[visual.device] if visual.device.type == "cuda" else []):
+            vision, _ = self.net.decode(visual, inertial, keep_visual, torch.zeros_like(keep_inertial), None, gyro_rotation)
+        fused, _ = self.net.decode(visual, inertial, keep_visual, keep_inertial, None, gyro_rotation)
+        both = (keep_visual * keep_inertial).flatten().float()
+        gap = ((fused[..., TRANSLATION] - vision[..., TRANSLATION]).float() ** 2).sum(-1).mean(-1)
+        return fused, (gap * both).sum() / both.sum().clamp_min(1.0)
+
     def _step(self, batch: dict, split: str) -> Tensor:
         seen = self.dehaze(batch["frames"])
-        prediction, _ = self.net(seen, batch["imu"], None, "both", batch.get("gyro_rotation"))
+        anchored = split == "train" and self.hparams.get("vision_anchor", 0.0) > 0
+        if anchored:
+            prediction, gap = self.vision_gap(seen, batch["imu"], batch.get("gyro_rotation"))
+        else:
+            prediction, _ = self.net(seen, batch["imu"], None, "both", batch.get("gyro_rotation"))
         if split == "train" and self.hparams.target == "measured":
             loss, translation, rotation = measured_pose_loss(prediction.float(), batch["target"], batch["measured"], self.hparams.alpha)
         else:
             loss, translation, rotation = pose_loss(prediction.float(), batch["target"], self.hparams.alpha)
         size = batch["frames"].shape[0]
+        if anchored:
+            self.log("train/vision_gap", gap, batch_size=size)
+            loss = loss + self.hparams.vision_anchor * gap
         if self.trains_dehazer and "clean_frames" in batch:
             fidelity = self.fidelity(seen[:, :, -1:], batch["clean_frames"])  # the dehazed channel
             self.log(f"{split}/fidelity", fidelity, batch_size=size, sync_dist=split != "train")

@@ -350,3 +350,40 @@ def test_keep_raw_starts_as_the_one_channel_network_and_learns_to_read_the_dehaz
         check_train(compose_command("train", ["dehazer.keep_raw=true"]))
     with pytest.raises(ValueError, match="cannot widen a conv1 with 4 input channels"):
         widen_pair_conv1(conv1.detach(), 2)
+
+
+def _anchored(weight: float, **model) -> PoseTask:
+    return PoseTask(frames=FRAMES, model={**SMALL, **model}, vision_anchor=weight).train()
+
+
+def test_the_vision_anchor_adds_the_fused_translations_distance_to_the_vision_only_answer():
+    torch.manual_seed(7)
+    task, batch = _anchored(2.0), _batch()
+    fused, gap = task.vision_gap(batch["frames"], batch["imu"])
+    both = task.net(batch["frames"], batch["imu"], modality="both")[0]
+    vision = task.net(batch["frames"], batch["imu"], modality="vision")[0]
+    torch.testing.assert_close(fused, both)
+    by_hand = ((both[..., :3] - vision[..., :3]) ** 2).sum(-1).mean()
+    assert float(by_hand) > 0 and float(gap) == pytest.approx(float(by_hand), rel=1e-5)
+    pose = pose_loss(both, batch["target"], task.hparams.alpha)[0]
+    assert float(task._step(batch, "train")) == pytest.approx(float(pose + 2.0 * by_hand), rel=1e-5)
+    assert float(task._step(batch, "val")) == pytest.approx(float(pose), rel=1e-5)  # validation: the pose loss alone
+    assert float(_anchored(0.0)._step(batch, "train")) != pytest.approx(float(task._step(batch, "train")))
+    with pytest.raises(ValueError, match="vision_anchor"):
+        _anchored(-1.0)
+
+
+def test_the_vision_anchor_pulls_the_fused_answer_only_and_shares_the_dropout_masks():
+    torch.manual_seed(8)
+    task, batch = _anchored(1.0, lstm_layers=2, lstm_dropout=0.5, head_dropout=0.5), _batch()
+    fused, gap = task.vision_gap(batch["frames"], batch["imu"])
+    gap.backward()
+    assert float(gap) > 0 and task.net.inertial.project.weight.grad.abs().sum() > 0
+    with torch.no_grad():  # an inertial path that adds nothing: the fused answer is the vision-only one, dropout and all
+        task.net.inertial.project.weight.zero_()
+        task.net.inertial.project.bias.zero_()
+    assert float(task.vision_gap(batch["frames"], batch["imu"])[1]) < 1e-12  # round-off only
+    twice = [task.net(batch["frames"], batch["imu"])[0][..., :3] for _ in range(2)]  # masks drawn anew
+    assert float(((twice[0] - twice[1]) ** 2).sum(-1).mean()) > 1e-6
+    dropped = _anchored(1.0, modality_dropout=1.0)  # every window lost a modality: nothing to anchor
+    assert float(dropped.vision_gap(batch["frames"], batch["imu"])[1]) == 0.0
