@@ -294,6 +294,17 @@ def test_the_committed_paired_tables_are_what_paired_py_reads_from_the_committed
         assert printed == (folder / "paired.md").read_text(), folder.name
 
 
+def test_the_committed_robust_motion_tables_are_what_tables_sh_makes_of_the_committed_runs(tmp_path):
+    import shutil
+
+    committed = REPO / "experiments/robust_motion/results"
+    shutil.copytree(committed, tmp_path / "results")
+    for table in ("forward.md", "window.md", "h95_h99.md"):
+        (tmp_path / "results" / table).unlink()
+    _study("robust_motion/tables.sh", str(tmp_path / "results"), cwd=REPO)
+    for table in ("forward.md", "window.md", "h95_h99.md"):
+        assert (tmp_path / "results" / table).read_text() == (committed / table).read_text(), table
+
 def _translating(steps: np.ndarray, height: float = 0.0) -> np.ndarray:
     """(N + 1, 4, 4) poses without rotation at ``height`` whose per-frame translations are the (N, 3) ``steps``."""
     poses = np.tile(np.eye(4), (len(steps) + 1, 1, 1))

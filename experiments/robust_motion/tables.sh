@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# Rebuilds results/{forward,window,h95_h99}.md from the committed runs in results/ (criteria.py over
+# them, in the order the models were measured; h95_h99.md over the runs that have a second held-out
+# sequence per family). A new run: add its name to RUNS, then run this script.
+# Usage: experiments/robust_motion/tables.sh [RESULTS_DIR]
+set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
+results=${1:-$here/results}
+[[ -d "$results" ]] || { echo "tables.sh: $results: no such folder" >&2; exit 2; }
+trap 'rm -f "$results"/*.md.tmp' EXIT
+RUNS="previous_release soft_seed0 derotated_seed0 derotated_seed1 derotated_seed2 derotated_soft_seed0
+derotated_soft_seed1 derotated_soft_seed2 robust_concat_seed1 robust_concat_seed2 smooth_families_seed1
+imu_errors_seed1 derotated_bf16_seed1 robust_concat_fixed_seed1 robust_concat_fixed_seed2 robust_soft_fixed_seed1"
+criteria() {  # PREFIX SUFFIX: criteria.py over every run of RUNS that has PREFIXrunSUFFIX.json
+  local files=()
+  for run in $RUNS; do
+    [[ -f "$results/$1$run$2.json" ]] && files+=("$results/$1$run$2.json")
+  done
+  (( ${#files[@]} )) || { echo "tables.sh: no $1*$2.json of RUNS in $results" >&2; exit 2; }
+  python "$here/criteria.py" "${files[@]}"
+}
+criteria "" _forward > "$results/forward.md.tmp" && mv "$results/forward.md.tmp" "$results/forward.md"
+criteria "" _window > "$results/window.md.tmp" && mv "$results/window.md.tmp" "$results/window.md"
+{
+  printf 'Forward:\n\n'
+  criteria h95_h99_ _forward
+  printf '\nCausally symmetric window:\n\n'
+  criteria h95_h99_ _window
+} > "$results/h95_h99.md.tmp" && mv "$results/h95_h99.md.tmp" "$results/h95_h99.md"
