@@ -277,7 +277,7 @@ class PoseTask(L.LightningModule):
 
     def _step(self, batch: dict, split: str) -> Tensor:
         seen = self.dehaze(batch["frames"])
-        anchored = split == "train" and self.hparams.get("vision_anchor", 0.0) > 0
+        anchored = split == "train" and self.hparams.vision_anchor > 0
         if anchored:
             prediction, gap = self.vision_gap(seen, batch["imu"], batch.get("gyro_rotation"))
         else:
