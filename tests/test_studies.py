@@ -178,6 +178,27 @@ def test_the_robust_motion_criteria_hold_where_the_ratios_say(tmp_path):
                       "turbid hurts": "1 of 2 (sequence, seed) pairs"}
 
 
+def test_the_robust_motion_summary_counts_one_models_sequences_over_its_runs_and_refuses_one_twice(tmp_path):
+    def sequence(model: float, vision: float) -> dict:
+        def method(rmse, ate=0.2):
+            return {"trans_rmse_m": [rmse] * 3, "ate_rmse_m": ate, "gt_rpe_rot_deg": 1.0}
+        trivial = method(0.004, ate=0.4)
+        return {"original": {"model": method(model), "vision_only": method(vision), "inertial_only": trivial,
+                             "imu_only": method(0.1), "zero_motion": trivial, "mean_motion": trivial, "survey_prior": trivial}}
+
+    (tmp_path / "first.json").write_text(json.dumps({"h90": sequence(0.002, 0.002), "h91": sequence(0.005, 0.004)}))
+    (tmp_path / "second.json").write_text(json.dumps({"h95": sequence(0.00209, 0.002)}))  # fusion 1.045: inside the bar
+    script = str(REPO / "experiments/robust_motion/criteria.py")
+    first, second = tmp_path / "first.json", tmp_path / "second.json"
+    printed = subprocess.run([str(BIN / "python"), script, "--summary", f"one={first},{second}", f"two={second}"],
+                             capture_output=True, text=True, check=True).stdout
+    assert printed.splitlines()[2:] == ["| one | 2 / 3 | 2 / 3 | 1.250 (h91) | h91 |",  # h91 loses to the trivial answers and its vision
+                                        "| two | 1 / 1 | 1 / 1 | 1.045 (h95) | - |"]
+    for wrong, why in ((f"one={first},{first}", "h90 is in more than one of"), (str(first), "takes NAME=RUN")):
+        refused = subprocess.run([str(BIN / "python"), script, "--summary", wrong], capture_output=True, text=True)
+        assert refused.returncode != 0 and why in refused.stderr
+
+
 def test_the_validation_curve_lists_each_runs_val_loss_per_epoch(tmp_path):
     from torch.utils.tensorboard import SummaryWriter
 
@@ -299,10 +320,10 @@ def test_the_committed_robust_motion_tables_are_what_tables_sh_makes_of_the_comm
 
     committed = REPO / "experiments/robust_motion/results"
     shutil.copytree(committed, tmp_path / "results")
-    for table in ("forward.md", "window.md", "h95_h99.md"):
+    for table in ("forward.md", "window.md", "h95_h99.md", "summary.md"):
         (tmp_path / "results" / table).unlink()
     _study("robust_motion/tables.sh", str(tmp_path / "results"), cwd=REPO)
-    for table in ("forward.md", "window.md", "h95_h99.md"):
+    for table in ("forward.md", "window.md", "h95_h99.md", "summary.md"):
         assert (tmp_path / "results" / table).read_text() == (committed / table).read_text(), table
 
 def _translating(steps: np.ndarray, height: float = 0.0) -> np.ndarray:

@@ -9,11 +9,16 @@ prints the model's translation RMSE (mean of thirds) over ``zero_motion``'s, ``m
 ``inertial_only`` (fusion), its rotation between measured poses over ``imu_only``'s, and ``turbid``'s
 RMSE over ``original``'s; then which criteria hold for every seed; then the errors themselves
 (translation RMSE, mean of thirds, and ATE) of the model, its ablations and the trivial answers.
+
+``criteria.py --summary NAME=RUN[,RUN ...] [NAME=RUN ...]`` instead prints one table row per model (the
+runs after its name are its evaluations on different sequences): on how many of their sequences it
+beats every trivial answer and meets the fusion bar, its worst fusion ratio, and the sequences where it
+does not beat them.
 """
 
 from __future__ import annotations
 
-import sys
+import argparse
 from pathlib import Path
 
 import numpy as np
@@ -66,6 +71,29 @@ def run_name(run: str) -> str:
     return Path(run).name if Path(run).is_dir() else Path(run).stem
 
 
+SUMMARY_HEADER = ("| run | beats every trivial answer | fusion <= 1.05 | worst fusion | does not beat them on |\n"
+                  "|---|---|---|---|---|")
+
+
+def summary_row(name: str, runs: list[str]) -> str:
+    """One model's row over the sequences of ``runs`` (evaluations of one checkpoint); a sequence in two
+    of them is refused, since it would count twice."""
+    sequences: dict[str, dict] = {}
+    for run in runs:
+        for sequence, scenarios in load_metrics(metrics_path(run))[1].items():
+            if sequence in sequences:
+                raise SystemExit(f"criteria.py: {sequence} is in more than one of {', '.join(runs)}")
+            sequences[sequence] = scenarios
+    rows = {sequence: ratios(sequence, scenarios) for sequence, scenarios in sequences.items()}
+    verdicts = {sequence: holds(row) for sequence, row in rows.items()}
+    worst = max(rows, key=lambda sequence: rows[sequence]["fusion"])
+    lost = [sequence for sequence, verdict in verdicts.items() if not verdict["beats trivial"]]
+    beats = len(rows) - len(lost)
+    fusion = sum(verdict["fusion"] for verdict in verdicts.values())
+    return (f"| {name} | {beats} / {len(rows)} | {fusion} / {len(rows)} | {rows[worst]['fusion']:.3f} ({worst}) | "
+            f"{', '.join(lost) or '-'} |")
+
+
 def main(runs: list[str]) -> None:
     seeds = [load_metrics(metrics_path(r))[1] for r in runs]
     columns = ("zero_motion", "mean_motion", "survey_prior", "ate", "worst_third_vs_survey", "fusion", "rotation", "turbid")
@@ -93,4 +121,16 @@ def main(runs: list[str]) -> None:
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:])
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--summary", action="store_true", help="one row per NAME=RUN[,RUN ...]: a model's evaluations")
+    parser.add_argument("runs", nargs="+", metavar="RUN")
+    args = parser.parse_args()
+    if args.summary:
+        print(SUMMARY_HEADER)
+        for model in args.runs:
+            name, separator, runs = model.partition("=")
+            if not separator:
+                parser.error(f"--summary takes NAME=RUN[,RUN ...], not {model}")
+            print(summary_row(name, runs.split(",")))
+    else:
+        main(args.runs)

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Rebuilds results/{forward,window,h95_h99}.md from the committed runs in results/ (criteria.py over
-# them, in the order the models were measured; h95_h99.md over the runs that have a second held-out
-# sequence per family). A new run: add its name to RUNS, then run this script.
+# Rebuilds results/{forward,window,h95_h99,summary}.md from the committed runs in results/ (criteria.py
+# over them, in the order the models were measured; h95_h99.md over the runs that have a second held-out
+# sequence per family; summary.md one row per run over all its sequences, forward and causally
+# symmetric). A new run: add its name to RUNS, then run this script.
 # Usage: experiments/robust_motion/tables.sh [RESULTS_DIR]
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
@@ -29,3 +30,20 @@ criteria "" _window > "$results/window.md.tmp" && mv "$results/window.md.tmp" "$
   printf '\nCausally symmetric window:\n\n'
   criteria h95_h99_ _window
 } > "$results/h95_h99.md.tmp" && mv "$results/h95_h99.md.tmp" "$results/h95_h99.md"
+summary() {  # SUFFIX: one row per run of RUNS over its SUFFIX.json files
+  local models=()
+  for run in $RUNS; do
+    local files=""
+    for prefix in "" h95_h99_; do
+      [[ -f "$results/$prefix$run$1.json" ]] && files+="${files:+,}$results/$prefix$run$1.json"
+    done
+    [[ -n "$files" ]] && models+=("$run=$files")
+  done
+  python "$here/criteria.py" --summary "${models[@]}"
+}
+{
+  printf 'Per run over all its sequences (h01, h07-h10, h90-h94 and, where measured, h95-h99), forward:\n\n'
+  summary _forward
+  printf '\nCausally symmetric window:\n\n'
+  summary _window
+} > "$results/summary.md.tmp" && mv "$results/summary.md.tmp" "$results/summary.md"
