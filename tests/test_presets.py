@@ -150,6 +150,7 @@ def test_the_robust_recipe_tests_each_smooth_family_on_a_sequence_it_never_train
     assert not train & test and len(train) == len(motion.data.train_sequences)  # as many windows as the release's recipe
     assert {motion_character(n) for n in test if n > 10} == set(SMOOTH_FAMILIES) == {motion_character(n) for n in train if n > 22}
     assert {1, 7, 8, 9, 10} <= test and robust.model.fusion == "soft" and robust.data.imu_augmentation > 0
+    assert robust.optim.vision_anchor == 0 < motion.optim.vision_anchor  # the robust recipe as it was measured
     assert list(robust.data.image_size) == list(motion.data.image_size) and robust.trainer.max_epochs == motion.trainer.max_epochs
 
 

@@ -7,6 +7,8 @@
 # h08-h10 and one held-out sequence of each smooth family, h90-h94, whose random draws no training
 # sequence shares. Generated on first use. Gyro derotation comes with experiment=motion since
 # 2026-12-18; the measured soft seed 0 predates it (experiments/robust_motion/results/soft_seed0_config.yaml).
+# Without the vision anchor that experiment=motion has since 2026-12-25, as this recipe was measured
+# (with it, concat fusion: experiments/robust_motion, "the vision anchor").
 defaults:
   - motion
 
@@ -16,3 +18,5 @@ data:
   imu_augmentation: 0.5
 model:
   fusion: soft
+optim:
+  vision_anchor: 0.0

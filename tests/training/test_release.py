@@ -30,6 +30,16 @@ def test_the_release_holds_the_model_cards_settings(released):
     assert list(model["encoder_channels"]) == [16, 32, 64, 64, 128, 128, 128, 128, 256]  # the small network
     assert sum(p.numel() for p in released.net.parameters()) == pytest.approx(2.1e6, rel=0.05)
     assert released.net.inertial.window == 11 and np.all(np.isfinite(released.train_mean_translation.numpy()))
+    assert released.hparams.vision_anchor == 1.0  # trained with the fused translation pulled toward the images' own
+
+
+def test_the_release_is_what_experiment_motion_trains(released):
+    from duvio.config import compose_command
+
+    motion = compose_command("train", ["experiment=motion"])
+    assert released.frames["image_size"] == list(motion.data.image_size)
+    assert released.hparams.vision_anchor == motion.optim.vision_anchor and released.hparams.alpha == motion.optim.alpha
+    assert {key: released.hparams.model[key] for key in motion.model} == dict(motion.model)
 
 
 def test_the_release_answers_one_window_as_recorded(released):
