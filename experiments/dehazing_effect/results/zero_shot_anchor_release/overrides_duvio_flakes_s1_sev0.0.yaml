@@ -1,0 +1,6 @@
+- ckpt_path=experiments/motion_from_images/uvio_motion.ckpt
+- dehazer_checkpoint=outputs/s44/flakes_s1/checkpoints/epoch000-val_zero_shot_trans_rmse_m0.01420.ckpt
+- severity=0.0
+- scenarios=[turbid]
+- data.test_sequences=[1,7,8,9]
+- progress=False

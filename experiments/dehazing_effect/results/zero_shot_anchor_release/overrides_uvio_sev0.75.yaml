@@ -1,0 +1,6 @@
+- ckpt_path=experiments/motion_from_images/uvio_motion.ckpt
+- dehazer_checkpoint=null
+- severity=0.75
+- scenarios=[turbid]
+- data.test_sequences=[1,7,8,9]
+- progress=False
