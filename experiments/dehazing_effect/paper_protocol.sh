@@ -15,12 +15,14 @@
 # not finished with the same overrides (another arm, more seeds, a run stopped part way).
 # Usage: paper_protocol.sh DEHAZER_FILE [SWEEP_DIR]
 # (SEEDS=0,1,2,3,4; SEVERITIES=0.5,1.0; SCENARIOS=original,turbid; ARMS="uvio duvio both e2e both_e2e control aa", uvio
-# always; EXTRA: more duvio-train overrides; EXTRA=data.order_seed=0 puts every arm on seed 0's order, as the
-# committed seeds 0-3 ran before the run's seed set the order).
+# always; START: another initial checkpoint than the release; EXTRA: more duvio-train overrides;
+# EXTRA=data.order_seed=0 puts every arm on seed 0's order, as the committed seeds 0-3 ran before the run's
+# seed set the order; the runs committed before 2026-12-25 started from the release of that week, without
+# the vision anchor: START=previous.ckpt EXTRA=optim.vision_anchor=0.0, README "Which release").
 set -euo pipefail
 here=$(dirname "$0")
 dehazer=$(realpath "$1"); sweep=${2:-outputs/paper_protocol}
-start=$(realpath "$here/../motion_from_images/uvio_motion.ckpt")
+start=$(realpath "${START:-$here/../motion_from_images/uvio_motion.ckpt}")
 seeds=${SEEDS:-0,1,2,3,4}
 offset=$(IFS=,; for s in $seeds; do printf '%s,' $((s + 100)); done); offset=${offset%,}
 arm() {  # NAME SEEDS [OVERRIDE ...]; an arm that finished before with the same overrides is kept
