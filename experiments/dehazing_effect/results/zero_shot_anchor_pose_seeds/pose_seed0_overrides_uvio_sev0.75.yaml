@@ -1,0 +1,6 @@
+- ckpt_path=outputs/s44/release_anchor1_seed0/checkpoints/last.ckpt
+- dehazer_checkpoint=null
+- severity=0.75
+- scenarios=[turbid]
+- data.test_sequences=[1,7,8,9]
+- progress=False

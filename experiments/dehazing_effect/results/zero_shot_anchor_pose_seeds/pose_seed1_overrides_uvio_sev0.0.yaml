@@ -1,0 +1,6 @@
+- ckpt_path=outputs/s43/release_anchor1_seed1/checkpoints/last.ckpt
+- dehazer_checkpoint=null
+- severity=0.0
+- scenarios=[turbid]
+- data.test_sequences=[1,7,8,9]
+- progress=False
