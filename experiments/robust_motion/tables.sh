@@ -13,7 +13,7 @@ RUNS="previous_release soft_seed0 derotated_seed0 derotated_seed1 derotated_seed
 derotated_soft_seed1 derotated_soft_seed2 robust_concat_seed1 robust_concat_seed2 smooth_families_seed1
 imu_errors_seed1 derotated_bf16_seed1 robust_concat_fixed_seed1 robust_concat_fixed_seed2 robust_soft_fixed_seed1
 release_anchor_seed1 robust_concat_anchor_seed1 robust_concat_anchor_seed0 robust_concat_anchor_seed2
-robust_concat_anchor4_seed0 release_anchor_seed2 release_anchor_seed0 derotated_bf16_seed2"
+robust_concat_anchor4_seed0 release_anchor_seed2 release_anchor_seed0 derotated_bf16_seed2 derotated_bf16_seed0"
 criteria() {  # PREFIX SUFFIX: criteria.py over every run of RUNS that has PREFIXrunSUFFIX.json
   local files=()
   for run in $RUNS; do
