@@ -194,9 +194,11 @@ def test_the_robust_motion_summary_counts_one_models_sequences_over_its_runs_and
                              capture_output=True, text=True, check=True).stdout
     assert printed.splitlines()[2:] == ["| one | 2 / 3 | 2 / 3 | 1.250 (h91) | h91 |",  # h91 loses to the trivial answers and its vision
                                         "| two | 1 / 1 | 1 / 1 | 1.045 (h95) | - |"]
-    for wrong, why in ((f"one={first},{first}", "h90 is in more than one of"), (str(first), "takes NAME=RUN")):
-        refused = subprocess.run([str(BIN / "python"), script, "--summary", wrong], capture_output=True, text=True)
+    for wrong, why in (([f"one={first},{first}"], "h90 is in more than one of"), ([str(first)], "takes NAME=RUN")):
+        refused = subprocess.run([str(BIN / "python"), script, "--summary", *wrong], capture_output=True, text=True)
         assert refused.returncode != 0 and why in refused.stderr
+    mixed = subprocess.run([str(BIN / "python"), script, str(first), str(second)], capture_output=True, text=True)
+    assert mixed.returncode != 0 and f"{second} evaluated other sequences than {first}" in mixed.stderr
 
 
 def test_the_validation_curve_lists_each_runs_val_loss_per_epoch(tmp_path):

@@ -96,6 +96,10 @@ def summary_row(name: str, runs: list[str]) -> str:
 
 def main(runs: list[str]) -> None:
     seeds = [load_metrics(metrics_path(r))[1] for r in runs]
+    others = [run for run, seed in zip(runs, seeds) if set(seed) != set(seeds[0])]
+    if others:
+        raise SystemExit(f"criteria.py: {', '.join(others)} evaluated other sequences than {runs[0]}: a table compares "
+                         "seeds on the same sequences (--summary joins one model's evaluations on different ones)")
     columns = ("zero_motion", "mean_motion", "survey_prior", "ate", "worst_third_vs_survey", "fusion", "rotation", "turbid")
     print("| seq | run | " + " | ".join(columns) + " |")
     print("|---|---|" + "---|" * len(columns))
